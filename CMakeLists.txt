@@ -1,0 +1,133 @@
+cmake_minimum_required(VERSION 3.16)
+project(omni_topo_slam)
+
+# ---------------------------------------------------------------------------------------------
+# Build settings
+# ---------------------------------------------------------------------------------------------
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+# RelWithDebInfo defaults to -O2; the pipeline's hot loops want -O3 with asserts off.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
+add_compile_options(-Wall -Wextra)
+option(OMNI_TOPO_WERROR "Treat warnings as errors (CI)" OFF)
+option(OMNI_TOPO_SANITIZE "Build the core and its tests with ASan + UBSan" OFF)
+if(OMNI_TOPO_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp rosbag nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
+  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros
+  message_generation)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d)
+find_package(Eigen3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FLANN REQUIRED flann)
+pkg_check_modules(SQLITE3 REQUIRED sqlite3)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
+                  RankedPlace.msg)
+add_service_files(DIRECTORY srv FILES GetCurrentPlace.srv QueryPlace.srv GetMap.srv SaveMap.srv
+                  LoadMap.srv SetLabel.srv)
+generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES omni_topo_slam_core omni_topo_slam_ros
+  CATKIN_DEPENDS roscpp nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
+                 std_msgs std_srvs visualization_msgs diagnostic_msgs message_runtime)
+
+# ---------------------------------------------------------------------------------------------
+# The ROS-free core: std, OpenCV, Eigen, FLANN, SQLite, yaml-cpp, nlohmann-json. No catkin.
+# Every .cpp under src/core/ belongs to it.
+# ---------------------------------------------------------------------------------------------
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(omni_topo_slam_core ${CORE_SOURCES})
+target_include_directories(omni_topo_slam_core PUBLIC include ${FLANN_INCLUDE_DIRS}
+                           ${SQLITE3_INCLUDE_DIRS})
+target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen ${FLANN_LIBRARIES}
+                      ${SQLITE3_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(omni_topo_slam_core PRIVATE
+  OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(OMNI_TOPO_SANITIZE)
+  target_compile_options(omni_topo_slam_core PUBLIC -fsanitize=address,undefined
+                         -fno-omit-frame-pointer)
+  target_link_options(omni_topo_slam_core PUBLIC -fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# The ROS layer: conversions, parameter loading, the node/nodelet class.
+# ---------------------------------------------------------------------------------------------
+file(GLOB ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
+add_library(omni_topo_slam_ros ${ROS_SOURCES})
+target_include_directories(omni_topo_slam_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(omni_topo_slam_ros PUBLIC omni_topo_slam_core ${catkin_LIBRARIES})
+add_dependencies(omni_topo_slam_ros ${PROJECT_NAME}_generate_messages_cpp)
+
+add_executable(topo_slam_node src/nodes/topo_slam_node.cpp)
+target_link_libraries(topo_slam_node omni_topo_slam_ros)
+
+add_library(omni_topo_slam_nodelet src/nodelets/topo_slam_nodelet.cpp)
+target_link_libraries(omni_topo_slam_nodelet omni_topo_slam_ros)
+
+# Tools: ROS-free pipeline, rosbag only for reading/writing bags (no master needed).
+foreach(tool topo_slam_offline make_synthetic_bag evaluate_map)
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} omni_topo_slam_ros)
+endforeach()
+
+install(TARGETS omni_topo_slam_core omni_topo_slam_ros omni_topo_slam_nodelet topo_slam_node
+                topo_slam_offline make_synthetic_bag evaluate_map
+        ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+        LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+        RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------
+# Tests: one gtest binary per file in test/core/ (ROS-free), rostests in test/ros/.
+# ---------------------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  file(GLOB CORE_TESTS CONFIGURE_DEPENDS test/core/test_*.cpp)
+  foreach(test_src ${CORE_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src})
+    target_link_libraries(${test_name} omni_topo_slam_core)
+    target_compile_definitions(${test_name} PRIVATE
+      OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endforeach()
+
+  find_package(rostest REQUIRED)
+  file(GLOB ROS_TEST_NODES CONFIGURE_DEPENDS test/ros/*_test_node.cpp)
+  foreach(node_src ${ROS_TEST_NODES})
+    get_filename_component(node_name ${node_src} NAME_WE)
+    add_executable(${node_name} EXCLUDE_FROM_ALL ${node_src})
+    target_link_libraries(${node_name} omni_topo_slam_ros ${GTEST_LIBRARIES})
+    add_dependencies(tests ${node_name})
+  endforeach()
+  file(GLOB ROS_TESTS CONFIGURE_DEPENDS test/ros/*.test)
+  foreach(t ${ROS_TESTS})
+    add_rostest(${t} DEPENDENCIES topo_slam_node topo_slam_offline make_synthetic_bag)
+  endforeach()
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# Benchmarks (Google Benchmark): built, never run by the tests. scripts/bench runs them.
+# ---------------------------------------------------------------------------------------------
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  file(GLOB BENCHES CONFIGURE_DEPENDS bench/bench_*.cpp)
+  foreach(bench_src ${BENCHES})
+    get_filename_component(bench_name ${bench_src} NAME_WE)
+    add_executable(${bench_name} ${bench_src})
+    target_link_libraries(${bench_name} omni_topo_slam_core benchmark::benchmark)
+    target_compile_definitions(${bench_name} PRIVATE OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endforeach()
+endif()

@@ -1,0 +1,85 @@
+# omni_topo_slam parameters: every key, its default, unit and meaning.
+# Load into the node's private namespace (launch/topo_slam.launch does) or pass to
+# topo_slam_offline --config. Regenerate with: topo_slam_offline --dump-config
+
+# --- Features: MSER regions described by upright SIFT
+# features are extracted on the frame resized by this [ratio]; range 0.05 .. 1
+feature_scale: 0.5
+# MSER stability step [grey levels]; range 1 .. 255
+mser_delta: 5
+# smallest MSER region at the feature scale [px]; range 1 .. 1e+06
+mser_min_area: 30
+# largest MSER region as a fraction of the image area [fraction]; range 1e-05 .. 1
+mser_max_area: 0.015
+# MSER maximal relative area variation [ratio]; range 0.01 .. 10
+mser_max_variation: 0.25
+# keep at most this many features per frame (0 = all) [count]; range 0 .. 1e+06
+max_features: 1500
+# contrast-normalise the grey image before MSER
+feature_equalize: true
+
+# --- Segmentation: JSEG colour-texture regions
+# group features by JSEG colour-texture region
+segmentation_enabled: true
+# JSEG runs on the frame resized by this [ratio]; range 0.05 .. 1
+segmentation_scale: 0.25
+# colour-quantisation merge threshold (0 = automatic) [LUV distance]; range 0 .. 600
+jseg_quantize_threshold: 0
+# most colour classes after quantisation [count]; range 2 .. 64
+jseg_max_classes: 32
+# J-image scales (0 = automatic from image size) [count]; range 0 .. 6
+jseg_num_scales: 0
+# adjacent regions closer than this are merged [histogram distance]; range 0 .. 1.5
+jseg_merge_threshold: 0.4
+
+# --- Matching: FLANN KD-tree over 128-D SIFT descriptors
+# largest descriptor distance of a tentative match [SIFT L2]; range 1 .. 2000
+match_max_distance: 250
+# Lowe ratio test (1 = off) [ratio]; range 0.1 .. 1
+match_ratio: 0.8
+# randomised KD-trees in the FLANN index [count]; range 1 .. 32
+kdtree_trees: 4
+# leaves visited per FLANN query [count]; range 1 .. 4096
+kdtree_checks: 64
+
+# --- Outlier rejection: Graph Transformation Matching
+# remove outlier matches with Graph Transformation Matching
+gtm_enabled: true
+# neighbours per vertex of the GTM K-NN graphs [count]; range 1 .. 50
+gtm_k: 5
+# GTM distance threshold: median or mean of pair distances; one of: median, mean
+gtm_threshold: median
+# region groups with fewer matches are dropped [count]; range 0 .. 1e+06
+gtm_min_matches: 10
+
+# --- Topological map (Valgren's representatives)
+# join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
+join_threshold: 0.12
+# recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
+recompute_threshold: 0.05
+# frames with fewer features stay in the current place [count]; range 0 .. 1e+06
+min_features: 40
+# members per place kept for representative updates [count]; range 1 .. 10000
+max_member_features: 12
+# places verified per frame, ranked by index votes (0 = all) [count]; range 0 .. 1e+06
+max_candidates: 8
+# the image x axis wraps (360 degree panorama)
+panorama_wrap: true
+
+# --- Runtime: input, tf, persistence
+# image transport of the input; one of: raw, compressed
+transport: "raw"
+# process one frame in n [count]; range 1 .. 1e+06
+process_every_n: 1
+# frames waiting for the worker; the oldest is dropped [count]; range 1 .. 1000
+queue_size: 5
+# tf frame of place poses (empty = no tf)
+map_frame: ""
+# robot frame looked up in map_frame
+base_frame: ""
+# wait for a transform at a frame's stamp [s]; range 0 .. 10
+tf_timeout: 0.1
+# SQLite map file (empty = memory only)
+database: ""
+# localise on the database without writing it
+read_only: false

@@ -1,0 +1,127 @@
+/**
+ * @file topological_map.h
+ * @brief The incremental topological map of Valgren, Lilienthal & Duckett (IROS 2006) as used by
+ * Romero & Cazorla (2010), section 4.
+ *
+ * A place (node) is a set of images with a representative R = argmax_i min_j C(i,j) and
+ * N_R = max_i min_j C(i,j). For a new image I (c = place of the previous image):
+ *   1. s_c = C(I, R(c)); if s_c >= join_threshold, I joins c.
+ *   2. Otherwise compare I with the representatives of the candidate places (all places, or the
+ *      ranked few the caller passes), take the best n*.
+ *   3. If s_{n*} >= join_threshold, I joins n* and an edge (c, n*) is added: a loop closure.
+ *   4. Otherwise I opens a new place m with the edge (c, m).
+ * On joining with C(I,R) = s: if s > N_R the representative cannot change (R's minimum is
+ * unchanged and I is closer to R than R's farthest member), so nothing is recomputed; if
+ * recompute_threshold <= s <= N_R, C(I, j) is computed for the place's kept members j, R and N_R
+ * are re-derived (ties keep the old R). Memory stays bounded: a place keeps at most
+ * max_member_features members (always including R) for these updates, evicting the oldest.
+ *
+ * The map knows frames only by index: C comes from a caller-supplied function, so the same
+ * logic runs on real features (Pipeline) and on a scripted similarity matrix (tests).
+ */
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "omni_topo_slam/core/mapping/map_snapshot.h"
+#include "omni_topo_slam/core/params.h"
+
+namespace omni_topo_slam
+{
+/** @brief What the map decided for one frame. */
+struct MapDecision
+{
+  PlaceId place = kNoPlace;
+  bool new_place = false;
+  bool loop_closure = false;
+  bool low_confidence = false;
+  double similarity = 0.0;         ///< C(frame, R(place)) (1 for a new place, 0 if low confidence)
+  FrameIndex base_frame = -1;      ///< the representative compared to reach the decision
+  int num_compared = 0;            ///< representatives compared in steps 1-2
+  int num_member_updates = 0;      ///< extra comparisons for the representative update
+  /// Representatives that changed: (place, new representative frame). New places included.
+  std::vector<std::pair<PlaceId, FrameIndex>> representative_changes;
+  /// Frames whose features the map no longer needs (evicted or superseded).
+  std::vector<FrameIndex> released;
+};
+
+/** @brief One place with the state Valgren's update needs. */
+struct Place
+{
+  PlaceRecord record;                ///< id, members, representative, N_R, label, pose, session
+  std::vector<FrameIndex> kept;      ///< members whose features are kept (includes R)
+  /// C among kept members: sim[{a,b}] with a < b.
+  std::map<std::pair<FrameIndex, FrameIndex>, double> sim;
+};
+
+/** @brief The incremental topological map. Not thread-safe: one writer. */
+class TopologicalMap
+{
+public:
+  /// C(query, base): similarity of frame `query` to frame `base`.
+  using SimilarityFn = std::function<double(FrameIndex query, FrameIndex base)>;
+
+  explicit TopologicalMap(const MapParams& params);
+
+  /**
+   * @brief Assigns a frame to a place (steps 1-4 above) and updates representatives.
+   * @param record stamp, pose and index of the frame (other fields are filled in)
+   * @param low_confidence the frame has too few features: it stays in the current place
+   * @param candidates places to compare in step 2, best first (empty: every place)
+   * @param similarity C between two frames the map knows
+   */
+  MapDecision addFrame(const FrameRecord& record, bool low_confidence, const std::vector<PlaceId>& candidates,
+                       const SimilarityFn& similarity);
+
+  /// Ranks places by C(query, R(place)) without changing anything (for "where am I").
+  std::vector<std::pair<PlaceId, double>> rank(FrameIndex query, const std::vector<PlaceId>& candidates,
+                                               const SimilarityFn& similarity) const;
+
+  std::size_t numPlaces() const { return places_.size(); }
+  std::size_t numFrames() const { return frames_.size(); }
+  PlaceId currentPlace() const { return current_; }
+  const Place* place(PlaceId id) const;
+  const std::map<PlaceId, Place>& places() const { return places_; }
+  const std::vector<FrameRecord>& frames() const { return frames_; }
+  /// Edges (a < b) and their traversal counts.
+  const std::map<std::pair<PlaceId, PlaceId>, int>& edges() const { return edges_; }
+  /// Every frame whose features some place still keeps.
+  std::vector<FrameIndex> keptFrames() const;
+
+  /// Sets or clears a place's label; false if there is no such place.
+  bool setLabel(PlaceId id, const std::string& label);
+  /// Starts a new mapping session: the next frame has no previous place (no edge to it).
+  void startSession();
+  int session() const { return session_; }
+
+  /// A plain copy for JSON, messages and evaluation.
+  MapSnapshot snapshot() const;
+  /// Replaces the whole state (used when loading). `kept` lists per place the kept members.
+  void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
+               const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims);
+  void clear();
+
+  const MapParams& params() const { return params_; }
+
+private:
+  PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
+  void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
+            MapDecision& decision);
+  void addEdge(PlaceId a, PlaceId b);
+  /// Re-derives R and N_R from the kept members' similarities.
+  static void updateRepresentative(Place& place);
+
+  MapParams params_;
+  std::map<PlaceId, Place> places_;
+  std::map<std::pair<PlaceId, PlaceId>, int> edges_;
+  std::vector<FrameRecord> frames_;
+  PlaceId current_ = kNoPlace;
+  PlaceId next_id_ = 0;
+  int session_ = 0;
+};
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,57 @@
+/**
+ * @file descriptor_index.h
+ * @brief A typed wrapper around a FLANN randomised KD-tree over 128-D SIFT descriptors.
+ *
+ * Matching is three named steps: k = 2 nearest neighbours, the absolute distance threshold (and
+ * the optional Lowe ratio), then one-to-one (a train feature keeps only its closest query).
+ * FLANN's L2 is the squared distance: thresholds are squared here, once.
+ */
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/types.h"
+
+namespace flann
+{
+template <typename T>
+struct L2;
+template <typename Distance>
+class Index;
+}  // namespace flann
+
+namespace omni_topo_slam
+{
+/** @brief Nearest-neighbour search over a fixed set of descriptors (one image). */
+class DescriptorIndex
+{
+public:
+  /// Builds the index over a copy of `descriptors` (N x 128, CV_32F). N may be 0.
+  DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params);
+  ~DescriptorIndex();
+  DescriptorIndex(const DescriptorIndex&) = delete;
+  DescriptorIndex& operator=(const DescriptorIndex&) = delete;
+
+  std::size_t size() const { return static_cast<std::size_t>(data_.rows); }
+
+  /**
+   * @brief Tentative matches of `query` rows (N x 128, CV_32F) against the indexed descriptors:
+   * kNN (k = 2) -> distance <= max_distance and ratio test -> one-to-one.
+   * @param rows optional subset of query rows to match (empty = all)
+   */
+  std::vector<Correspondence> match(const cv::Mat& query, const std::vector<int>& rows = {}) const;
+
+  /// For each query row: index and L2 distance of the nearest indexed descriptor (-1 if none).
+  void nearest(const cv::Mat& query, std::vector<int>& indices, std::vector<float>& distances) const;
+
+private:
+  cv::Mat data_;  ///< owned copy (FLANN keeps pointers into it)
+  MatchParams params_;
+  std::unique_ptr<flann::Index<flann::L2<float>>> index_;
+};
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,72 @@
+/**
+ * @file similarity.h
+ * @brief The image similarity of Romero & Cazorla: C(i,j) = verified matches / min(NP_i, NP_j).
+ *
+ * Named steps: per region of the current image, tentative matches against the base image's
+ * whole descriptor index; each region's matches form one group ("graph"); GTM filters each
+ * group on the panorama's circular geometry; C counts the survivors.
+ */
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "omni_topo_slam/core/matching/descriptor_index.h"
+#include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/types.h"
+
+namespace omni_topo_slam
+{
+/**
+ * @brief The features of one image, every one inside a region, with a descriptor index that is
+ * built the first time the image serves as a base (most frames never do).
+ */
+class IndexedFeatures
+{
+public:
+  /// @throws std::invalid_argument if a feature has no region (drop those first)
+  IndexedFeatures(FeatureSet set, const MatchParams& params);
+
+  const FeatureSet& features() const { return features_; }
+  /// NP: the number of features.
+  int size() const { return static_cast<int>(features_.size()); }
+  /// The index over the descriptors (built on first use; thread-safe).
+  const DescriptorIndex& index() const;
+
+private:
+  FeatureSet features_;
+  MatchParams params_;
+  mutable std::once_flag index_once_;
+  mutable std::unique_ptr<DescriptorIndex> index_;
+};
+
+/// Removes the features that lie in no region (the paper discards them).
+void dropUnassigned(FeatureSet& set);
+
+/** @brief The outcome of comparing two images. */
+struct Similarity
+{
+  double value = 0.0;                  ///< C in [0, 1]
+  int tentative = 0;                   ///< matches after kNN, threshold and one-to-one
+  int inliers = 0;                     ///< matches surviving GTM
+  std::vector<Correspondence> matches; ///< the surviving matches (query = current, train = base)
+};
+
+/** @brief Computes C(current, base). Thread-safe (const). */
+class SimilarityMeasure
+{
+public:
+  SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, bool wrap);
+
+  Similarity compare(const IndexedFeatures& current, const IndexedFeatures& base) const;
+
+  const MatchParams& matching() const { return matching_; }
+
+private:
+  MatchParams matching_;
+  GtmParams gtm_;
+  bool wrap_;
+};
+
+}  // namespace omni_topo_slam

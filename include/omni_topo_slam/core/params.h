@@ -1,0 +1,204 @@
+/**
+ * @file params.h
+ * @brief Every parameter of omni_topo_slam, declared once.
+ *
+ * Defaults live in the structs' initialisers. visitParams() lists each parameter with its key,
+ * unit, one line of meaning and its allowed range; the YAML loader, the ROS parameter loader,
+ * the start-up echo, validation and the test that compares config/default.yaml with the structs
+ * all walk that one list.
+ */
+#pragma once
+
+#include <limits>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "omni_topo_slam/core/matching/gtm.h"
+#include "omni_topo_slam/core/segmentation/jseg.h"
+
+namespace omni_topo_slam
+{
+/** @brief MSER detection and SIFT description. */
+struct FeatureParams
+{
+  double scale = 0.5;                 ///< features are extracted on a copy resized by this factor
+  int mser_delta = 5;                 ///< MSER stability step (grey levels)
+  int mser_min_area = 30;             ///< smallest MSER (px, at the feature scale)
+  double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
+  double mser_max_variation = 0.25;   ///< MSER maximal relative area variation
+  int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
+  bool equalize = true;               ///< contrast-normalise (CLAHE) before MSER (lighting)
+};
+
+/** @brief Descriptor matching through the FLANN KD-tree. */
+struct MatchParams
+{
+  double max_distance = 250.0;        ///< largest L2 distance of a tentative match (SIFT units)
+  double ratio = 0.8;                 ///< Lowe ratio: best < ratio * second best (1 = off)
+  int kdtree_trees = 4;               ///< randomised KD-trees in the index
+  int kdtree_checks = 64;             ///< leaves visited per query
+};
+
+/** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
+struct MapParams
+{
+  double join_threshold = 0.12;       ///< tau_join: join a place if C(I, R) >= this
+  double recompute_threshold = 0.05;  ///< Th_min: recompute R when Th_min <= C <= N_R
+  int min_features = 40;              ///< fewer features: low confidence, stay in current place
+  int max_member_features = 12;       ///< members per place whose features are kept for R updates
+  int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
+  bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
+};
+
+/** @brief How frames reach the pipeline and where the map is kept. */
+struct RuntimeParams
+{
+  std::string transport = "raw";      ///< "raw" (sensor_msgs/Image) or "compressed"
+  int process_every_n = 1;            ///< process one frame in n (1 = every frame)
+  int queue_size = 5;                 ///< frames waiting for the worker; the oldest is dropped
+  std::string map_frame = "";         ///< tf frame of poses ("" = no tf lookups)
+  std::string base_frame = "";        ///< robot frame looked up in map_frame
+  double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
+  std::string database = "";          ///< SQLite map file ("" = memory only)
+  bool read_only = false;             ///< localise on the database without writing it
+};
+
+/** @brief All parameters. */
+struct Params
+{
+  FeatureParams features;
+  JsegParams segmentation;
+  MatchParams matching;
+  GtmParams gtm;
+  MapParams map;
+  RuntimeParams runtime;
+};
+
+/** @brief Static description of one parameter. */
+struct ParamInfo
+{
+  const char* key;   ///< flat name: YAML key and ROS private parameter name
+  const char* unit;  ///< unit or "" for plain numbers, "bool", "text"
+  const char* doc;   ///< one line of meaning
+  double min = -std::numeric_limits<double>::infinity();  ///< numbers: smallest allowed
+  double max = std::numeric_limits<double>::infinity();   ///< numbers: largest allowed
+  std::vector<std::string> choices = {};                  ///< texts: allowed values (empty = any)
+};
+
+/**
+ * @brief Calls `visit(const ParamInfo&, T& field)` for every parameter, in YAML order.
+ * T is bool, int, double, std::string or GtmThreshold. Works on const and non-const Params.
+ */
+template <class P, class Visitor>
+void visitParams(P& p, Visitor&& visit)
+{
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  // Features
+  visit(ParamInfo{ "feature_scale", "ratio", "features are extracted on the frame resized by this", 0.05, 1.0 },
+        p.features.scale);
+  visit(ParamInfo{ "mser_delta", "grey levels", "MSER stability step", 1, 255 }, p.features.mser_delta);
+  visit(ParamInfo{ "mser_min_area", "px", "smallest MSER region at the feature scale", 1, 1e6 },
+        p.features.mser_min_area);
+  visit(ParamInfo{ "mser_max_area", "fraction", "largest MSER region as a fraction of the image area",
+                   1e-5, 1.0 },
+        p.features.mser_max_area);
+  visit(ParamInfo{ "mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
+        p.features.mser_max_variation);
+  visit(ParamInfo{ "max_features", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
+        p.features.max_features);
+  visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" },
+        p.features.equalize);
+  // Segmentation (JSEG)
+  visit(ParamInfo{ "segmentation_enabled", "bool", "group features by JSEG colour-texture region" },
+        p.segmentation.enabled);
+  visit(ParamInfo{ "segmentation_scale", "ratio", "JSEG runs on the frame resized by this", 0.05, 1.0 },
+        p.segmentation.scale);
+  visit(ParamInfo{ "jseg_quantize_threshold", "LUV distance",
+                   "colour-quantisation merge threshold (0 = automatic)", 0, 600 },
+        p.segmentation.quantize_threshold);
+  visit(ParamInfo{ "jseg_max_classes", "count", "most colour classes after quantisation", 2, 64 },
+        p.segmentation.max_classes);
+  visit(ParamInfo{ "jseg_num_scales", "count", "J-image scales (0 = automatic from image size)", 0, 6 },
+        p.segmentation.num_scales);
+  visit(ParamInfo{ "jseg_merge_threshold", "histogram distance",
+                   "adjacent regions closer than this are merged", 0.0, 1.5 },
+        p.segmentation.merge_threshold);
+  // Matching
+  visit(ParamInfo{ "match_max_distance", "SIFT L2", "largest descriptor distance of a tentative match", 1, 2000 },
+        p.matching.max_distance);
+  visit(ParamInfo{ "match_ratio", "ratio", "Lowe ratio test (1 = off)", 0.1, 1.0 }, p.matching.ratio);
+  visit(ParamInfo{ "kdtree_trees", "count", "randomised KD-trees in the FLANN index", 1, 32 },
+        p.matching.kdtree_trees);
+  visit(ParamInfo{ "kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 },
+        p.matching.kdtree_checks);
+  // GTM
+  visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" },
+        p.gtm.enabled);
+  visit(ParamInfo{ "gtm_k", "count", "neighbours per vertex of the GTM K-NN graphs", 1, 50 }, p.gtm.k);
+  visit(ParamInfo{ "gtm_threshold", "text", "GTM distance threshold: median or mean of pair distances",
+                   -inf, inf, { "median", "mean" } },
+        p.gtm.threshold);
+  visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
+        p.gtm.min_matches);
+  // Map
+  visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
+        p.map.join_threshold);
+  visit(ParamInfo{ "recompute_threshold", "similarity",
+                   "recompute the representative when this <= C <= N_R", 0.0, 1.0 },
+        p.map.recompute_threshold);
+  visit(ParamInfo{ "min_features", "count", "frames with fewer features stay in the current place", 0, 1e6 },
+        p.map.min_features);
+  visit(ParamInfo{ "max_member_features", "count", "members per place kept for representative updates", 1, 10000 },
+        p.map.max_member_features);
+  visit(ParamInfo{ "max_candidates", "count", "places verified per frame, ranked by index votes (0 = all)", 0, 1e6 },
+        p.map.max_candidates);
+  visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
+  // Runtime
+  visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },
+        p.runtime.transport);
+  visit(ParamInfo{ "process_every_n", "count", "process one frame in n", 1, 1e6 }, p.runtime.process_every_n);
+  visit(ParamInfo{ "queue_size", "count", "frames waiting for the worker; the oldest is dropped", 1, 1000 },
+        p.runtime.queue_size);
+  visit(ParamInfo{ "map_frame", "text", "tf frame of place poses (empty = no tf)" }, p.runtime.map_frame);
+  visit(ParamInfo{ "base_frame", "text", "robot frame looked up in map_frame" }, p.runtime.base_frame);
+  visit(ParamInfo{ "tf_timeout", "s", "wait for a transform at a frame's stamp", 0.0, 10.0 },
+        p.runtime.tf_timeout);
+  visit(ParamInfo{ "database", "text", "SQLite map file (empty = memory only)" }, p.runtime.database);
+  visit(ParamInfo{ "read_only", "bool", "localise on the database without writing it" }, p.runtime.read_only);
+}
+
+/// Text form of a value (as in YAML).
+std::string paramToString(bool v);
+std::string paramToString(int v);
+std::string paramToString(double v);
+std::string paramToString(const std::string& v);
+std::string paramToString(GtmThreshold v);
+
+/// Parses a value; @throws std::invalid_argument naming `key` if the text is not of the type.
+void paramFromString(const std::string& key, const std::string& text, bool& v);
+void paramFromString(const std::string& key, const std::string& text, int& v);
+void paramFromString(const std::string& key, const std::string& text, double& v);
+void paramFromString(const std::string& key, const std::string& text, std::string& v);
+void paramFromString(const std::string& key, const std::string& text, GtmThreshold& v);
+
+/// @throws std::invalid_argument naming the first parameter out of range and its allowed range.
+void validate(const Params& params);
+
+/// Every key, in order.
+std::vector<std::string> paramKeys();
+
+/// Writes one line per parameter: key = value [unit].
+void printParams(const Params& params, std::ostream& os);
+
+/// Writes a commented flat YAML file of every parameter (how config/default.yaml is made).
+void writeParamsYaml(const Params& params, std::ostream& os);
+
+/// Applies a flat YAML file over `params` (keys absent from the file keep their value).
+/// @throws std::invalid_argument for unknown keys or bad values, std::runtime_error for I/O.
+void loadParamsYaml(const std::string& path, Params& params);
+
+/// The keys present in a YAML file (for the consistency test).
+std::vector<std::string> yamlKeys(const std::string& path);
+
+}  // namespace omni_topo_slam

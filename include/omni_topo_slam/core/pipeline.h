@@ -1,0 +1,139 @@
+/**
+ * @file pipeline.h
+ * @brief The whole per-frame method, ROS-free: segmentation -> features -> region groups ->
+ * candidate places -> similarity (matching + GTM) -> topological map.
+ *
+ * The node, the nodelet, the offline tool and the tests all drive this one class.
+ */
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "omni_topo_slam/core/features/mser_sift.h"
+#include "omni_topo_slam/core/mapping/topological_map.h"
+#include "omni_topo_slam/core/matching/place_index.h"
+#include "omni_topo_slam/core/matching/similarity.h"
+#include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/segmentation/jseg.h"
+
+namespace omni_topo_slam
+{
+/** @brief One image handed to the pipeline. */
+struct FrameInput
+{
+  cv::Mat image;                 ///< CV_8UC3 (BGR) or CV_8UC1
+  double stamp = 0.0;            ///< s
+  FrameIndex frame = -1;         ///< index in the input stream
+  std::optional<Pose2D> pose;    ///< pose at the stamp, if known
+};
+
+/** @brief Everything decided and measured for one frame. */
+struct FrameResult
+{
+  bool accepted = false;         ///< false: the frame was rejected (see `error`), map unchanged
+  std::string error;             ///< why the frame was rejected
+  FrameRecord record;            ///< the frame as stored in the map
+  MapDecision decision;
+  int num_regions = 0;
+  int num_features = 0;
+  int num_tentative = 0;         ///< tentative matches with the chosen representative
+  int num_inliers = 0;           ///< GTM survivors with the chosen representative
+  StageTimes times;              ///< ms per stage: segmentation, mser, descriptors, matching, map
+};
+
+/** @brief A place ranked for a query image. */
+struct RankedPlace
+{
+  PlaceId place = kNoPlace;
+  double similarity = 0.0;
+  int inliers = 0;
+};
+
+/** @brief The answer to "where am I" for an image. */
+struct QueryResult
+{
+  bool ok = false;
+  std::string error;
+  std::vector<RankedPlace> ranked;  ///< by decreasing similarity
+  int num_features = 0;
+};
+
+/** @brief Intermediate products of the last frame, kept only on request (debug images). */
+struct FrameDetails
+{
+  cv::Mat image;
+  cv::Mat1i labels;
+  FeatureSet features;
+  FrameIndex base_frame = -1;
+  Similarity match;              ///< matches with base_frame
+};
+
+/** @brief The per-frame method over a growing map. One writer thread. */
+class Pipeline
+{
+public:
+  /// @throws std::invalid_argument for parameters out of range (naming the parameter)
+  explicit Pipeline(const Params& params);
+
+  /// Processes one frame; a malformed image is rejected with a reason, the map untouched.
+  FrameResult process(const FrameInput& input);
+
+  /// Ranks places for an image without changing the map.
+  QueryResult query(const cv::Mat& image, std::size_t max_results) const;
+
+  /// Why an image cannot be processed, or nullopt if it can.
+  std::optional<std::string> checkImage(const cv::Mat& image) const;
+
+  const TopologicalMap& map() const { return map_; }
+  MapSnapshot snapshot() const { return map_.snapshot(); }
+  bool setLabel(PlaceId place, const std::string& label) { return map_.setLabel(place, label); }
+  /// Clears the map and every stored feature.
+  void reset();
+  /// A new mapping session on the same map (no edge from the last place).
+  void startSession() { map_.startSession(); }
+
+  /// Features of every kept member (what persistence stores).
+  const std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>>& features() const { return features_; }
+  /// Replaces the map and features (loading). Features must cover every place's kept members.
+  void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
+               const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
+               std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features);
+
+  /// Keep the intermediate products of each frame for lastDetails() (costs a copy per frame).
+  void setKeepDetails(bool keep) { keep_details_ = keep; }
+  const FrameDetails& lastDetails() const { return details_; }
+
+  const Params& params() const { return params_; }
+  /// Size of the images the map was built from (0x0 before the first frame).
+  cv::Size imageSize() const { return image_size_; }
+
+private:
+  /** @brief Features of an image grouped by region. */
+  struct Extracted
+  {
+    std::shared_ptr<IndexedFeatures> features;
+    cv::Mat1i labels;
+    int num_regions = 0;
+  };
+  Extracted extract(const cv::Mat& image, StageTimes& times) const;
+  std::vector<PlaceId> candidatePlaces(const FeatureSet& features, PlaceId current) const;
+
+  Params params_;
+  JsegSegmenter segmenter_;
+  FeatureExtractor extractor_;
+  SimilarityMeasure similarity_;
+  TopologicalMap map_;
+  PlaceIndex place_index_;
+  std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features_;
+  cv::Size image_size_;
+  bool keep_details_ = false;
+  FrameDetails details_;
+};
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,4 @@
+# A place with its similarity to a query image.
+int32 place                     # place id
+float64 similarity              # C(query, representative of place), 0..1
+int32 num_inliers               # matches surviving GTM

@@ -1,0 +1,47 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>omni_topo_slam</name>
+  <version>0.1.0</version>
+  <description>
+    Online topological SLAM from a 360-degree panoramic camera: every frame is assigned to a
+    known place or opens a new one (JSEG regions, MSER+SIFT features, FLANN matching, Graph
+    Transformation Matching, Valgren's incremental topological map), with a persistent SQLite
+    map, rviz markers and a "where am I" service.
+  </description>
+  <maintainer email="maintainers@omni-topo-slam.invalid">omni_topo_slam maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+
+  <depend>roscpp</depend>
+  <depend>rosbag</depend>
+  <depend>nodelet</depend>
+  <depend>image_transport</depend>
+  <depend>cv_bridge</depend>
+  <depend>sensor_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>std_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>libopencv-dev</depend>
+  <depend>libflann-dev</depend>
+  <depend>eigen</depend>
+  <depend>sqlite3</depend>
+  <depend>yaml-cpp</depend>
+  <depend>nlohmann-json-dev</depend>
+
+  <test_depend>rostest</test_depend>
+  <test_depend>gtest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
+</package>

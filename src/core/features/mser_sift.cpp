@@ -1,0 +1,217 @@
+#include "omni_topo_slam/core/features/mser_sift.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "omni_topo_slam/core/stats.h"
+
+namespace omni_topo_slam
+{
+namespace
+{
+/// Measurement region = kSiftSizeFactor x the region's equivalent diameter (algorithms.md 3.3).
+constexpr double kSiftSizeFactor = 0.5;
+/// Regions more elongated than this (major/minor axis) are unstable and dropped.
+constexpr double kMaxElongation = 8.0;
+/// Two regions are duplicates when their centres are closer than this (px, feature scale) ...
+constexpr double kDuplicateCentrePx = 2.0;
+/// ... and their sizes differ by less than this in |log ratio|.
+constexpr double kDuplicateLogSize = 0.2;
+/// SIFT base-image blur (OpenCV's sigma).
+constexpr double kSiftSigma = 1.6;
+
+/** @brief A detected region summarised by its moment ellipse (padded coordinates). */
+struct Blob
+{
+  cv::Point2d centre;
+  double diameter;  ///< equivalent diameter 4 (l1 l2)^(1/4)
+  int area;
+};
+
+/// Moment ellipse of an MSER's pixels; false for degenerate regions.
+bool blobOf(const std::vector<cv::Point>& pixels, Blob& blob)
+{
+  const double n = static_cast<double>(pixels.size());
+  double sx = 0, sy = 0;
+  for (const auto& p : pixels)
+  {
+    sx += p.x;
+    sy += p.y;
+  }
+  const double mx = sx / n, my = sy / n;
+  double cxx = 0, cyy = 0, cxy = 0;
+  for (const auto& p : pixels)
+  {
+    const double dx = p.x - mx, dy = p.y - my;
+    cxx += dx * dx;
+    cyy += dy * dy;
+    cxy += dx * dy;
+  }
+  // Covariance plus the area of one pixel (uniform square, variance 1/12 per axis).
+  cxx = cxx / n + 1.0 / 12.0;
+  cyy = cyy / n + 1.0 / 12.0;
+  cxy = cxy / n;
+  const double half_trace = 0.5 * (cxx + cyy);
+  const double disc = std::sqrt(std::max(0.0, 0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy));
+  const double l1 = half_trace + disc, l2 = half_trace - disc;
+  if (l2 <= 1e-6 || std::sqrt(l1 / l2) > kMaxElongation)
+    return false;
+  blob.centre = { mx, my };
+  blob.diameter = 4.0 * std::pow(l1 * l2, 0.25);
+  blob.area = static_cast<int>(pixels.size());
+  return true;
+}
+
+/// Removes near-identical nested regions (both polarities, consecutive levels); keeps the larger.
+std::vector<Blob> deduplicate(std::vector<Blob> blobs)
+{
+  std::sort(blobs.begin(), blobs.end(), [](const Blob& a, const Blob& b) { return a.area > b.area; });
+  // Bucket kept blobs on a grid of kDuplicateCentrePx cells so each test looks at 9 cells.
+  const double cell = kDuplicateCentrePx;
+  std::unordered_multimap<long long, int> grid;
+  const auto key = [cell](double x, double y) {
+    return (static_cast<long long>(std::floor(x / cell)) << 32) ^
+           static_cast<long long>(static_cast<std::uint32_t>(std::floor(y / cell)));
+  };
+  std::vector<Blob> kept;
+  kept.reserve(blobs.size());
+  for (const auto& b : blobs)
+  {
+    bool duplicate = false;
+    const long long cx = static_cast<long long>(std::floor(b.centre.x / cell));
+    const long long cy = static_cast<long long>(std::floor(b.centre.y / cell));
+    for (long long gx = cx - 1; gx <= cx + 1 && !duplicate; ++gx)
+    {
+      for (long long gy = cy - 1; gy <= cy + 1 && !duplicate; ++gy)
+      {
+        const long long k = (gx << 32) ^ static_cast<long long>(static_cast<std::uint32_t>(gy));
+        const auto range = grid.equal_range(k);
+        for (auto it = range.first; it != range.second; ++it)
+        {
+          const Blob& o = kept[static_cast<std::size_t>(it->second)];
+          if (cv::norm(o.centre - b.centre) < kDuplicateCentrePx &&
+              std::abs(std::log(o.diameter / b.diameter)) < kDuplicateLogSize)
+          {
+            duplicate = true;
+            break;
+          }
+        }
+      }
+    }
+    if (!duplicate)
+    {
+      grid.emplace(key(b.centre.x, b.centre.y), static_cast<int>(kept.size()));
+      kept.push_back(b);
+    }
+  }
+  return kept;
+}
+
+/// SIFT keypoint for a blob: upright, size from the diameter, octave/layer packed so large
+/// regions are sampled on a coarser pyramid level (bounded cost per descriptor).
+cv::KeyPoint keypointOf(const Blob& blob)
+{
+  const float size = static_cast<float>(std::max(2.0, kSiftSizeFactor * blob.diameter));
+  // OpenCV samples a descriptor at scale size * 2^-octave / 2 on pyramid level (octave, layer).
+  const double level = std::max(0.0, std::log2(size / 2.0 / kSiftSigma));
+  const int octave = static_cast<int>(std::floor(level));
+  const int layer = std::clamp(static_cast<int>(std::lround((level - octave) * 3.0)), 0, 2);
+  cv::KeyPoint kp(cv::Point2f(static_cast<float>(blob.centre.x), static_cast<float>(blob.centre.y)), size,
+                  0.f);
+  kp.octave = octave | (layer << 8);
+  kp.response = static_cast<float>(blob.area);
+  return kp;
+}
+}  // namespace
+
+FeatureExtractor::FeatureExtractor(const FeatureParams& params, bool wrap) : params_(params), wrap_(wrap)
+{
+}
+
+FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) const
+{
+  StageTimes local;
+  StageTimes& t = times ? *times : local;
+  FeatureSet out;
+  out.image_width = image.cols;
+  out.image_height = image.rows;
+  out.descriptors = cv::Mat(0, 128, CV_32F);
+  if (image.empty())
+    return out;
+
+  StageTimer mser_timer(t, "mser");
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
+  const double scale = params_.scale;
+  if (std::abs(scale - 1.0) > 1e-9)
+    cv::resize(grey, grey, cv::Size(), scale, scale, cv::INTER_AREA);
+  if (params_.equalize)
+    cv::equalizeHist(grey, grey);
+
+  const int width = grey.cols;
+  const int max_area = std::max(params_.mser_min_area + 1,
+                                static_cast<int>(params_.mser_max_area * grey.total()));
+  // Pad so that any region up to max_area that crosses the seam is whole in the padded image.
+  const int pad = wrap_ ? std::min(width, static_cast<int>(std::ceil(std::sqrt(max_area))) + 8) : 0;
+  cv::Mat padded;
+  if (pad > 0)
+    cv::copyMakeBorder(grey, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
+  else
+    padded = grey;
+
+  auto mser = cv::MSER::create(params_.mser_delta, params_.mser_min_area, max_area,
+                               params_.mser_max_variation);
+  std::vector<std::vector<cv::Point>> regions;
+  std::vector<cv::Rect> boxes;
+  mser->detectRegions(padded, regions, boxes);
+
+  std::vector<Blob> blobs;
+  blobs.reserve(regions.size());
+  for (const auto& region : regions)
+  {
+    Blob blob;
+    // Each seam-crossing region appears twice in the padded image: keep the copy centred inside.
+    if (blobOf(region, blob) && blob.centre.x >= pad && blob.centre.x < pad + width)
+      blobs.push_back(blob);
+  }
+  blobs = deduplicate(std::move(blobs));
+  if (params_.max_features > 0 && static_cast<int>(blobs.size()) > params_.max_features)
+    blobs.resize(static_cast<std::size_t>(params_.max_features));  // largest first
+  mser_timer.stop();
+
+  StageTimer sift_timer(t, "descriptors");
+  std::vector<cv::KeyPoint> keypoints;
+  keypoints.reserve(blobs.size());
+  for (const auto& blob : blobs)
+    keypoints.push_back(keypointOf(blob));
+  cv::Mat descriptors;
+  if (!keypoints.empty())
+  {
+    auto sift = cv::SIFT::create();
+    sift->compute(padded, keypoints, descriptors);
+  }
+  // Back to input-image coordinates, x in [0, width).
+  const double to_input = 1.0 / scale;
+  const double input_width = image.cols;
+  for (auto& kp : keypoints)
+  {
+    double x = (kp.pt.x - pad) * to_input;
+    x = std::fmod(x + input_width, input_width);
+    kp.pt = cv::Point2f(static_cast<float>(x), static_cast<float>(kp.pt.y * to_input));
+    kp.size = static_cast<float>(kp.size * to_input);
+  }
+  out.keypoints = std::move(keypoints);
+  out.descriptors = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors;
+  out.regions.assign(out.keypoints.size(), kNoRegion);
+  return out;
+}
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,106 @@
+#include "omni_topo_slam/core/matching/descriptor_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include <flann/flann.hpp>
+
+namespace omni_topo_slam
+{
+namespace
+{
+/// Seed of FLANN's tree randomisation: the same descriptors always give the same index.
+constexpr unsigned kFlannSeed = 42;
+}  // namespace
+
+DescriptorIndex::DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params) : params_(params)
+{
+  CV_Assert(descriptors.empty() || (descriptors.type() == CV_32F && descriptors.cols == 128));
+  data_ = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors.clone();
+  if (data_.rows == 0)
+    return;
+  flann::Matrix<float> points(data_.ptr<float>(), static_cast<std::size_t>(data_.rows), 128);
+  index_ = std::make_unique<flann::Index<flann::L2<float>>>(points, flann::KDTreeIndexParams(params_.kdtree_trees));
+  flann::seed_random(kFlannSeed);
+  index_->buildIndex();
+}
+
+DescriptorIndex::~DescriptorIndex() = default;
+
+void DescriptorIndex::nearest(const cv::Mat& query, std::vector<int>& indices, std::vector<float>& distances) const
+{
+  const auto n = static_cast<std::size_t>(query.rows);
+  indices.assign(n, -1);
+  distances.assign(n, 0.f);
+  if (!index_ || n == 0)
+    return;
+  cv::Mat q = query.isContinuous() ? query : query.clone();
+  flann::Matrix<float> queries(const_cast<float*>(q.ptr<float>()), n, 128);
+  std::vector<std::vector<size_t>> idx;
+  std::vector<std::vector<float>> dist2;
+  flann::SearchParams search(params_.kdtree_checks);
+  index_->knnSearch(queries, idx, dist2, 1, search);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (!idx[i].empty())
+    {
+      indices[i] = static_cast<int>(idx[i][0]);
+      distances[i] = std::sqrt(dist2[i][0]);
+    }
+  }
+}
+
+std::vector<Correspondence> DescriptorIndex::match(const cv::Mat& query, const std::vector<int>& rows) const
+{
+  std::vector<Correspondence> out;
+  if (!index_ || query.rows == 0)
+    return out;
+
+  // Step 1: the two nearest neighbours of every selected query row.
+  cv::Mat selected;
+  std::vector<int> row_of;
+  if (rows.empty())
+  {
+    selected = query.isContinuous() ? query : query.clone();
+    row_of.resize(static_cast<std::size_t>(query.rows));
+    std::iota(row_of.begin(), row_of.end(), 0);
+  }
+  else
+  {
+    selected.create(static_cast<int>(rows.size()), 128, CV_32F);
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      query.row(rows[i]).copyTo(selected.row(static_cast<int>(i)));
+    row_of = rows;
+  }
+  const auto n = static_cast<std::size_t>(selected.rows);
+  const std::size_t k = std::min<std::size_t>(2, size());
+  flann::Matrix<float> queries(selected.ptr<float>(), n, 128);
+  std::vector<std::vector<size_t>> idx;
+  std::vector<std::vector<float>> dist2;
+  index_->knnSearch(queries, idx, dist2, k, flann::SearchParams(params_.kdtree_checks));
+
+  // Step 2: absolute threshold and ratio test, on squared distances.
+  const double max_d2 = params_.max_distance * params_.max_distance;
+  const double ratio2 = params_.ratio * params_.ratio;
+  std::unordered_map<int, std::size_t> best_for_train;  // train -> position in out
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (idx[i].empty() || dist2[i][0] > max_d2)
+      continue;
+    if (params_.ratio < 1.0 && idx[i].size() > 1 && dist2[i][0] > ratio2 * dist2[i][1])
+      continue;
+    Correspondence c{ row_of[i], static_cast<int>(idx[i][0]), std::sqrt(dist2[i][0]) };
+    // Step 3: one-to-one, the closest query wins a train feature.
+    const auto [it, inserted] = best_for_train.emplace(c.train, out.size());
+    if (inserted)
+      out.push_back(c);
+    else if (c.distance < out[it->second].distance)
+      out[it->second] = c;
+  }
+  std::sort(out.begin(), out.end(), [](const Correspondence& a, const Correspondence& b) { return a.query < b.query; });
+  return out;
+}
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,99 @@
+#include "omni_topo_slam/core/matching/similarity.h"
+
+#include <algorithm>
+#include <map>
+#include <stdexcept>
+
+#include "omni_topo_slam/core/matching/gtm.h"
+
+namespace omni_topo_slam
+{
+IndexedFeatures::IndexedFeatures(FeatureSet set, const MatchParams& params)
+  : features_(std::move(set)), params_(params)
+{
+  if (features_.regions.size() != features_.keypoints.size() ||
+      static_cast<int>(features_.keypoints.size()) != features_.descriptors.rows)
+    throw std::invalid_argument("IndexedFeatures: keypoints, descriptors and regions differ in size");
+  for (int r : features_.regions)
+  {
+    if (r == kNoRegion)
+      throw std::invalid_argument("IndexedFeatures: a feature lies in no region");
+  }
+}
+
+const DescriptorIndex& IndexedFeatures::index() const
+{
+  std::call_once(index_once_, [this] { index_ = std::make_unique<DescriptorIndex>(features_.descriptors, params_); });
+  return *index_;
+}
+
+void dropUnassigned(FeatureSet& set)
+{
+  std::vector<int> keep;
+  for (std::size_t i = 0; i < set.size(); ++i)
+  {
+    if (set.regions[i] != kNoRegion)
+      keep.push_back(static_cast<int>(i));
+  }
+  if (keep.size() == set.size())
+    return;
+  FeatureSet kept;
+  kept.image_width = set.image_width;
+  kept.image_height = set.image_height;
+  kept.descriptors.create(static_cast<int>(keep.size()), 128, CV_32F);
+  for (std::size_t i = 0; i < keep.size(); ++i)
+  {
+    const auto f = static_cast<std::size_t>(keep[i]);
+    kept.keypoints.push_back(set.keypoints[f]);
+    kept.regions.push_back(set.regions[f]);
+    set.descriptors.row(keep[i]).copyTo(kept.descriptors.row(static_cast<int>(i)));
+  }
+  set = std::move(kept);
+}
+
+SimilarityMeasure::SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, bool wrap)
+  : matching_(matching), gtm_(gtm), wrap_(wrap)
+{
+}
+
+Similarity SimilarityMeasure::compare(const IndexedFeatures& current, const IndexedFeatures& base) const
+{
+  Similarity result;
+  const int np = std::min(current.size(), base.size());
+  if (np == 0)
+    return result;
+
+  // Tentative matches of every current feature against the whole base image (one batch query:
+  // the same as querying region by region, with one-to-one enforced across regions).
+  const FeatureSet& cur = current.features();
+  const FeatureSet& ref = base.features();
+  const std::vector<Correspondence> tentative = base.index().match(cur.descriptors);
+  result.tentative = static_cast<int>(tentative.size());
+
+  // Group the matches by the region of the current feature: one graph per region.
+  std::map<int, std::vector<Correspondence>> groups;
+  for (const auto& c : tentative)
+    groups[cur.regions[static_cast<std::size_t>(c.query)]].push_back(c);
+
+  // GTM on each group, on the panorama's circular geometry.
+  const double wrap_cur = wrap_ ? cur.image_width : 0.0;
+  const double wrap_ref = wrap_ ? ref.image_width : 0.0;
+  std::vector<cv::Point2f> p, q;
+  for (const auto& [region, group] : groups)
+  {
+    p.clear();
+    q.clear();
+    for (const auto& c : group)
+    {
+      p.push_back(cur.keypoints[static_cast<std::size_t>(c.query)].pt);
+      q.push_back(ref.keypoints[static_cast<std::size_t>(c.train)].pt);
+    }
+    for (int i : gtmFilter(p, q, gtm_, wrap_cur, wrap_ref))
+      result.matches.push_back(group[static_cast<std::size_t>(i)]);
+  }
+  result.inliers = static_cast<int>(result.matches.size());
+  result.value = static_cast<double>(result.inliers) / np;
+  return result;
+}
+
+}  // namespace omni_topo_slam

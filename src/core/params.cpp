@@ -1,0 +1,257 @@
+#include "omni_topo_slam/core/params.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+
+#include <yaml-cpp/yaml.h>
+
+namespace omni_topo_slam
+{
+std::string paramToString(bool v)
+{
+  return v ? "true" : "false";
+}
+
+std::string paramToString(int v)
+{
+  return std::to_string(v);
+}
+
+std::string paramToString(double v)
+{
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string paramToString(const std::string& v)
+{
+  return v;
+}
+
+std::string paramToString(GtmThreshold v)
+{
+  return v == GtmThreshold::Mean ? "mean" : "median";
+}
+
+namespace
+{
+[[noreturn]] void badValue(const std::string& key, const std::string& text, const char* expected)
+{
+  throw std::invalid_argument("parameter '" + key + "': '" + text + "' is not " + expected);
+}
+}  // namespace
+
+void paramFromString(const std::string& key, const std::string& text, bool& v)
+{
+  if (text == "true" || text == "True" || text == "1")
+    v = true;
+  else if (text == "false" || text == "False" || text == "0")
+    v = false;
+  else
+    badValue(key, text, "a boolean (true/false)");
+}
+
+void paramFromString(const std::string& key, const std::string& text, int& v)
+{
+  std::size_t used = 0;
+  try
+  {
+    const long value = std::stol(text, &used);
+    if (used == text.size() && value >= std::numeric_limits<int>::min() &&
+        value <= std::numeric_limits<int>::max())
+    {
+      v = static_cast<int>(value);
+      return;
+    }
+  }
+  catch (const std::exception&)
+  {
+  }
+  badValue(key, text, "an integer");
+}
+
+void paramFromString(const std::string& key, const std::string& text, double& v)
+{
+  std::size_t used = 0;
+  try
+  {
+    const double value = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(value))
+    {
+      v = value;
+      return;
+    }
+  }
+  catch (const std::exception&)
+  {
+  }
+  badValue(key, text, "a finite number");
+}
+
+void paramFromString(const std::string&, const std::string& text, std::string& v)
+{
+  v = text;
+}
+
+void paramFromString(const std::string& key, const std::string& text, GtmThreshold& v)
+{
+  if (text == "median")
+    v = GtmThreshold::Median;
+  else if (text == "mean")
+    v = GtmThreshold::Mean;
+  else
+    badValue(key, text, "one of: median, mean");
+}
+
+namespace
+{
+double asNumber(bool) { return NAN; }
+double asNumber(int v) { return v; }
+double asNumber(double v) { return v; }
+double asNumber(const std::string&) { return NAN; }
+double asNumber(GtmThreshold) { return NAN; }
+
+std::string joined(const std::vector<std::string>& items)
+{
+  std::string out;
+  for (const auto& item : items)
+    out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+}  // namespace
+
+void validate(const Params& params)
+{
+  visitParams(params, [](const ParamInfo& info, const auto& value) {
+    const double number = asNumber(value);
+    if (!std::isnan(number) && (number < info.min || number > info.max))
+    {
+      throw std::invalid_argument(std::string("parameter '") + info.key + "' = " + paramToString(value) +
+                                  " is out of range [" + paramToString(info.min) + ", " +
+                                  paramToString(info.max) + "] (" + info.doc + ")");
+    }
+    if (!info.choices.empty())
+    {
+      const std::string text = paramToString(value);
+      bool allowed = false;
+      for (const auto& choice : info.choices)
+        allowed = allowed || choice == text;
+      if (!allowed)
+        throw std::invalid_argument(std::string("parameter '") + info.key + "' = '" + text +
+                                    "' is not one of: " + joined(info.choices));
+    }
+  });
+  if (params.map.recompute_threshold > params.map.join_threshold)
+    throw std::invalid_argument("parameter 'recompute_threshold' (" +
+                                paramToString(params.map.recompute_threshold) +
+                                ") must not exceed 'join_threshold' (" +
+                                paramToString(params.map.join_threshold) + ")");
+  if (params.runtime.map_frame.empty() != params.runtime.base_frame.empty())
+    throw std::invalid_argument("parameters 'map_frame' and 'base_frame' must be set together");
+}
+
+std::vector<std::string> paramKeys()
+{
+  std::vector<std::string> keys;
+  Params params;
+  visitParams(params, [&keys](const ParamInfo& info, const auto&) { keys.emplace_back(info.key); });
+  return keys;
+}
+
+void printParams(const Params& params, std::ostream& os)
+{
+  visitParams(params, [&os](const ParamInfo& info, const auto& value) {
+    os << "  " << info.key << " = " << paramToString(value);
+    if (*info.unit && std::string(info.unit) != "bool" && std::string(info.unit) != "text")
+      os << " [" << info.unit << "]";
+    os << "\n";
+  });
+}
+
+void writeParamsYaml(const Params& params, std::ostream& os)
+{
+  // A section comment before the first key of each group.
+  const std::map<std::string, const char*> sections = {
+    { "feature_scale", "Features: MSER regions described by upright SIFT" },
+    { "segmentation_enabled", "Segmentation: JSEG colour-texture regions" },
+    { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
+    { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },
+    { "join_threshold", "Topological map (Valgren's representatives)" },
+    { "transport", "Runtime: input, tf, persistence" },
+  };
+  os << "# omni_topo_slam parameters: every key, its default, unit and meaning.\n"
+        "# Load into the node's private namespace (launch/topo_slam.launch does) or pass to\n"
+        "# topo_slam_offline --config. Regenerate with: topo_slam_offline --dump-config\n";
+  visitParams(params, [&](const ParamInfo& info, const auto& value) {
+    if (const auto it = sections.find(info.key); it != sections.end())
+      os << "\n# --- " << it->second << "\n";
+    os << "# " << info.doc;
+    const std::string unit = info.unit;
+    if (!unit.empty() && unit != "bool" && unit != "text")
+      os << " [" << unit << "]";
+    if (std::isfinite(info.min))
+      os << "; range " << paramToString(info.min) << " .. " << paramToString(info.max);
+    if (!info.choices.empty())
+      os << "; one of: " << joined(info.choices);
+    std::string text = paramToString(value);
+    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::string>)
+      text = "\"" + text + "\"";
+    os << "\n" << info.key << ": " << text << "\n";
+  });
+}
+
+void loadParamsYaml(const std::string& path, Params& params)
+{
+  YAML::Node root;
+  try
+  {
+    root = YAML::LoadFile(path);
+  }
+  catch (const YAML::Exception& e)
+  {
+    throw std::runtime_error("cannot read parameter file '" + path + "': " + e.what());
+  }
+  if (root.IsNull())
+    return;
+  if (!root.IsMap())
+    throw std::invalid_argument("parameter file '" + path + "' is not a map of key: value");
+  Params updated = params;
+  std::size_t known = 0;
+  visitParams(updated, [&](const ParamInfo& info, auto& value) {
+    const YAML::Node node = root[info.key];
+    if (!node)
+      return;
+    ++known;
+    if (!node.IsScalar())
+      throw std::invalid_argument(std::string("parameter '") + info.key + "' in '" + path +
+                                  "' is not a single value");
+    paramFromString(info.key, node.Scalar(), value);
+  });
+  if (known != root.size())
+  {
+    const auto keys = paramKeys();
+    for (const auto& entry : root)
+    {
+      const auto key = entry.first.as<std::string>();
+      if (std::find(keys.begin(), keys.end(), key) == keys.end())
+        throw std::invalid_argument("unknown parameter '" + key + "' in '" + path + "'");
+    }
+  }
+  params = updated;
+}
+
+std::vector<std::string> yamlKeys(const std::string& path)
+{
+  std::vector<std::string> keys;
+  const YAML::Node root = YAML::LoadFile(path);
+  for (const auto& entry : root)
+    keys.push_back(entry.first.as<std::string>());
+  return keys;
+}
+
+}  // namespace omni_topo_slam

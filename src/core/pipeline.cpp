@@ -1,0 +1,258 @@
+#include "omni_topo_slam/core/pipeline.h"
+
+#include <algorithm>
+#include <future>
+#include <stdexcept>
+
+#include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/stats.h"
+
+namespace omni_topo_slam
+{
+namespace
+{
+/// Smallest image the pipeline accepts (JSEG's lower limit).
+constexpr int kMinImageSide = 64;
+/// Largest image side accepted (a huge image would stall the worker for seconds).
+constexpr int kMaxImageSide = 16384;
+
+const Params& validated(const Params& params)
+{
+  validate(params);
+  return params;
+}
+
+/// Region label of every feature, read from the label map (x wraps, y clamps).
+void assignRegions(FeatureSet& features, const cv::Mat1i& labels)
+{
+  for (std::size_t i = 0; i < features.size(); ++i)
+  {
+    const cv::Point2f& pt = features.keypoints[i].pt;
+    const int x = static_cast<int>(std::lround(pt.x)) % labels.cols;
+    const int y = std::clamp(static_cast<int>(std::lround(pt.y)), 0, labels.rows - 1);
+    features.regions[i] = labels(y, x < 0 ? x + labels.cols : x);
+  }
+}
+}  // namespace
+
+Pipeline::Pipeline(const Params& params)
+  : params_(validated(params))
+  , segmenter_(params.segmentation)
+  , extractor_(params.features, params.map.wrap)
+  , similarity_(params.matching, params.gtm, params.map.wrap)
+  , map_(params.map)
+  , place_index_(params.matching)
+{
+}
+
+std::optional<std::string> Pipeline::checkImage(const cv::Mat& image) const
+{
+  if (image.empty())
+    return std::string("empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+    return concat("unsupported image type (", image.channels(), " channels, depth ", image.depth(),
+                  "): expected 8-bit grey or BGR");
+  if (image.cols < kMinImageSide || image.rows < kMinImageSide)
+    return concat("image ", image.cols, "x", image.rows, " is smaller than ", kMinImageSide, "x", kMinImageSide);
+  if (image.cols > kMaxImageSide || image.rows > kMaxImageSide)
+    return concat("image ", image.cols, "x", image.rows, " exceeds ", kMaxImageSide, " px per side");
+  if (image_size_.area() > 0 && image.size() != image_size_)
+    return concat("image size changed to ", image.cols, "x", image.rows, " (the map was built from ",
+                  image_size_.width, "x", image_size_.height, " images)");
+  return std::nullopt;
+}
+
+Pipeline::Extracted Pipeline::extract(const cv::Mat& image, StageTimes& times) const
+{
+  Extracted out;
+  // Segmentation runs on the second core while this one extracts features.
+  std::future<Segmentation> segmentation;
+  if (params_.segmentation.enabled)
+    segmentation = std::async(std::launch::async, [this, &image] {
+      const auto start = std::chrono::steady_clock::now();
+      Segmentation s = segmenter_.segment(image);
+      s.times.stages.insert(s.times.stages.begin(), { "segmentation", msSince(start) });
+      return s;
+    });
+  FeatureSet features = extractor_.extract(image, &times);
+  if (params_.segmentation.enabled)
+  {
+    Segmentation s = segmentation.get();
+    times.add("segmentation", s.times.get("segmentation"));
+    out.labels = s.labels;
+    out.num_regions = s.num_regions;
+    assignRegions(features, out.labels);
+  }
+  else
+  {
+    out.num_regions = 1;
+    std::fill(features.regions.begin(), features.regions.end(), 0);
+  }
+  dropUnassigned(features);
+  out.features = std::make_shared<IndexedFeatures>(std::move(features), params_.matching);
+  return out;
+}
+
+std::vector<PlaceId> Pipeline::candidatePlaces(const FeatureSet& features, PlaceId current) const
+{
+  if (params_.map.max_candidates <= 0)
+    return {};  // every place
+  std::vector<PlaceId> candidates;
+  for (const auto& [place, votes] : place_index_.rank(features, static_cast<std::size_t>(params_.map.max_candidates) + 1))
+  {
+    if (place != current && candidates.size() < static_cast<std::size_t>(params_.map.max_candidates))
+      candidates.push_back(place);
+  }
+  // With no vote at all there is nothing worth verifying: an explicit empty list would mean "all".
+  if (candidates.empty())
+    candidates.push_back(current);
+  return candidates;
+}
+
+FrameResult Pipeline::process(const FrameInput& input)
+{
+  FrameResult result;
+  result.record.frame = input.frame;
+  result.record.stamp = input.stamp;
+  result.record.pose = input.pose;
+  if (auto problem = checkImage(input.image))
+  {
+    result.error = *problem;
+    return result;
+  }
+  if (image_size_.area() == 0)
+    image_size_ = input.image.size();
+
+  Extracted ex = extract(input.image, result.times);
+  const std::shared_ptr<const IndexedFeatures> current = ex.features;
+  result.num_regions = ex.num_regions;
+  result.num_features = current->size();
+  const bool low_confidence = current->size() < params_.map.min_features;
+
+  // Matching: rank candidate places by index votes, then C against their representatives.
+  const auto matching_start = std::chrono::steady_clock::now();
+  std::map<FrameIndex, Similarity> compared;
+  const auto similarity = [&](FrameIndex query, FrameIndex base) -> double {
+    if (query != input.frame)
+      throw std::logic_error("Pipeline: the map asked for a similarity of another frame");
+    const auto it = features_.find(base);
+    if (it == features_.end())
+      throw std::logic_error(concat("Pipeline: no features stored for frame ", base));
+    auto& s = compared[base];
+    s = similarity_.compare(*current, *it->second);
+    return s.value;
+  };
+  const std::vector<PlaceId> candidates =
+      low_confidence ? std::vector<PlaceId>{} : candidatePlaces(current->features(), map_.currentPlace());
+  result.times.add("candidates", msSince(matching_start));
+
+  const auto map_start = std::chrono::steady_clock::now();
+  // A frame's own features must be visible to the map's representative update.
+  features_[input.frame] = current;
+  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity);
+  const MapDecision& d = result.decision;
+  // Keep the features only of frames some place still keeps.
+  const Place* place = map_.place(d.place);
+  const bool kept = place && std::find(place->kept.begin(), place->kept.end(), input.frame) != place->kept.end();
+  if (!kept)
+    features_.erase(input.frame);
+  for (FrameIndex f : d.released)
+    features_.erase(f);
+  for (const auto& [place_id, rep] : d.representative_changes)
+    place_index_.setPlace(place_id, features_.at(rep));
+  result.times.add("map", msSince(map_start));
+
+  result.record = map_.frames().back();
+  if (const auto it = compared.find(d.base_frame); it != compared.end())
+  {
+    result.num_tentative = it->second.tentative;
+    result.num_inliers = it->second.inliers;
+  }
+  if (keep_details_)
+  {
+    details_.image = input.image.clone();
+    details_.labels = ex.labels;
+    details_.features = current->features();
+    details_.base_frame = d.base_frame;
+    const auto it = compared.find(d.base_frame);
+    details_.match = it != compared.end() ? it->second : Similarity{};
+  }
+  result.accepted = true;
+  return result;
+}
+
+QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
+{
+  QueryResult out;
+  if (auto problem = checkImage(image))
+  {
+    out.error = *problem;
+    return out;
+  }
+  if (map_.numPlaces() == 0)
+  {
+    out.error = "the map is empty";
+    return out;
+  }
+  StageTimes times;
+  Extracted ex = extract(image, times);
+  out.num_features = ex.features->size();
+  const std::vector<PlaceId> candidates = candidatePlaces(ex.features->features(), kNoPlace);
+  std::vector<PlaceId> to_check = candidates;
+  if (params_.map.max_candidates <= 0)
+  {
+    for (const auto& entry : map_.places())
+      to_check.push_back(entry.first);
+  }
+  for (PlaceId id : to_check)
+  {
+    const Place* place = map_.place(id);
+    if (!place)
+      continue;
+    const auto it = features_.find(place->record.representative);
+    if (it == features_.end())
+      continue;
+    const Similarity s = similarity_.compare(*ex.features, *it->second);
+    out.ranked.push_back(RankedPlace{ id, s.value, s.inliers });
+  }
+  std::stable_sort(out.ranked.begin(), out.ranked.end(),
+                   [](const RankedPlace& a, const RankedPlace& b) { return a.similarity > b.similarity; });
+  if (max_results > 0 && out.ranked.size() > max_results)
+    out.ranked.resize(max_results);
+  out.ok = true;
+  return out;
+}
+
+void Pipeline::reset()
+{
+  map_.clear();
+  place_index_.clear();
+  features_.clear();
+  image_size_ = cv::Size();
+  details_ = FrameDetails{};
+}
+
+void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
+                       const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
+                       std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features)
+{
+  for (const auto& node : snapshot.nodes)
+  {
+    if (features.find(node.representative) == features.end())
+      throw std::invalid_argument(concat("restore: no features for the representative ", node.representative,
+                                         " of place ", node.id));
+  }
+  map_.restore(snapshot, kept, sims);
+  features_ = std::move(features);
+  place_index_.clear();
+  for (const auto& node : snapshot.nodes)
+    place_index_.setPlace(node.id, features_.at(node.representative));
+  image_size_ = cv::Size();
+  for (const auto& entry : features_)
+  {
+    image_size_ = cv::Size(entry.second->features().image_width, entry.second->features().image_height);
+    break;
+  }
+}
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,150 @@
+// MSER + SIFT features on a photographic panorama: seam handling and invariances.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "omni_topo_slam/core/features/mser_sift.h"
+
+using namespace omni_topo_slam;
+
+namespace
+{
+/// A 1024x309 "panorama" cut from a photograph of the Debian mate-backgrounds package.
+cv::Mat photoPanorama()
+{
+  const std::string path = "/usr/share/backgrounds/mate/nature/Dune.jpg";
+  cv::Mat photo = cv::imread(path, cv::IMREAD_COLOR);
+  if (photo.empty())
+    ADD_FAILURE() << "missing " << path << " (Debian package mate-backgrounds; scripts/setup installs it)";
+  cv::Mat pano;
+  if (!photo.empty())
+    cv::resize(photo(cv::Rect(0, photo.rows / 4, photo.cols, photo.cols * 309 / 1024)), pano, cv::Size(1024, 309), 0,
+               0, cv::INTER_AREA);
+  return pano;
+}
+
+cv::Mat shiftColumns(const cv::Mat& image, int shift)
+{
+  cv::Mat out(image.size(), image.type());
+  const int w = image.cols;
+  const int s = ((shift % w) + w) % w;
+  image.colRange(0, w - s).copyTo(out.colRange(s, w));
+  if (s > 0)
+    image.colRange(w - s, w).copyTo(out.colRange(0, s));
+  return out;
+}
+
+/// Fraction of features of `a`, moved by `shift` columns (circularly), that have a feature of
+/// `b` within 1.5 px.
+double fractionFound(const FeatureSet& a, const FeatureSet& b, int shift)
+{
+  if (a.empty())
+    return 0.0;
+  int found = 0;
+  const float w = static_cast<float>(a.image_width);
+  for (const auto& kp : a.keypoints)
+  {
+    const cv::Point2f target(std::fmod(kp.pt.x + shift + w, w), kp.pt.y);
+    for (const auto& other : b.keypoints)
+    {
+      float dx = std::abs(other.pt.x - target.x);
+      dx = std::min(dx, w - dx);
+      if (dx < 1.5f && std::abs(other.pt.y - target.y) < 1.5f)
+      {
+        ++found;
+        break;
+      }
+    }
+  }
+  return static_cast<double>(found) / a.size();
+}
+}  // namespace
+
+TEST(Features, PhotoGivesHundredsOfFeaturesWithDescriptors)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params;
+  params.scale = 1.0;
+  const FeatureSet f = FeatureExtractor(params, true).extract(pano);
+  EXPECT_GT(f.size(), 300u);
+  ASSERT_EQ(f.descriptors.rows, static_cast<int>(f.size()));
+  EXPECT_EQ(f.descriptors.cols, 128);
+  for (const auto& kp : f.keypoints)
+  {
+    ASSERT_GE(kp.pt.x, 0.f);
+    ASSERT_LT(kp.pt.x, 1024.f);
+    ASSERT_EQ(kp.angle, 0.f);  // upright SIFT
+  }
+  // SIFT descriptors are normalised: every row has about the same norm (~512 in OpenCV).
+  for (int i = 0; i < f.descriptors.rows; ++i)
+    ASSERT_NEAR(cv::norm(f.descriptors.row(i)), 512.0, 60.0);
+}
+
+TEST(Features, CircularShiftGivesShiftedFeatures)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params;
+  params.scale = 1.0;
+  params.max_features = 0;
+  const FeatureExtractor extractor(params, true);
+  const FeatureSet a = extractor.extract(pano);
+  // A shift that moves the seam through the middle of the picture.
+  const FeatureSet b = extractor.extract(shiftColumns(pano, 512));
+  EXPECT_GT(fractionFound(a, b, 512), 0.95);
+  EXPECT_GT(fractionFound(b, a, -512), 0.95);
+  // Without wrap handling the seam loses the regions that cross it.
+  const FeatureExtractor planar(params, false);
+  const FeatureSet pa = planar.extract(pano);
+  const FeatureSet pb = planar.extract(shiftColumns(pano, 512));
+  EXPECT_LT(fractionFound(pa, pb, 512), fractionFound(a, b, 512));
+}
+
+TEST(Features, GlobalGainAndGammaKeepMostFeatures)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params;
+  params.scale = 1.0;
+  params.max_features = 0;
+  const FeatureExtractor extractor(params, true);
+  const FeatureSet a = extractor.extract(pano);
+  cv::Mat darker;
+  pano.convertTo(darker, -1, 0.7, 0.0);
+  cv::Mat lut(1, 256, CV_8U);
+  for (int v = 0; v < 256; ++v)
+    lut.at<uchar>(v) = cv::saturate_cast<uchar>(255.0 * std::pow(v / 255.0, 1.3));
+  cv::LUT(darker, lut, darker);
+  const FeatureSet b = extractor.extract(darker);
+  EXPECT_GT(fractionFound(a, b, 0), 0.6);
+}
+
+TEST(Features, FlatImageHasNoFeaturesAndEmptyInputIsHandled)
+{
+  const FeatureExtractor extractor(FeatureParams{}, true);
+  EXPECT_TRUE(extractor.extract(cv::Mat(309, 1024, CV_8UC3, cv::Scalar(40, 40, 40))).empty());
+  const FeatureSet none = extractor.extract(cv::Mat());
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(none.descriptors.cols, 128);
+}
+
+TEST(Features, ScaledExtractionReportsInputCoordinates)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params;
+  params.scale = 0.5;
+  const FeatureSet f = FeatureExtractor(params, true).extract(pano);
+  ASSERT_GT(f.size(), 50u);
+  EXPECT_EQ(f.image_width, 1024);
+  float max_x = 0, max_y = 0;
+  for (const auto& kp : f.keypoints)
+  {
+    max_x = std::max(max_x, kp.pt.x);
+    max_y = std::max(max_y, kp.pt.y);
+  }
+  EXPECT_GT(max_x, 700.f);  // not in the 512-wide working image's coordinates
+  EXPECT_GT(max_y, 200.f);
+}

@@ -1,0 +1,245 @@
+// The incremental topological map on a scripted similarity matrix: places, representatives,
+// N_R, edges and flags worked out by hand (see the comments at each frame).
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "omni_topo_slam/core/mapping/topological_map.h"
+
+using namespace omni_topo_slam;
+
+namespace
+{
+/** @brief A symmetric similarity matrix given by its upper triangle; counts the queries. */
+class ScriptedSimilarity
+{
+public:
+  void set(FrameIndex a, FrameIndex b, double c) { values_[{ std::min(a, b), std::max(a, b) }] = c; }
+  double operator()(FrameIndex query, FrameIndex base)
+  {
+    ++calls_;
+    const auto it = values_.find({ std::min(query, base), std::max(query, base) });
+    return it == values_.end() ? 0.0 : it->second;
+  }
+  int calls() const { return calls_; }
+  void resetCalls() { calls_ = 0; }
+
+private:
+  std::map<std::pair<FrameIndex, FrameIndex>, double> values_;
+  int calls_ = 0;
+};
+
+MapParams scriptParams()
+{
+  MapParams p;
+  p.join_threshold = 0.3;
+  p.recompute_threshold = 0.1;
+  p.max_member_features = 12;
+  return p;
+}
+
+FrameRecord frame(FrameIndex i)
+{
+  FrameRecord r;
+  r.frame = i;
+  r.stamp = 100.0 + i;
+  return r;
+}
+
+std::vector<FrameIndex> members(const TopologicalMap& map, PlaceId id)
+{
+  auto m = map.place(id)->record.members;
+  std::sort(m.begin(), m.end());
+  return m;
+}
+}  // namespace
+
+TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
+{
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.8);
+  s.set(2, 0, 0.5);
+  s.set(2, 1, 0.9);
+  s.set(3, 1, 0.1);
+  s.set(4, 3, 0.7);
+  s.set(5, 3, 0.05);
+  s.set(5, 1, 0.6);
+  s.set(5, 0, 0.7);
+  s.set(5, 2, 0.4);
+  s.set(6, 1, 0.2);
+  s.set(6, 3, 0.25);
+  s.set(8, 6, 0.9);
+  s.set(9, 6, 0.95);
+  TopologicalMap map(scriptParams());
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+
+  // f0: the first frame opens place 0.
+  auto d = map.addFrame(frame(0), false, {}, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_TRUE(d.new_place);
+  // f1: C(1,R=0) = 0.8 >= 0.3 joins; singleton -> R stays 0 (tie), N_R = 0.8.
+  d = map.addFrame(frame(1), false, {}, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_FALSE(d.new_place);
+  EXPECT_FALSE(d.loop_closure);
+  EXPECT_DOUBLE_EQ(map.place(0)->record.min_similarity, 0.8);
+  EXPECT_EQ(map.place(0)->record.representative, 0);
+  // f2: C(2,0) = 0.5 <= N_R -> recompute with C(2,1) = 0.9. Row minima: 0 -> 0.5, 1 -> 0.8,
+  // 2 -> 0.5, so R = 1 and N_R = 0.8.
+  d = map.addFrame(frame(2), false, {}, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_EQ(d.num_member_updates, 1);
+  EXPECT_EQ(map.place(0)->record.representative, 1);
+  EXPECT_DOUBLE_EQ(map.place(0)->record.min_similarity, 0.8);
+  ASSERT_EQ(d.representative_changes.size(), 1u);
+  EXPECT_EQ(d.representative_changes[0], std::make_pair(PlaceId{ 0 }, FrameIndex{ 1 }));
+  // f3: C(3,1) = 0.1 and no other place: new place 1, edge (0,1).
+  d = map.addFrame(frame(3), false, {}, sim);
+  EXPECT_EQ(d.place, 1);
+  EXPECT_TRUE(d.new_place);
+  // f4: joins place 1 (0.7); N_R = 0.7.
+  d = map.addFrame(frame(4), false, {}, sim);
+  EXPECT_EQ(d.place, 1);
+  // f5: C(5,3) = 0.05 < 0.3, then place 0: C(5,1) = 0.6 -> joins place 0: a loop closure; edge
+  // (0,1) traversed a second time. Recompute: C(5,0) = 0.7, C(5,2) = 0.4. Row minima:
+  // 0 -> 0.5, 1 -> 0.6, 2 -> 0.4, 5 -> 0.4: R stays 1, N_R = 0.6.
+  d = map.addFrame(frame(5), false, {}, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_TRUE(d.loop_closure);
+  EXPECT_EQ(d.num_compared, 2);
+  EXPECT_DOUBLE_EQ(d.similarity, 0.6);
+  EXPECT_EQ(map.place(0)->record.representative, 1);
+  EXPECT_DOUBLE_EQ(map.place(0)->record.min_similarity, 0.6);
+  // f6: C(6,1) = 0.2, C(6,3) = 0.25: both below 0.3 -> new place 2, edge (0,2).
+  d = map.addFrame(frame(6), false, {}, sim);
+  EXPECT_EQ(d.place, 2);
+  EXPECT_TRUE(d.new_place);
+  // f7: too few features: stays in place 2 without any comparison.
+  s.resetCalls();
+  d = map.addFrame(frame(7), true, {}, sim);
+  EXPECT_EQ(d.place, 2);
+  EXPECT_TRUE(d.low_confidence);
+  EXPECT_EQ(s.calls(), 0);
+  // f8: joins place 2 (0.9), N_R = 0.9.
+  d = map.addFrame(frame(8), false, {}, sim);
+  EXPECT_EQ(d.place, 2);
+  // f9: C(9,6) = 0.95 > N_R: the representative cannot change, one comparison only.
+  s.resetCalls();
+  d = map.addFrame(frame(9), false, {}, sim);
+  EXPECT_EQ(d.place, 2);
+  EXPECT_EQ(s.calls(), 1);
+  EXPECT_EQ(d.num_member_updates, 0);
+
+  EXPECT_EQ(map.numPlaces(), 3u);
+  EXPECT_EQ(members(map, 0), (std::vector<FrameIndex>{ 0, 1, 2, 5 }));
+  EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 3, 4 }));
+  EXPECT_EQ(members(map, 2), (std::vector<FrameIndex>{ 6, 7, 8, 9 }));
+  EXPECT_EQ(map.place(1)->record.representative, 3);
+  EXPECT_DOUBLE_EQ(map.place(1)->record.min_similarity, 0.7);
+  EXPECT_EQ(map.place(2)->record.representative, 6);
+  EXPECT_DOUBLE_EQ(map.place(2)->record.min_similarity, 0.9);
+  const auto& edges = map.edges();
+  ASSERT_EQ(edges.size(), 2u);
+  EXPECT_EQ(edges.at({ 0, 1 }), 2);
+  EXPECT_EQ(edges.at({ 0, 2 }), 1);
+
+  const MapSnapshot snap = map.snapshot();
+  ASSERT_EQ(snap.frames.size(), 10u);
+  EXPECT_TRUE(snap.frames[5].loop_closure);
+  EXPECT_TRUE(snap.frames[7].low_confidence);
+  EXPECT_TRUE(snap.frames[3].new_place);
+  EXPECT_EQ(snap.frames[9].node, 2);
+  EXPECT_DOUBLE_EQ(snap.frames[9].similarity, 0.95);
+}
+
+TEST(TopologicalMap, CandidatesRestrictStepTwo)
+{
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.0);
+  s.set(2, 0, 0.9);  // frame 2 would join place 0 ...
+  TopologicalMap map(scriptParams());
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  map.addFrame(frame(0), false, {}, sim);
+  map.addFrame(frame(1), false, {}, sim);  // place 1
+  map.addFrame(frame(5), false, {}, sim);  // place 2, current
+  // ... but only place 1 is a candidate, so it opens a new place instead.
+  const auto d = map.addFrame(frame(2), false, { 1 }, sim);
+  EXPECT_TRUE(d.new_place);
+  EXPECT_EQ(map.numPlaces(), 4u);
+}
+
+TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
+{
+  MapParams p = scriptParams();
+  p.max_member_features = 3;
+  TopologicalMap map(p);
+  // Frames 0..9 all alike (0.5 each): every join recomputes (0.5 <= N_R = 0.5).
+  const auto sim = [](FrameIndex, FrameIndex) { return 0.5; };
+  std::vector<FrameIndex> released;
+  for (FrameIndex i = 0; i < 10; ++i)
+  {
+    const auto d = map.addFrame(frame(i), false, {}, sim);
+    released.insert(released.end(), d.released.begin(), d.released.end());
+  }
+  ASSERT_EQ(map.numPlaces(), 1u);
+  const Place& place = *map.place(0);
+  EXPECT_EQ(place.record.members.size(), 10u);
+  EXPECT_EQ(place.kept.size(), 3u);
+  EXPECT_NE(std::find(place.kept.begin(), place.kept.end(), place.record.representative), place.kept.end());
+  // Every frame ever kept is either still kept or was released: 10 frames, 3 kept.
+  EXPECT_EQ(released.size(), 7u);
+  EXPECT_EQ(map.keptFrames().size(), 3u);
+}
+
+TEST(TopologicalMap, NewSessionClosesLoopWithoutEdgeFromLastPlace)
+{
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.0);
+  s.set(2, 0, 0.8);
+  TopologicalMap map(scriptParams());
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  map.addFrame(frame(0), false, {}, sim);
+  map.addFrame(frame(1), false, {}, sim);
+  ASSERT_EQ(map.edges().size(), 1u);
+  map.startSession();
+  const auto d = map.addFrame(frame(2), false, {}, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_TRUE(d.loop_closure);
+  EXPECT_EQ(map.edges().size(), 1u);  // no edge from place 1: the robot was carried, not driven
+  EXPECT_EQ(map.session(), 1);
+}
+
+TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
+{
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.8);
+  s.set(2, 0, 0.1);
+  s.set(3, 2, 0.9);
+  TopologicalMap map(scriptParams());
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  for (FrameIndex i = 0; i < 4; ++i)
+    map.addFrame(frame(i), false, {}, sim);
+  map.setLabel(1, "kitchen");
+  std::map<PlaceId, std::vector<FrameIndex>> kept;
+  std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>> sims;
+  for (const auto& [id, place] : map.places())
+  {
+    kept[id] = place.kept;
+    sims[id] = place.sim;
+  }
+  TopologicalMap copy(scriptParams());
+  copy.restore(map.snapshot(), kept, sims);
+  EXPECT_EQ(copy.numPlaces(), map.numPlaces());
+  EXPECT_EQ(copy.place(1)->record.label, "kitchen");
+  EXPECT_EQ(copy.currentPlace(), map.currentPlace());
+  s.set(4, 2, 0.2);
+  s.set(4, 0, 0.7);
+  const auto a = map.addFrame(frame(4), false, {}, sim);
+  const auto b = copy.addFrame(frame(4), false, {}, sim);
+  EXPECT_EQ(a.place, b.place);
+  EXPECT_EQ(a.loop_closure, b.loop_closure);
+  EXPECT_EQ(copy.place(0)->record.min_similarity, map.place(0)->record.min_similarity);
+  // Ids continue after the restored ones.
+  s.set(5, 0, 0.0);
+  EXPECT_EQ(copy.addFrame(frame(5), false, {}, sim).place, 2);
+}
