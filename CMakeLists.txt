@@ -25,7 +25,10 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(FLANN REQUIRED flann)
+# FLANN's C++ API (flann::Index) is header-only; its headers need lz4. Linking libflann would
+# drag in HDF5 and MPI for nothing.
+find_path(FLANN_INCLUDE_DIRS flann/flann.hpp REQUIRED)
+pkg_check_modules(LZ4 REQUIRED liblz4)
 pkg_check_modules(SQLITE3 REQUIRED sqlite3)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -51,7 +54,7 @@ file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(omni_topo_slam_core ${CORE_SOURCES})
 target_include_directories(omni_topo_slam_core PUBLIC include ${FLANN_INCLUDE_DIRS}
                            ${SQLITE3_INCLUDE_DIRS})
-target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen ${FLANN_LIBRARIES}
+target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen ${LZ4_LIBRARIES}
                       ${SQLITE3_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(omni_topo_slam_core PRIVATE
   OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

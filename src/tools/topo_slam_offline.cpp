@@ -298,12 +298,11 @@ int run(const Options& o)
     store = std::make_unique<MapStore>(o.db, false, params.matching);
     if (existed && !store->empty())
     {
-      loadMapFile(o.db, false, pipeline);
+      store->loadInto(pipeline);
       pipeline.startSession();
-      std::cerr << "continuing the map in '" << o.db << "': " << pipeline.map().numPlaces() << " places, "
-                << pipeline.map().numFrames() << " frames\n";
+      std::cerr << "continuing the map in '" << o.db << "' in session " << pipeline.map().session() << ": "
+                << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames\n";
     }
-    store->startSession(0.0);
   }
   if (!o.debug_dir.empty())
     fs::create_directories(o.debug_dir);

@@ -1,0 +1,94 @@
+/**
+ * @file jseg.h
+ * @brief JSEG colour-texture segmentation (Deng & Manjunath, TPAMI 23(8), 2001) for panoramas
+ * whose x axis wraps. See algorithms.md section 2.
+ *
+ * Pipeline (stage names as recorded in Segmentation::times):
+ *  - "resize":   the image is resized by `scale` (INTER_AREA); everything below runs on the copy;
+ *  - "quantize": peer group filtering + weighted GLA colour quantisation -> class map
+ *                (color_quantizer.h);
+ *  - "jimage":   J-images at scales 1..S (jimage.h);
+ *  - "grow":     multiscale valley determination and growing (region_growing.h);
+ *  - "merge":    class-histogram merging of adjacent regions (region_merge.h);
+ *  - "upsample": labels back to full resolution by nearest neighbour.
+ * With `wrap` every neighbourhood operation wraps in x, so a region crossing the left/right edge
+ * is one region, and a circularly shifted panorama (by a multiple of 1/scale pixels) gets the
+ * shifted segmentation.
+ */
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "omni_topo_slam/core/segmentation/region_growing.h"
+#include "omni_topo_slam/core/types.h"
+
+namespace omni_topo_slam
+{
+/// Largest accepted num_scales (the count is clamped to the starting scale anyway).
+constexpr int kMaxJsegScales = 6;
+/// Starting scale: the largest s (up to this) whose "region size" 64 * 2^(s-1) fits min(W, H)
+/// of the working image (4 for 2048x618, 3 for 1024x309, 2 for 512x155).
+constexpr int kMaxAutoJsegScales = 4;
+constexpr int kJsegRegionSizeScale1 = 64;
+/// Scales used when num_scales is 0: the starting scale only (see the measurements in the report
+/// and bench/bench_jseg.cpp); pixel-wise growth still refines the boundaries at scale 1.
+constexpr int kAutoJsegNumScales = 1;
+/// merge_threshold range; at sqrt(2) and above every adjacent pair merges.
+constexpr double kMaxMergeThreshold = 1.5;
+
+/** @brief Parameters of JSEG (defaults are the original program's unless noted). */
+struct JsegParams
+{
+  bool enabled = true;               ///< false: the whole image is one region
+  double scale = 0.25;               ///< segmentation runs on a copy resized by this factor, (0, 1]
+  double quantize_threshold = 0.0;   ///< colour merge threshold (0 = automatic, else 0..600)
+  int max_classes = 32;              ///< upper bound on colour classes after quantisation, [2, 64]
+  /// Number of scales, counted down from the starting scale (as the original's -l): 1 = only the
+  /// starting scale (coarse), more = refine at finer scales; 0 = automatic; [0, 6], clamped to
+  /// the starting scale.
+  int num_scales = 0;
+  double merge_threshold = 0.4;      ///< class-histogram distance below which regions merge, [0, 1.5]
+  bool wrap = true;                  ///< the x axis wraps (360 degree panorama)
+  int peer_group_window = 5;         ///< peer group filter window: 0 (off), 3, 5 or 7
+};
+
+/** @brief The result of segmenting one image. */
+struct Segmentation
+{
+  cv::Mat1i labels;     ///< full-resolution label map, values 0..num_regions-1
+  int num_regions = 0;
+  StageTimes times;     ///< per-stage milliseconds (quantisation, J-images, growing, merging)
+};
+
+/** @brief Segments colour images into colour-texture regions. Thread-safe (const). */
+class JsegSegmenter
+{
+public:
+  /// @throws std::invalid_argument on parameters out of range
+  explicit JsegSegmenter(const JsegParams& params);
+
+  /**
+   * Segments a BGR (CV_8UC3), BGRA (CV_8UC4) or grey (CV_8UC1) image. An empty image or another
+   * type gives an empty result (num_regions 0) and a warning in the log.
+   */
+  Segmentation segment(const cv::Mat& image) const;
+
+  /**
+   * Stages "jimage", "grow" and "merge" on a ready class map (CV_8U, classes 0..C-1) at its own
+   * resolution: no resizing, no quantisation. For tests and benchmarks of the spatial stages.
+   */
+  Segmentation segmentClassMap(const cv::Mat1b& class_map) const;
+
+  /// Scales and valley sizes used for a working image of this size.
+  GrowthParams growthParams(const cv::Size& working_size) const;
+
+  /// Size of the working copy of an image of this size (`scale` applied, at least 1x1).
+  cv::Size workingSize(const cv::Size& image_size) const;
+
+  const JsegParams& params() const { return params_; }
+
+private:
+  JsegParams params_;
+};
+
+}  // namespace omni_topo_slam

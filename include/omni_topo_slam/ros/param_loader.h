@@ -1,0 +1,45 @@
+/**
+ * @file param_loader.h
+ * @brief Reads the core's parameter registry (visitParams) from a ROS private namespace.
+ */
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <ros/node_handle.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "omni_topo_slam/core/params.h"
+
+namespace omni_topo_slam_ros
+{
+/**
+ * @brief The text form of a scalar parameter value, as paramFromString() parses it: a boolean
+ * as true/false, an integer in decimal, a double with full precision, a string as it is.
+ * @throws std::invalid_argument naming `key` for a list, a dictionary or another non-scalar.
+ */
+std::string xmlRpcToString(const std::string& key, const XmlRpc::XmlRpcValue& value);
+
+/**
+ * @brief Reads every registry parameter present in `pnh`'s namespace over the struct defaults
+ * (any scalar type: an integer for a double parameter, 0/1 for a boolean ...) and validates the
+ * result. Nothing is printed.
+ * @throws std::invalid_argument naming the parameter and its allowed range or type.
+ */
+omni_topo_slam::Params readParams(const ros::NodeHandle& pnh);
+
+/**
+ * @brief Parameters in `pnh`'s namespace that the registry does not know (typos), as resolved
+ * names. Nested namespaces below it (e.g. a nodelet's own) are not reported.
+ */
+std::vector<std::string> unknownParams(const ros::NodeHandle& pnh);
+
+/**
+ * @brief readParams(), then a ROS_INFO echo of every value in effect and a ROS_WARN per unknown
+ * parameter. On an invalid value: ROS_FATAL naming it and its allowed range, then rethrows.
+ * @throws std::invalid_argument as readParams()
+ */
+omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh);
+
+}  // namespace omni_topo_slam_ros

@@ -1,0 +1,182 @@
+/**
+ * @file topo_slam_ros.h
+ * @brief The ROS front-end of the pipeline, shared by `topo_slam_node` and the nodelet.
+ *
+ * Threads and locks:
+ * - The image callback (any spinner thread) only counts the message, converts it and hands it to
+ *   a bounded FrameQueue (frame_queue.h: when full, the OLDEST frame is dropped and counted).
+ * - One worker thread takes frames in order, looks up the pose (tf), processes the frame, commits
+ *   it to the database and only then publishes its PlaceEvent and the map.
+ * - Services run on the spinner threads, concurrently with the worker: the pipeline and the
+ *   database are guarded by one mutex, so a service waits at most for the frame in flight and a
+ *   frame waits for a running service (query_place extracts features under the lock).
+ *
+ * Frame indices: the index of a message is the number of image messages received before it,
+ * counting those skipped by ~process_every_n, those received while paused, rejected and dropped
+ * ones. A node that continues a stored map (~database, ~load_map) numbers new frames after the
+ * map's last frame, so indices stay unique across sessions.
+ *
+ * The latched ~map is published at once when the place changes (new place, loop closure, a move
+ * to another place, a new representative) and otherwise at most every kMapPeriod; a timer sends
+ * any change still pending, so the last state always arrives. ~markers follow the map while
+ * someone subscribes. Stamps that go backwards (a looped bag) are warned about (throttled), the
+ * tf buffer is cleared, and the frames are processed with their indices still counting up.
+ */
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/pipeline.h"
+#include "omni_topo_slam/core/storage/map_store.h"
+#include "omni_topo_slam/ros/conversions.h"
+#include "omni_topo_slam/ros/frame_queue.h"
+#include "omni_topo_slam/ros/messages.h"
+
+namespace omni_topo_slam_ros
+{
+/** @brief Online topological SLAM on an image topic: the node and the nodelet construct this. */
+class TopoSlamRos
+{
+public:
+  /**
+   * @brief Does all set-up: loads and echoes the parameters, opens (or creates) ~database and
+   * continues its map, subscribes, advertises, starts the worker.
+   * @param nh namespace of the `image` topic
+   * @param pnh private namespace: parameters, published topics, services
+   * @throws std::invalid_argument for an invalid parameter, std::runtime_error for an unusable
+   * database (both after a ROS_FATAL naming the problem)
+   */
+  TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh);
+  /// Stops the callbacks, lets the worker finish the frame in flight, closes the database.
+  ~TopoSlamRos();
+  TopoSlamRos(const TopoSlamRos&) = delete;
+  TopoSlamRos& operator=(const TopoSlamRos&) = delete;
+
+private:
+  using FrameIndex = omni_topo_slam::FrameIndex;
+  using Clock = std::chrono::steady_clock;
+
+  // --- set-up
+  void openDatabase();
+  void advertise();
+
+  // --- input (spinner threads)
+  void imageCallback(const sensor_msgs::ImageConstPtr& msg);
+  void compressedCallback(const sensor_msgs::CompressedImageConstPtr& msg);
+  /// Counts a message and returns its frame index, or nullopt if it is not to be processed.
+  std::optional<FrameIndex> admit(const std_msgs::Header& header);
+  void handOver(ImageConversion converted, const std_msgs::Header& header, FrameIndex frame);
+  void reject(FrameIndex frame, const std::string& why);
+
+  // --- worker
+  void workerLoop();
+  void processFrame(QueuedFrame frame);
+  std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
+  /// commitFrame (or a whole rewrite after a failed write); caller holds map_mutex_.
+  void persistFrame(const omni_topo_slam::FrameResult& result);
+  /// writeAll after a change made by a service; caller holds map_mutex_. Returns an error text.
+  std::string persistAll();
+  /// The next frame index must follow the map's last frame; caller holds map_mutex_.
+  void continueFrameIndices();
+
+  // --- output
+  /// Publishes ~map (and ~markers if subscribed) from a fresh snapshot.
+  void publishMap();
+  void mapTimer(const ros::SteadyTimerEvent&);
+  /// The map message of a snapshot (header: last frame's stamp, ~map_frame).
+  omni_topo_slam::TopologicalMapMsg mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
+                                           omni_topo_slam::PlaceId current) const;
+
+  // --- services
+  bool getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request& req, omni_topo_slam::GetCurrentPlace::Response& res);
+  bool queryPlace(omni_topo_slam::QueryPlace::Request& req, omni_topo_slam::QueryPlace::Response& res);
+  bool getMap(omni_topo_slam::GetMap::Request& req, omni_topo_slam::GetMap::Response& res);
+  bool saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam::SaveMap::Response& res);
+  bool loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam::LoadMap::Response& res);
+  bool setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res);
+  bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  bool pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  bool resume(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+
+  // --- diagnostics
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnosticsTimer(const ros::SteadyTimerEvent&);
+
+  ros::NodeHandle nh_;
+  ros::NodeHandle pnh_;
+  omni_topo_slam::Params params_;
+  std::string image_topic_;  ///< resolved input topic, for messages
+
+  // The map: pipeline and database, guarded by map_mutex_ (worker and services).
+  mutable std::mutex map_mutex_;
+  std::unique_ptr<omni_topo_slam::Pipeline> pipeline_;
+  std::unique_ptr<omni_topo_slam::MapStore> store_;  ///< null: memory only
+  bool store_needs_rewrite_ = false;                 ///< a write failed: rewrite everything next
+  std::string store_error_;                          ///< the last write error ("" if none)
+  std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
+
+  // Input state.
+  std::atomic<FrameIndex> next_frame_{ 0 };
+  /// Bumped when a load replaces the map: frames queued before belong to the old one.
+  std::atomic<std::uint64_t> generation_{ 0 };
+  std::atomic<bool> paused_{ false };
+  std::mutex input_mutex_;  ///< guards the two fields below
+  double last_stamp_ = 0.0;
+  Clock::time_point last_image_time_;
+  FrameQueue queue_;
+  std::thread worker_;
+  std::atomic<bool> stopping_{ false };
+
+  // Counters and figures for events and diagnostics.
+  std::atomic<std::int64_t> received_{ 0 };
+  std::atomic<std::int64_t> processed_{ 0 };
+  std::atomic<std::int64_t> rejected_{ 0 };
+  std::atomic<std::int64_t> dropped_{ 0 };
+  std::mutex figures_mutex_;  ///< guards the fields below
+  std::deque<double> latency_ms_;     ///< arrival to publication, recent frames
+  std::deque<double> processing_ms_;  ///< pipeline time, recent frames
+  std::int64_t received_at_last_diagnostics_ = 0;
+  Clock::time_point last_diagnostics_time_;
+
+  // ROS interface.
+  image_transport::ImageTransport it_;
+  image_transport::Subscriber image_sub_;
+  ros::Subscriber compressed_sub_;
+  ros::Publisher place_pub_;
+  ros::Publisher map_pub_;
+  ros::Publisher markers_pub_;
+  image_transport::Publisher debug_pub_;
+  std::vector<ros::ServiceServer> services_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  diagnostic_updater::Updater diagnostics_;
+  ros::SteadyTimer map_timer_;
+  ros::SteadyTimer diagnostics_timer_;
+
+  // Map publishing: immediate on place changes, otherwise throttled; a timer sends the rest.
+  std::mutex publish_mutex_;  ///< guards the two fields below
+  std::uint64_t published_version_ = 0;
+  Clock::time_point last_map_publish_;
+  std::atomic<bool> map_dirty_{ false };
+};
+
+}  // namespace omni_topo_slam_ros

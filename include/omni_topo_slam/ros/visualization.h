@@ -1,0 +1,46 @@
+/**
+ * @file visualization.h
+ * @brief What the node draws for people: rviz markers of the map and the debug image.
+ */
+#pragma once
+
+#include <string>
+
+#include <geometry_msgs/Point.h>
+#include <opencv2/core.hpp>
+#include <std_msgs/Header.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "omni_topo_slam/core/mapping/map_snapshot.h"
+#include "omni_topo_slam/core/pipeline.h"
+
+namespace omni_topo_slam_ros
+{
+/// rviz frame of the markers when ~map_frame is empty (no tf): rviz needs some fixed frame.
+constexpr const char* kDefaultMarkerFrame = "map";
+
+/**
+ * @brief Where a place is drawn: at its pose if known, else at a stable spot of a Vogel spiral
+ * by id (place k at radius ~sqrt(k), golden-angle steps), so places never move between frames.
+ */
+geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place);
+
+/**
+ * @brief rviz markers for the map: a DELETEALL first (a reset or a load leaves no stale marker),
+ * a sphere per place (namespace "places", marker id = place id), one line list of all edges
+ * ("edges"), a text per place with its id and label ("labels"), the current place larger and
+ * in another colour.
+ * @param header stamp and frame for every marker (empty frame_id: kDefaultMarkerFrame)
+ */
+visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                             const std_msgs::Header& header);
+
+/**
+ * @brief The debug picture of the last frame (BGR): JSEG region boundaries (where a label
+ * differs from its right or lower neighbour), every feature as a circle of its scale, the
+ * features that survived GTM against the matched representative filled, and a caption with the
+ * frame, place, similarity and match counts. An empty image if the details hold none.
+ */
+cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_topo_slam::FrameResult& result);
+
+}  // namespace omni_topo_slam_ros

@@ -1,0 +1,26 @@
+<!-- The demo: the node on a bag with poses from the bag's tf, optionally with rviz.
+     roslaunch omni_topo_slam demo.launch bag:=$PWD/campus.bag database:=$PWD/campus.db -->
+<launch>
+  <arg name="bag" doc="bag file to play (absolute path), e.g. one written by make_synthetic_bag"/>
+  <arg name="rate" default="1" doc="playback speed factor"/>
+  <arg name="database" default="" doc="SQLite map file (empty: memory only, save it with the ~save_map service)"/>
+  <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
+  <arg name="map_frame" default="map" doc="tf frame of place poses (make_synthetic_bag: map; empty: no tf)"/>
+  <arg name="base_frame" default="base_link" doc="robot frame (make_synthetic_bag: base_link)"/>
+  <arg name="quit_at_end" default="false" doc="true: the launch ends when the bag has been played"/>
+  <arg name="rviz" default="false" doc="true: also start rviz with rviz/topo_slam.rviz (markers and debug image)"/>
+  <arg name="output" default="screen" doc="where the node's console output goes: screen or log"/>
+
+  <include file="$(find omni_topo_slam)/launch/bag.launch">
+    <arg name="bag" value="$(arg bag)"/>
+    <arg name="rate" value="$(arg rate)"/>
+    <arg name="database" value="$(arg database)"/>
+    <arg name="config" value="$(arg config)"/>
+    <arg name="map_frame" value="$(arg map_frame)"/>
+    <arg name="base_frame" value="$(arg base_frame)"/>
+    <arg name="quit_at_end" value="$(arg quit_at_end)"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find omni_topo_slam)/rviz/topo_slam.rviz"/>
+</launch>

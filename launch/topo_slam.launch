@@ -1,0 +1,24 @@
+<!-- The online topological SLAM node on a live image topic.
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw database:=$HOME/maps/lab.db -->
+<launch>
+  <arg name="image" default="/camera/image_raw"
+       doc="input topic: sensor_msgs/Image (mono8/bgr8/rgb8/bgra8/rgba8/mono16); with transport: compressed in the config, its '/compressed' sub-topic is read"/>
+  <arg name="config" default="$(find omni_topo_slam)/config/default.yaml"
+       doc="parameter file (every key of config/default.yaml) loaded into the node's private namespace"/>
+  <arg name="database" default=""
+       doc="SQLite map file: continued if it exists, created otherwise; empty keeps the config's value (by default: memory only)"/>
+  <arg name="map_frame" default=""
+       doc="tf frame of place poses (with base_frame); empty keeps the config's value (by default: no tf)"/>
+  <arg name="base_frame" default=""
+       doc="robot frame looked up in map_frame at each image stamp; empty keeps the config's value"/>
+  <arg name="node_name" default="topo_slam" doc="name of the node: topics and services are under /node_name/"/>
+  <arg name="output" default="screen" doc="where the node's console output goes: screen or log"/>
+
+  <node pkg="omni_topo_slam" type="topo_slam_node" name="$(arg node_name)" output="$(arg output)">
+    <remap from="image" to="$(arg image)"/>
+    <rosparam command="load" file="$(arg config)"/>
+    <param name="database" type="str" value="$(arg database)" unless="$(eval arg('database') == '')"/>
+    <param name="map_frame" type="str" value="$(arg map_frame)" unless="$(eval arg('map_frame') == '')"/>
+    <param name="base_frame" type="str" value="$(arg base_frame)" unless="$(eval arg('base_frame') == '')"/>
+  </node>
+</launch>

@@ -1,0 +1,1292 @@
+/*
+ * The map database (SQLite, schema version 1).
+ *
+ * Schema
+ * ------
+ *   PRAGMA application_id = 0x4F54534D ("OTSM"), PRAGMA user_version = 1 (the schema version).
+ *
+ *   meta(key TEXT PRIMARY KEY, value TEXT)
+ *       'application' = 'omni_topo_slam/map', 'schema_version' = '1'.
+ *   sessions(id INTEGER PRIMARY KEY, started_stamp REAL)
+ *       one row per mapping session (the map's session number); the stamp (s) is NULL when
+ *       unknown (a map saved from memory).
+ *   places(id INTEGER PRIMARY KEY, representative, min_similarity, label, session,
+ *          has_pose, x, y, yaw)
+ *       one row per place: R (a frame index), N_R, the user label ('' if none), the session that
+ *       created it, and R's pose (has_pose = 0: x, y, yaw are NULL). Members are not stored
+ *       twice: they are the frames whose `place` is the id.
+ *   frames(frame INTEGER PRIMARY KEY, position, stamp, place, has_pose, x, y, yaw, similarity,
+ *          new_place, loop_closure, low_confidence, base_frame, num_compared, num_regions,
+ *          num_features, num_tentative, num_inliers)
+ *       one row per processed frame; `position` is its rank in processing order (the order the
+ *       map saw the frames in). The counts come from the pipeline's FrameResult and are NULL for
+ *       frames written by a whole rewrite (writeAll), which does not know them.
+ *   edges(a, b, traversals, PRIMARY KEY(a, b)), a < b
+ *   kept(place, position, frame, PRIMARY KEY(place, position))
+ *       the members of each place whose features are kept for representative updates, in the
+ *       map's order (the oldest is evicted first); always includes R.
+ *   sims(place, a, b, c, PRIMARY KEY(place, a, b)), a < b
+ *       C(a, b) among the kept members of a place.
+ *   features(frame INTEGER PRIMARY KEY, width, height, count, keypoints BLOB, regions BLOB,
+ *            descriptor_bytes, descriptors BLOB)
+ *       the features of every kept member. All BLOBs are little-endian arrays of `count`
+ *       entries: keypoints 3 float32 (x, y, size; angle, response and octave are not stored:
+ *       matching uses positions only), regions int32, descriptors 128 values each of
+ *       `descriptor_bytes` bytes: 1 = uint8 (SIFT from OpenCV: integers in 0..255, stored
+ *       losslessly in a quarter of the space), 4 = float32 (any other descriptor, verbatim).
+ *
+ * Durability and locking
+ * ----------------------
+ *   journal_mode = WAL with synchronous = NORMAL: a committed transaction survives the process
+ *   being killed (the log is in the OS cache and is replayed on the next open); only a power
+ *   loss can lose the last few commits. Each frame is one transaction (commitFrame).
+ *   A writer sets locking_mode = EXCLUSIVE before its first access: it holds the file
+ *   exclusively until closed, so a second writer (or a reader) is refused with "locked" after a
+ *   short busy timeout instead of interleaving with it. close() switches the journal back to
+ *   DELETE, which folds the log into the file and removes it: a closed map is one file, and a
+ *   read-only open (SQLITE_OPEN_READONLY) of it creates no side file and never writes.
+ *   Before anything is written to an existing file its header is checked through SQLite's own
+ *   file handle (magic, size, application id, schema version), so foreign, truncated or newer
+ *   files are refused untouched.
+ */
+#include "omni_topo_slam/core/storage/map_store.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <set>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <fcntl.h>
+#include <sqlite3.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/storage/map_json.h"
+
+namespace omni_topo_slam
+{
+namespace
+{
+constexpr const char* kApplicationName = "omni_topo_slam/map";
+/// How long an open waits for a lock held by another connection before giving up (ms).
+constexpr int kBusyTimeoutMs = 250;
+/// SIFT descriptor length.
+constexpr int kDescriptorLength = 128;
+/// Bytes per stored descriptor value.
+constexpr int kDescriptorBytesUint8 = 1;
+constexpr int kDescriptorBytesFloat32 = 4;
+/// Values per stored keypoint (x, y, size).
+constexpr int kKeypointValues = 3;
+/// Columns of a frame row that only commitFrame knows (base_frame .. num_inliers).
+constexpr int kFrameCountColumns = 6;
+
+// The SQLite file header (https://www.sqlite.org/fileformat.html), all integers big-endian.
+constexpr std::size_t kHeaderSize = 100;
+constexpr char kHeaderMagic[] = "SQLite format 3";  // 16 bytes with the terminating NUL
+constexpr std::size_t kPageSizeOffset = 16;
+constexpr std::size_t kChangeCounterOffset = 24;
+constexpr std::size_t kPageCountOffset = 28;
+constexpr std::size_t kUserVersionOffset = 60;
+constexpr std::size_t kApplicationIdOffset = 68;
+constexpr std::size_t kValidForOffset = 92;
+/// A stored page size of 1 means 65536.
+constexpr std::uint32_t kMaxPageSize = 65536;
+
+constexpr const char* kSchema = R"sql(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL) WITHOUT ROWID;
+CREATE TABLE sessions(id INTEGER PRIMARY KEY, started_stamp REAL);
+CREATE TABLE places(
+  id INTEGER PRIMARY KEY, representative INTEGER NOT NULL, min_similarity REAL NOT NULL,
+  label TEXT NOT NULL, session INTEGER NOT NULL,
+  has_pose INTEGER NOT NULL, x REAL, y REAL, yaw REAL);
+CREATE TABLE frames(
+  frame INTEGER PRIMARY KEY, position INTEGER NOT NULL, stamp REAL NOT NULL, place INTEGER NOT NULL,
+  has_pose INTEGER NOT NULL, x REAL, y REAL, yaw REAL, similarity REAL NOT NULL,
+  new_place INTEGER NOT NULL, loop_closure INTEGER NOT NULL, low_confidence INTEGER NOT NULL,
+  base_frame INTEGER, num_compared INTEGER, num_regions INTEGER, num_features INTEGER,
+  num_tentative INTEGER, num_inliers INTEGER);
+CREATE TABLE edges(
+  a INTEGER NOT NULL, b INTEGER NOT NULL, traversals INTEGER NOT NULL,
+  PRIMARY KEY(a, b), CHECK(a < b)) WITHOUT ROWID;
+CREATE TABLE kept(
+  place INTEGER NOT NULL, position INTEGER NOT NULL, frame INTEGER NOT NULL,
+  PRIMARY KEY(place, position)) WITHOUT ROWID;
+CREATE TABLE sims(
+  place INTEGER NOT NULL, a INTEGER NOT NULL, b INTEGER NOT NULL, c REAL NOT NULL,
+  PRIMARY KEY(place, a, b), CHECK(a < b)) WITHOUT ROWID;
+CREATE TABLE features(
+  frame INTEGER PRIMARY KEY, width INTEGER NOT NULL, height INTEGER NOT NULL, count INTEGER NOT NULL,
+  keypoints BLOB NOT NULL, regions BLOB NOT NULL, descriptor_bytes INTEGER NOT NULL,
+  descriptors BLOB NOT NULL);
+)sql";
+
+constexpr const char* kInsertMeta = "INSERT INTO meta(key, value) VALUES(?, ?)";
+constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
+constexpr const char* kInsertFrame =
+    "INSERT INTO frames(frame, position, stamp, place, has_pose, x, y, yaw, similarity, new_place, "
+    "loop_closure, low_confidence, base_frame, num_compared, num_regions, num_features, num_tentative, "
+    "num_inliers) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)";
+constexpr const char* kUpsertPlace =
+    "INSERT INTO places(id, representative, min_similarity, label, session, has_pose, x, y, yaw) "
+    "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT(id) DO UPDATE SET "
+    "representative = excluded.representative, min_similarity = excluded.min_similarity, "
+    "label = excluded.label, session = excluded.session, has_pose = excluded.has_pose, "
+    "x = excluded.x, y = excluded.y, yaw = excluded.yaw";
+constexpr const char* kUpdateLabel = "UPDATE places SET label = ? WHERE id = ?";
+constexpr const char* kDeleteKept = "DELETE FROM kept WHERE place = ?";
+constexpr const char* kInsertKept = "INSERT INTO kept(place, position, frame) VALUES(?, ?, ?)";
+constexpr const char* kDeleteSims = "DELETE FROM sims WHERE place = ?";
+constexpr const char* kInsertSim = "INSERT INTO sims(place, a, b, c) VALUES(?, ?, ?, ?)";
+constexpr const char* kUpsertEdge =
+    "INSERT INTO edges(a, b, traversals) VALUES(?, ?, ?) "
+    "ON CONFLICT(a, b) DO UPDATE SET traversals = excluded.traversals";
+constexpr const char* kHasFeatures = "SELECT EXISTS(SELECT 1 FROM features WHERE frame = ?)";
+constexpr const char* kInsertFeatures =
+    "INSERT INTO features(frame, width, height, count, keypoints, regions, descriptor_bytes, descriptors) "
+    "VALUES(?, ?, ?, ?, ?, ?, ?, ?)";
+constexpr const char* kDeleteFeatures = "DELETE FROM features WHERE frame = ?";
+constexpr const char* kEnsureSession = "INSERT OR IGNORE INTO sessions(id, started_stamp) VALUES(?, ?)";
+constexpr const char* kUpsertSession =
+    "INSERT INTO sessions(id, started_stamp) VALUES(?, ?) "
+    "ON CONFLICT(id) DO UPDATE SET started_stamp = excluded.started_stamp";
+constexpr const char* kDeleteLaterSessions = "DELETE FROM sessions WHERE id > ?";
+constexpr const char* kHasFrames = "SELECT EXISTS(SELECT 1 FROM frames)";
+constexpr const char* kSelectSessions = "SELECT id, started_stamp FROM sessions ORDER BY id";
+constexpr const char* kSelectPlaces =
+    "SELECT id, representative, min_similarity, label, session, has_pose, x, y, yaw FROM places ORDER BY id";
+constexpr const char* kSelectFrames =
+    "SELECT frame, stamp, place, has_pose, x, y, yaw, similarity, new_place, loop_closure, low_confidence "
+    "FROM frames ORDER BY position";
+constexpr const char* kSelectEdges = "SELECT a, b, traversals FROM edges ORDER BY a, b";
+constexpr const char* kSelectKept = "SELECT place, frame FROM kept ORDER BY place, position";
+constexpr const char* kSelectSims = "SELECT place, a, b, c FROM sims";
+constexpr const char* kSelectFeatures =
+    "SELECT frame, width, height, count, keypoints, regions, descriptor_bytes, descriptors FROM features";
+
+/** @brief An SQLite failure, with its extended result code. */
+class SqliteError : public std::runtime_error
+{
+public:
+  SqliteError(int code, const std::string& what) : std::runtime_error(what), code_(code) {}
+  int code() const { return code_; }
+
+private:
+  int code_;
+};
+
+/// A reader's words for an SQLite result code.
+std::string describe(int code, const char* message)
+{
+  switch (code & 0xff)
+  {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      return "it is locked: another store (in this or another process) has it open for writing";
+    case SQLITE_NOTADB:
+      return "it is not an SQLite database";
+    case SQLITE_CORRUPT:
+      return concat("it is corrupt (", message, ")");
+    case SQLITE_FULL:
+      return "the disk is full (or the file size limit was reached)";
+    default:
+      return message;
+  }
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what)
+{
+  throw std::runtime_error(concat("map database '", path, "': ", what));
+}
+
+[[noreturn]] void failSqlite(const std::string& path, int code, const char* message, const std::string& doing)
+{
+  throw SqliteError(code, concat("map database '", path, "': ", doing, ": ", describe(code, message)));
+}
+
+[[noreturn]] void inconsistent(const std::string& path, const std::string& what)
+{
+  throw std::runtime_error(concat("map database '", path, "' is inconsistent: ", what));
+}
+
+void execSql(sqlite3* db, const std::string& path, const std::string& sql)
+{
+  char* message = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &message);
+  if (rc != SQLITE_OK)
+  {
+    const std::string text = message ? message : sqlite3_errmsg(db);
+    sqlite3_free(message);
+    failSqlite(path, sqlite3_extended_errcode(db), text.c_str(), concat("cannot run '", sql.substr(0, 40), "'"));
+  }
+}
+
+/**
+ * @brief One use of a prepared (cached) statement: binds parameters in order, steps, reads
+ * columns, and resets the statement when it goes out of scope (releasing its locks).
+ */
+class Query
+{
+public:
+  Query(sqlite3_stmt* statement, const std::string& path) : statement_(statement), path_(path) {}
+  ~Query()
+  {
+    sqlite3_reset(statement_);
+    sqlite3_clear_bindings(statement_);
+  }
+  Query(const Query&) = delete;
+  Query& operator=(const Query&) = delete;
+
+  Query& bind(std::int64_t v) { return check(sqlite3_bind_int64(statement_, ++index_, v)); }
+  Query& bind(int v) { return bind(static_cast<std::int64_t>(v)); }
+  Query& bind(bool v) { return bind(static_cast<std::int64_t>(v ? 1 : 0)); }
+  Query& bind(double v) { return check(sqlite3_bind_double(statement_, ++index_, v)); }
+  Query& bind(const std::string& v)
+  {
+    return check(sqlite3_bind_text(statement_, ++index_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
+  }
+  /// The bytes must stay alive until the statement has been stepped.
+  Query& bind(const std::vector<unsigned char>& bytes)
+  {
+    if (bytes.empty())
+      return check(sqlite3_bind_zeroblob(statement_, ++index_, 0));
+    return check(sqlite3_bind_blob64(statement_, ++index_, bytes.data(), bytes.size(), SQLITE_STATIC));
+  }
+  Query& bindNull() { return check(sqlite3_bind_null(statement_, ++index_)); }
+  template <class T>
+  Query& bind(const std::optional<T>& v)
+  {
+    return v ? bind(*v) : bindNull();
+  }
+  /// has_pose, x, y, yaw
+  Query& bind(const std::optional<Pose2D>& pose)
+  {
+    bind(pose.has_value());
+    if (!pose)
+      return bindNull().bindNull().bindNull();
+    return bind(pose->x).bind(pose->y).bind(pose->yaw);
+  }
+
+  /// True while there is a row to read; false when done. @throws SqliteError
+  bool step()
+  {
+    const int rc = sqlite3_step(statement_);
+    if (rc == SQLITE_ROW)
+      return true;
+    if (rc == SQLITE_DONE)
+      return false;
+    sqlite3* db = sqlite3_db_handle(statement_);
+    failSqlite(path_, sqlite3_extended_errcode(db), sqlite3_errmsg(db),
+               concat("cannot run '", std::string(sqlite3_sql(statement_)).substr(0, 40), "'"));
+  }
+  /// Runs a statement that returns no row.
+  void run()
+  {
+    if (step())
+      fail(path_, concat("'", sqlite3_sql(statement_), "' returned a row"));
+  }
+
+  bool isNull(int column) const { return sqlite3_column_type(statement_, column) == SQLITE_NULL; }
+  std::int64_t integer(int column) const { return sqlite3_column_int64(statement_, column); }
+  double real(int column) const { return sqlite3_column_double(statement_, column); }
+  std::string text(int column) const
+  {
+    const auto* p = sqlite3_column_text(statement_, column);
+    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
+             : std::string();
+  }
+  /// The bytes of a BLOB column (valid until the next step); size 0 for an empty one.
+  std::pair<const unsigned char*, std::size_t> blob(int column) const
+  {
+    const void* p = sqlite3_column_blob(statement_, column);
+    const int n = sqlite3_column_bytes(statement_, column);
+    return { static_cast<const unsigned char*>(p), p ? static_cast<std::size_t>(n) : 0 };
+  }
+  /// Columns x, y, yaw at `first`..first+2, present if column first-1 (has_pose) is set.
+  std::optional<Pose2D> pose(int has_pose_column) const
+  {
+    if (integer(has_pose_column) == 0)
+      return std::nullopt;
+    for (int c = has_pose_column + 1; c <= has_pose_column + 3; ++c)
+    {
+      if (isNull(c))
+        inconsistent(path_, "a pose flagged present has a NULL coordinate");
+    }
+    return Pose2D{ real(has_pose_column + 1), real(has_pose_column + 2), real(has_pose_column + 3) };
+  }
+
+private:
+  Query& check(int rc)
+  {
+    if (rc != SQLITE_OK)
+    {
+      sqlite3* db = sqlite3_db_handle(statement_);
+      failSqlite(path_, rc, sqlite3_errmsg(db), "cannot bind a value");
+    }
+    return *this;
+  }
+
+  sqlite3_stmt* statement_;
+  const std::string& path_;
+  int index_ = 0;
+};
+
+/** @brief BEGIN (IMMEDIATE for writes) ... COMMIT; rolls back if destroyed uncommitted. */
+class Transaction
+{
+public:
+  Transaction(sqlite3* db, const std::string& path, bool write) : db_(db), path_(path)
+  {
+    execSql(db_, path_, write ? "BEGIN IMMEDIATE" : "BEGIN");
+  }
+  ~Transaction()
+  {
+    if (!done_)
+      sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);  // best effort: SQLite may have rolled back
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+  void commit()
+  {
+    execSql(db_, path_, "COMMIT");
+    done_ = true;
+  }
+
+private:
+  sqlite3* db_;
+  const std::string& path_;
+  bool done_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Little-endian arrays (the BLOB format), independent of the host's byte order.
+// ---------------------------------------------------------------------------------------------
+bool hostIsLittleEndian()
+{
+  const std::uint16_t one = 1;
+  unsigned char first = 0;
+  std::memcpy(&first, &one, 1);
+  return first == 1;
+}
+
+template <class T>
+void putLittleEndian(const T* values, std::size_t n, unsigned char* out)
+{
+  std::memcpy(out, values, n * sizeof(T));
+  if (!hostIsLittleEndian())
+  {
+    for (std::size_t i = 0; i < n; ++i)
+      std::reverse(out + i * sizeof(T), out + (i + 1) * sizeof(T));
+  }
+}
+
+template <class T>
+void getLittleEndian(const unsigned char* in, std::size_t n, T* values)
+{
+  std::memcpy(values, in, n * sizeof(T));
+  if (!hostIsLittleEndian())
+  {
+    auto* bytes = reinterpret_cast<unsigned char*>(values);
+    for (std::size_t i = 0; i < n; ++i)
+      std::reverse(bytes + i * sizeof(T), bytes + (i + 1) * sizeof(T));
+  }
+}
+
+std::uint32_t bigEndian32(const unsigned char* p)
+{
+  return (std::uint32_t{ p[0] } << 24) | (std::uint32_t{ p[1] } << 16) | (std::uint32_t{ p[2] } << 8) | p[3];
+}
+
+/** @brief The BLOB columns of one features row. */
+struct EncodedFeatures
+{
+  std::vector<unsigned char> keypoints;
+  std::vector<unsigned char> regions;
+  std::vector<unsigned char> descriptors;
+  int descriptor_bytes = kDescriptorBytesUint8;
+};
+
+EncodedFeatures encodeFeatures(const FeatureSet& set)
+{
+  const std::size_t n = set.size();
+  if (set.regions.size() != n || static_cast<std::size_t>(set.descriptors.rows) != n)
+    throw std::invalid_argument("MapStore: keypoints, regions and descriptors differ in size");
+  if (n > 0 && (set.descriptors.type() != CV_32F || set.descriptors.cols != kDescriptorLength))
+    throw std::invalid_argument(concat("MapStore: descriptors must be N x ", kDescriptorLength, " CV_32F"));
+  EncodedFeatures out;
+
+  std::vector<float> points(n * kKeypointValues);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    points[kKeypointValues * i] = set.keypoints[i].pt.x;
+    points[kKeypointValues * i + 1] = set.keypoints[i].pt.y;
+    points[kKeypointValues * i + 2] = set.keypoints[i].size;
+  }
+  out.keypoints.resize(points.size() * sizeof(float));
+  putLittleEndian(points.data(), points.size(), out.keypoints.data());
+
+  std::vector<std::int32_t> regions(set.regions.begin(), set.regions.end());
+  out.regions.resize(regions.size() * sizeof(std::int32_t));
+  putLittleEndian(regions.data(), regions.size(), out.regions.data());
+
+  // uint8 when that is lossless: every value an integer in 0..255 (OpenCV's SIFT scales by 512
+  // and saturate_casts to uchar before storing floats). Otherwise float32, verbatim.
+  const std::size_t values = n * kDescriptorLength;
+  out.descriptor_bytes = kDescriptorBytesUint8;
+  out.descriptors.resize(values);
+  if (n == 0)
+    return out;
+  const cv::Mat descriptors = set.descriptors.isContinuous() ? set.descriptors : set.descriptors.clone();
+  cv::Mat bytes(static_cast<int>(n), kDescriptorLength, CV_8U, out.descriptors.data());
+  descriptors.convertTo(bytes, CV_8U);  // rounds and saturates, into out.descriptors
+  cv::Mat back;
+  bytes.convertTo(back, CV_32F);
+  if (cv::countNonZero(descriptors != back) == 0)  // NaN compares unequal: stays float
+    return out;
+  out.descriptor_bytes = kDescriptorBytesFloat32;
+  out.descriptors.resize(values * sizeof(float));
+  putLittleEndian(descriptors.ptr<float>(), values, out.descriptors.data());
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+// ---------------------------------------------------------------------------------------------
+std::string parentFolder(const std::string& path)
+{
+  const auto slash = path.find_last_of('/');
+  if (slash == std::string::npos)
+    return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+bool pathExists(const std::string& path)
+{
+  struct stat st{};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+/// The lower-case extension (".db"), or "" if none.
+std::string lowerExtension(const std::string& path)
+{
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    return "";
+  std::string ext = path.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+/// The folder a new file at `path` would go in must exist (and be a folder).
+void requireFolder(const std::string& path, const char* who)
+{
+  const std::string folder = parentFolder(path);
+  struct stat st{};
+  if (::stat(folder.c_str(), &st) != 0)
+    throw std::runtime_error(concat(who, " '", path, "': the folder '", folder, "' does not exist"));
+  if (!S_ISDIR(st.st_mode))
+    throw std::runtime_error(concat(who, " '", path, "': '", folder, "' is not a folder"));
+}
+
+/// Removes a database and its side files (ignoring those that do not exist).
+void removeDatabaseFiles(const std::string& path)
+{
+  for (const char* suffix : { "", "-wal", "-shm", "-journal" })
+    ::unlink((path + suffix).c_str());
+}
+
+/// Flushes a file or folder to disk. @throws std::runtime_error for a file.
+void syncToDisk(const std::string& path, bool folder)
+{
+  const int fd = ::open(path.c_str(), (folder ? O_RDONLY | O_DIRECTORY : O_RDONLY) | O_CLOEXEC);
+  const bool ok = fd >= 0 && ::fsync(fd) == 0;
+  const int error = errno;
+  if (fd >= 0)
+    ::close(fd);
+  // Some file systems cannot sync a folder; the rename is still atomic there.
+  if (!ok && !folder)
+    throw std::runtime_error(concat("cannot flush '", path, "' to disk: ", std::strerror(error)));
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Prepared statements, compiled once per store.
+// ---------------------------------------------------------------------------------------------
+struct MapStore::Statements
+{
+  sqlite3* db;
+  const std::string& path;
+  std::unordered_map<std::string, sqlite3_stmt*> by_sql;
+
+  Statements(sqlite3* d, const std::string& p) : db(d), path(p) {}
+  ~Statements()
+  {
+    for (auto& entry : by_sql)
+      sqlite3_finalize(entry.second);
+  }
+
+  Query use(const char* sql)
+  {
+    auto it = by_sql.find(sql);
+    if (it == by_sql.end())
+    {
+      sqlite3_stmt* statement = nullptr;
+      const int rc = sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &statement, nullptr);
+      if (rc != SQLITE_OK)
+      {
+        sqlite3_finalize(statement);
+        failSqlite(path, sqlite3_extended_errcode(db), sqlite3_errmsg(db),
+                   concat("cannot prepare '", std::string(sql).substr(0, 40), "'"));
+      }
+      it = by_sql.emplace(sql, statement).first;
+    }
+    return Query(it->second, path);
+  }
+};
+
+MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& match_params)
+  : path_(path), read_only_(read_only), match_params_(match_params)
+{
+  if (path_.empty())
+    throw std::runtime_error("map database: the path is empty");
+  struct stat st{};
+  const bool existed = ::stat(path_.c_str(), &st) == 0;
+  if (existed && S_ISDIR(st.st_mode))
+    fail(path_, "it is a directory, not a file");
+  if (existed && !S_ISREG(st.st_mode))
+    fail(path_, "it is not a regular file");
+  if (!existed)
+  {
+    if (errno != ENOENT)
+      fail(path_, concat("cannot access it: ", std::strerror(errno)));
+    if (read_only_)
+      fail(path_, "it does not exist");
+    requireFolder(path_, "map database");
+  }
+  try
+  {
+    open();
+  }
+  catch (...)
+  {
+    statements_.reset();
+    sqlite3_close(db_);  // nothing was written to a refused file: no checkpoint, no journal switch
+    db_ = nullptr;
+    if (!existed)
+      removeDatabaseFiles(path_);
+    throw;
+  }
+}
+
+MapStore::~MapStore()
+{
+  try
+  {
+    close();
+  }
+  catch (const std::exception& e)
+  {
+    log(LogLevel::Warn, e.what());
+  }
+}
+
+void MapStore::open()
+{
+  const int flags = read_only_ ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(path_.c_str(), &db_, flags, nullptr);
+  if (rc != SQLITE_OK)
+    failSqlite(path_, rc, db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc), "cannot open");
+  sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, kBusyTimeoutMs);
+  statements_ = std::make_unique<Statements>(db_, path_);
+
+  bool fresh = false;
+  checkHeader(fresh);
+  if (read_only_)
+  {
+    // Normal locking: a read-only file handle cannot take the exclusive lock; reads are
+    // transactions of their own, so a writer can still open the file after we are done.
+    bool has_schema = false;
+    checkIdentity(has_schema);
+    if (!has_schema)
+      fail(path_, "it holds no map (its creation was interrupted)");
+    exec("PRAGMA query_only = ON");
+    return;
+  }
+
+  // One writer: hold the file exclusively from the first access until close().
+  exec("PRAGMA locking_mode = EXCLUSIVE");
+  if (fresh)
+  {
+    // The identity goes into the file header before WAL mode, so even a creation interrupted
+    // right after this point leaves a file recognisable as ours.
+    exec(concat("PRAGMA application_id = ", kApplicationId));
+    exec(concat("PRAGMA user_version = ", kSchemaVersion));
+  }
+  bool has_schema = false;
+  if (!fresh)
+    checkIdentity(has_schema);
+  {
+    Query q = statements_->use("PRAGMA journal_mode = WAL");
+    if (!q.step() || q.text(0) != "wal")
+      fail(path_, "cannot switch to write-ahead logging (journal_mode = WAL)");
+  }
+  exec("PRAGMA synchronous = NORMAL");
+  // Takes the write lock now: a second writer is refused here, not at its first frame.
+  Transaction tx(db_, path_, true);
+  if (!has_schema)
+    createSchema();
+  tx.commit();
+}
+
+void MapStore::checkHeader(bool& fresh)
+{
+  sqlite3_file* file = nullptr;
+  if (sqlite3_file_control(db_, "main", SQLITE_FCNTL_FILE_POINTER, &file) != SQLITE_OK || !file || !file->pMethods)
+    fail(path_, "cannot read its header");
+  sqlite3_int64 size = 0;
+  if (file->pMethods->xFileSize(file, &size) != SQLITE_OK)
+    fail(path_, "cannot read its size");
+  if (size == 0)
+  {
+    if (read_only_)
+      fail(path_, "it is empty: it holds no map");
+    fresh = true;
+    return;
+  }
+  // Read through SQLite's own handle: a second descriptor on the file would drop SQLite's
+  // POSIX locks when closed.
+  unsigned char header[kHeaderSize] = {};
+  const int rc = file->pMethods->xRead(file, header, static_cast<int>(kHeaderSize), 0);
+  if (rc != SQLITE_OK && rc != SQLITE_IOERR_SHORT_READ)
+    fail(path_, "cannot read its header");
+  if (size < static_cast<sqlite3_int64>(kHeaderSize) || std::memcmp(header, kHeaderMagic, sizeof(kHeaderMagic)) != 0)
+    fail(path_, "it is not an SQLite database (not a map database)");
+
+  const std::uint32_t application_id = bigEndian32(header + kApplicationIdOffset);
+  if (application_id != static_cast<std::uint32_t>(kApplicationId))
+    fail(path_, concat("it is an SQLite database but not an omni_topo_slam map (application id 0x", std::hex,
+                       application_id, ", expected 0x", static_cast<std::uint32_t>(kApplicationId), ")"));
+  const auto version = static_cast<std::int32_t>(bigEndian32(header + kUserVersionOffset));
+  if (version != kSchemaVersion)
+    fail(path_, concat("it was written by schema version ", version, "; this build reads version ", kSchemaVersion));
+
+  // The page count in the header is valid when its "version valid for" matches the change
+  // counter. A file shorter than that lost its tail, unless pages still wait in the log.
+  std::uint32_t page_size = (std::uint32_t{ header[kPageSizeOffset] } << 8) | header[kPageSizeOffset + 1];
+  if (page_size == 1)
+    page_size = kMaxPageSize;
+  const std::uint32_t pages = bigEndian32(header + kPageCountOffset);
+  const bool count_valid =
+      bigEndian32(header + kValidForOffset) == bigEndian32(header + kChangeCounterOffset) && pages > 0;
+  struct stat wal{};
+  const bool log_pending = ::stat((path_ + "-wal").c_str(), &wal) == 0 && wal.st_size > 0;
+  const auto expected = static_cast<sqlite3_int64>(pages) * page_size;
+  if (count_valid && !log_pending && size < expected)
+    fail(path_, concat("it is truncated: its header describes ", pages, " pages of ", page_size, " bytes (",
+                       expected, " bytes) but the file holds ", size, " bytes"));
+}
+
+void MapStore::checkIdentity(bool& has_schema)
+{
+  // The header check came first; these read through the log, which holds the latest state.
+  std::int64_t application_id = 0;
+  std::int64_t version = 0;
+  {
+    Query q = statements_->use("PRAGMA application_id");
+    if (q.step())
+      application_id = q.integer(0);
+  }
+  {
+    Query q = statements_->use("PRAGMA user_version");
+    if (q.step())
+      version = q.integer(0);
+  }
+  if (static_cast<std::uint32_t>(application_id) != static_cast<std::uint32_t>(kApplicationId))
+    fail(path_, concat("it is an SQLite database but not an omni_topo_slam map (application id 0x", std::hex,
+                       static_cast<std::uint32_t>(application_id), ")"));
+  if (version != kSchemaVersion)
+    fail(path_, concat("it was written by schema version ", version, "; this build reads version ", kSchemaVersion));
+  {
+    Query q = statements_->use("SELECT EXISTS(SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'meta')");
+    has_schema = q.step() && q.integer(0) != 0;
+  }
+  if (!has_schema)
+    return;
+  const auto metaValue = [this](const std::string& key) -> std::optional<std::string> {
+    Query q = statements_->use(kSelectMeta);
+    q.bind(key);
+    if (!q.step())
+      return std::nullopt;
+    return q.text(0);
+  };
+  const auto application = metaValue("application");
+  if (application != std::optional<std::string>(kApplicationName))
+    fail(path_, concat("it is not an omni_topo_slam map (meta 'application' is '", application.value_or("<none>"),
+                       "')"));
+  const auto schema = metaValue("schema_version");
+  if (schema != std::optional<std::string>(std::to_string(kSchemaVersion)))
+    fail(path_, concat("it was written by schema version ", schema.value_or("<none>"), "; this build reads version ",
+                       kSchemaVersion));
+}
+
+void MapStore::createSchema()
+{
+  exec(kSchema);
+  for (const auto& [key, value] : { std::pair<std::string, std::string>{ "application", kApplicationName },
+                                    std::pair<std::string, std::string>{ "schema_version",
+                                                                         std::to_string(kSchemaVersion) } })
+  {
+    Query q = statements_->use(kInsertMeta);
+    q.bind(key).bind(value).run();
+  }
+}
+
+void MapStore::close()
+{
+  if (!db_)
+    return;
+  std::string problem;
+  if (!read_only_)
+  {
+    // Back to a rollback journal: folds the log into the file and removes it, so the closed map
+    // is one self-contained file that read-only opens can read without side files.
+    try
+    {
+      Query q = statements_->use("PRAGMA journal_mode = DELETE");
+      if (!q.step() || q.text(0) != "delete")
+        problem = "the write-ahead log could not be folded back (it stays beside the file, the data are safe)";
+      else
+        ::unlink((path_ + "-shm").c_str());  // left by a reader of a crashed writer's log; we hold the lock
+    }
+    catch (const std::exception& e)
+    {
+      problem = e.what();
+    }
+  }
+  statements_.reset();
+  const int rc = sqlite3_close(db_);
+  if (rc != SQLITE_OK && problem.empty())
+    problem = concat("cannot close: ", sqlite3_errmsg(db_));
+  db_ = nullptr;
+  if (!problem.empty())
+    fail(path_, problem);
+}
+
+void MapStore::requireWritable(const char* operation) const
+{
+  if (!db_)
+    fail(path_, concat(operation, ": the store is closed"));
+  if (read_only_)
+    fail(path_, concat(operation, ": it is open read-only"));
+}
+
+void MapStore::exec(const std::string& sql) const
+{
+  if (!db_)
+    fail(path_, "the store is closed");
+  execSql(db_, path_, sql);
+}
+
+bool MapStore::empty() const
+{
+  if (!db_)
+    fail(path_, "the store is closed");
+  Query q = statements_->use(kHasFrames);
+  return !(q.step() && q.integer(0) != 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------
+void MapStore::writeFrame(const FrameRecord& record, std::int64_t position, const FrameResult* result)
+{
+  Query q = statements_->use(kInsertFrame);
+  q.bind(record.frame)
+      .bind(position)
+      .bind(record.stamp)
+      .bind(record.node)
+      .bind(record.pose)
+      .bind(record.similarity)
+      .bind(record.new_place)
+      .bind(record.loop_closure)
+      .bind(record.low_confidence);
+  if (result)
+  {
+    const MapDecision& d = result->decision;
+    q.bind(d.base_frame >= 0 ? std::optional<std::int64_t>(d.base_frame) : std::nullopt)
+        .bind(d.num_compared)
+        .bind(result->num_regions)
+        .bind(result->num_features)
+        .bind(result->num_tentative)
+        .bind(result->num_inliers);
+  }
+  else
+  {
+    for (int i = 0; i < kFrameCountColumns; ++i)
+      q.bindNull();
+  }
+  try
+  {
+    q.run();
+  }
+  catch (const SqliteError& e)
+  {
+    if (e.code() == SQLITE_CONSTRAINT_PRIMARYKEY)
+      fail(path_, concat("frame ", record.frame, " is already stored (frame indices must be unique in a map)"));
+    throw;
+  }
+}
+
+void MapStore::writeFeatures(FrameIndex frame, const FeatureSet& features)
+{
+  const EncodedFeatures encoded = encodeFeatures(features);
+  Query q = statements_->use(kInsertFeatures);
+  q.bind(frame)
+      .bind(features.image_width)
+      .bind(features.image_height)
+      .bind(static_cast<std::int64_t>(features.size()))
+      .bind(encoded.keypoints)
+      .bind(encoded.regions)
+      .bind(encoded.descriptor_bytes)
+      .bind(encoded.descriptors)
+      .run();
+}
+
+void MapStore::writePlace(const Pipeline& pipeline, PlaceId id)
+{
+  const Place* place = pipeline.map().place(id);
+  if (!place)
+    throw std::invalid_argument(concat("MapStore: the pipeline has no place ", id));
+  const PlaceRecord& r = place->record;
+  {
+    Query q = statements_->use(kUpsertPlace);
+    q.bind(r.id).bind(r.representative).bind(r.min_similarity).bind(r.label).bind(r.session).bind(r.pose).run();
+  }
+  {
+    Query q = statements_->use(kDeleteKept);
+    q.bind(id).run();
+  }
+  for (std::size_t i = 0; i < place->kept.size(); ++i)
+  {
+    Query q = statements_->use(kInsertKept);
+    q.bind(id).bind(static_cast<std::int64_t>(i)).bind(place->kept[i]).run();
+  }
+  {
+    Query q = statements_->use(kDeleteSims);
+    q.bind(id).run();
+  }
+  for (const auto& [pair, c] : place->sim)
+  {
+    Query q = statements_->use(kInsertSim);
+    q.bind(id).bind(pair.first).bind(pair.second).bind(c).run();
+  }
+  // Features of kept members that are not stored yet (normally just the new frame's).
+  for (FrameIndex f : place->kept)
+  {
+    bool stored = false;
+    {
+      Query q = statements_->use(kHasFeatures);
+      q.bind(f);
+      stored = q.step() && q.integer(0) != 0;
+    }
+    if (stored)
+      continue;
+    const auto it = pipeline.features().find(f);
+    if (it == pipeline.features().end())
+      throw std::invalid_argument(concat("MapStore: the pipeline has no features of frame ", f, ", a kept member of place ",
+                                         id));
+    writeFeatures(f, it->second->features());
+  }
+}
+
+void MapStore::writeEdge(PlaceId a, PlaceId b, int traversals)
+{
+  Query q = statements_->use(kUpsertEdge);
+  q.bind(std::min(a, b)).bind(std::max(a, b)).bind(traversals).run();
+}
+
+void MapStore::ensureSession(int session, std::optional<double> stamp)
+{
+  Query q = statements_->use(kEnsureSession);
+  q.bind(session).bind(stamp).run();
+}
+
+void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
+{
+  requireWritable("commitFrame");
+  if (!result.accepted)
+    return;
+  const TopologicalMap& map = pipeline.map();
+  if (map.frames().empty() || map.frames().back().frame != result.record.frame)
+    throw std::invalid_argument(concat("MapStore::commitFrame: frame ", result.record.frame,
+                                       " is not the pipeline's last frame"));
+  const MapDecision& d = result.decision;
+  const FrameRecord& record = map.frames().back();
+
+  Transaction tx(db_, path_, true);
+  writeFrame(record, static_cast<std::int64_t>(map.frames().size()) - 1, &result);
+  ensureSession(map.session(), record.stamp);
+  std::set<PlaceId> places{ d.place };
+  for (const auto& change : d.representative_changes)
+    places.insert(change.first);
+  for (PlaceId id : places)
+    writePlace(pipeline, id);
+  // Only edges at the frame's place can have changed (a new edge or one more traversal).
+  for (const auto& [edge, traversals] : map.edges())
+  {
+    if (edge.first == d.place || edge.second == d.place)
+      writeEdge(edge.first, edge.second, traversals);
+  }
+  for (FrameIndex f : d.released)
+  {
+    if (pipeline.features().count(f) == 0)
+    {
+      Query q = statements_->use(kDeleteFeatures);
+      q.bind(f).run();
+    }
+  }
+  tx.commit();
+}
+
+void MapStore::writeAll(const Pipeline& pipeline)
+{
+  requireWritable("writeAll");
+  const TopologicalMap& map = pipeline.map();
+  Transaction tx(db_, path_, true);
+  exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
+       "DELETE FROM features");
+  if (map.numFrames() == 0 && map.numPlaces() == 0)
+  {
+    exec("DELETE FROM sessions");
+  }
+  else
+  {
+    {
+      Query q = statements_->use(kDeleteLaterSessions);
+      q.bind(map.session()).run();
+    }
+    for (int s = 0; s <= map.session(); ++s)
+      ensureSession(s, std::nullopt);
+  }
+  for (std::size_t i = 0; i < map.frames().size(); ++i)
+    writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
+  for (const auto& entry : map.places())
+    writePlace(pipeline, entry.first);
+  for (const auto& [edge, traversals] : map.edges())
+    writeEdge(edge.first, edge.second, traversals);
+  tx.commit();
+}
+
+void MapStore::startSession(int session, double stamp)
+{
+  requireWritable("startSession");
+  Query q = statements_->use(kUpsertSession);
+  q.bind(session).bind(stamp).run();
+}
+
+void MapStore::setLabel(PlaceId place, const std::string& label)
+{
+  requireWritable("setLabel");
+  {
+    Query q = statements_->use(kUpdateLabel);
+    q.bind(label).bind(place).run();
+  }
+  if (sqlite3_changes(db_) == 0)
+    fail(path_, concat("setLabel: it holds no place ", place));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------------
+StoredMap MapStore::load() const
+{
+  return read(match_params_);
+}
+
+void MapStore::loadInto(Pipeline& pipeline) const
+{
+  StoredMap stored = read(pipeline.params().matching);
+  // Everything is read and checked: only now is the pipeline touched.
+  try
+  {
+    pipeline.restore(stored.snapshot, stored.kept, stored.sims, std::move(stored.features));
+  }
+  catch (const std::invalid_argument& e)
+  {
+    inconsistent(path_, e.what());
+  }
+}
+
+StoredMap MapStore::read(const MatchParams& match_params) const
+{
+  if (!db_)
+    fail(path_, "load: the store is closed");
+  StoredMap out;
+  Transaction tx(db_, path_, false);
+
+  {
+    Query q = statements_->use(kSelectSessions);
+    while (q.step())
+      out.sessions.push_back(SessionRecord{ static_cast<int>(q.integer(0)),
+                                            q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)) });
+  }
+
+  std::map<PlaceId, PlaceRecord> places;
+  {
+    Query q = statements_->use(kSelectPlaces);
+    while (q.step())
+    {
+      PlaceRecord p;
+      p.id = static_cast<PlaceId>(q.integer(0));
+      p.representative = q.integer(1);
+      p.min_similarity = q.real(2);
+      p.label = q.text(3);
+      p.session = static_cast<int>(q.integer(4));
+      p.pose = q.pose(5);
+      places.emplace(p.id, std::move(p));
+    }
+  }
+
+  {
+    Query q = statements_->use(kSelectFrames);
+    while (q.step())
+    {
+      FrameRecord f;
+      f.frame = q.integer(0);
+      f.stamp = q.real(1);
+      f.node = static_cast<PlaceId>(q.integer(2));
+      f.pose = q.pose(3);
+      f.similarity = q.real(7);
+      f.new_place = q.integer(8) != 0;
+      f.loop_closure = q.integer(9) != 0;
+      f.low_confidence = q.integer(10) != 0;
+      const auto it = places.find(f.node);
+      if (it == places.end())
+        inconsistent(path_, concat("frame ", f.frame, " belongs to place ", f.node, ", which does not exist"));
+      it->second.members.push_back(f.frame);
+      out.snapshot.frames.push_back(f);
+    }
+  }
+
+  {
+    Query q = statements_->use(kSelectEdges);
+    while (q.step())
+    {
+      EdgeRecord e{ static_cast<PlaceId>(q.integer(0)), static_cast<PlaceId>(q.integer(1)),
+                    static_cast<int>(q.integer(2)) };
+      if (!places.count(e.a) || !places.count(e.b) || e.traversals < 1)
+        inconsistent(path_, concat("edge (", e.a, ", ", e.b, ") joins a missing place or has no traversal"));
+      out.snapshot.edges.push_back(e);
+    }
+  }
+
+  for (auto& [id, place] : places)
+  {
+    std::sort(place.members.begin(), place.members.end());
+    if (!std::binary_search(place.members.begin(), place.members.end(), place.representative))
+      inconsistent(path_, concat("the representative ", place.representative, " of place ", id, " is not a member"));
+  }
+  const auto isMember = [&](PlaceId id, FrameIndex f) {
+    const auto& m = places.at(id).members;
+    return std::binary_search(m.begin(), m.end(), f);
+  };
+
+  {
+    Query q = statements_->use(kSelectKept);
+    while (q.step())
+    {
+      const auto id = static_cast<PlaceId>(q.integer(0));
+      const FrameIndex f = q.integer(1);
+      if (!places.count(id) || !isMember(id, f))
+        inconsistent(path_, concat("kept frame ", f, " is not a member of place ", id));
+      out.kept[id].push_back(f);
+    }
+  }
+  std::set<FrameIndex> kept_frames;
+  for (const auto& [id, place] : places)
+  {
+    const auto it = out.kept.find(id);
+    if (it == out.kept.end() || std::find(it->second.begin(), it->second.end(), place.representative) == it->second.end())
+      inconsistent(path_, concat("place ", id, " does not keep its representative ", place.representative));
+    kept_frames.insert(it->second.begin(), it->second.end());
+  }
+
+  {
+    Query q = statements_->use(kSelectSims);
+    while (q.step())
+    {
+      const auto id = static_cast<PlaceId>(q.integer(0));
+      const FrameIndex a = q.integer(1);
+      const FrameIndex b = q.integer(2);
+      const auto it = out.kept.find(id);
+      const auto keeps = [&](FrameIndex f) {
+        return it != out.kept.end() && std::find(it->second.begin(), it->second.end(), f) != it->second.end();
+      };
+      if (!keeps(a) || !keeps(b))
+        inconsistent(path_, concat("similarity (", a, ", ", b, ") of place ", id, " names a frame it does not keep"));
+      out.sims[id][{ a, b }] = q.real(3);
+    }
+  }
+
+  {
+    Query q = statements_->use(kSelectFeatures);
+    cv::Size image_size;
+    while (q.step())
+    {
+      const FrameIndex frame = q.integer(0);
+      if (!kept_frames.count(frame))
+      {
+        // Harmless (nothing refers to it) but never written by this store: say so, skip it.
+        log(LogLevel::Warn, concat("map database '", path_, "': ignoring the features of frame ", frame,
+                                   ", which no place keeps"));
+        continue;
+      }
+      FeatureSet set;
+      set.image_width = static_cast<int>(q.integer(1));
+      set.image_height = static_cast<int>(q.integer(2));
+      const std::int64_t count = q.integer(3);
+      const int descriptor_bytes = static_cast<int>(q.integer(6));
+      const auto [kp, kp_size] = q.blob(4);
+      const auto [rg, rg_size] = q.blob(5);
+      const auto [ds, ds_size] = q.blob(7);
+      const auto n = static_cast<std::size_t>(std::max<std::int64_t>(count, 0));
+      if (count < 0 || set.image_width <= 0 || set.image_height <= 0 ||
+          (descriptor_bytes != kDescriptorBytesUint8 && descriptor_bytes != kDescriptorBytesFloat32) ||
+          kp_size != n * kKeypointValues * sizeof(float) || rg_size != n * sizeof(std::int32_t) ||
+          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes))
+        inconsistent(path_, concat("the features of frame ", frame, " have the wrong size"));
+      const cv::Size size(set.image_width, set.image_height);
+      if (image_size.area() > 0 && size != image_size)
+        inconsistent(path_, concat("the features of frame ", frame, " come from a ", size.width, "x", size.height,
+                                   " image, others from ", image_size.width, "x", image_size.height));
+      image_size = size;
+
+      std::vector<float> points(n * kKeypointValues);
+      getLittleEndian(kp, points.size(), points.data());
+      set.keypoints.reserve(n);
+      for (std::size_t i = 0; i < n; ++i)
+        set.keypoints.emplace_back(points[kKeypointValues * i], points[kKeypointValues * i + 1],
+                                   points[kKeypointValues * i + 2]);
+      std::vector<std::int32_t> regions(n);
+      getLittleEndian(rg, n, regions.data());
+      set.regions.assign(regions.begin(), regions.end());
+      if (descriptor_bytes == kDescriptorBytesUint8)
+      {
+        set.descriptors = cv::Mat(static_cast<int>(n), kDescriptorLength, CV_32F);
+        if (n > 0)
+          cv::Mat(static_cast<int>(n), kDescriptorLength, CV_8U, const_cast<unsigned char*>(ds))
+              .convertTo(set.descriptors, CV_32F);
+      }
+      else
+      {
+        set.descriptors = cv::Mat(static_cast<int>(n), kDescriptorLength, CV_32F);
+        getLittleEndian(ds, n * kDescriptorLength, set.descriptors.ptr<float>());
+      }
+      try
+      {
+        out.features.emplace(frame, std::make_shared<const IndexedFeatures>(std::move(set), match_params));
+      }
+      catch (const std::invalid_argument& e)
+      {
+        inconsistent(path_, concat("the features of frame ", frame, ": ", e.what()));
+      }
+    }
+  }
+  for (FrameIndex f : kept_frames)
+  {
+    if (!out.features.count(f))
+      inconsistent(path_, concat("no features are stored for frame ", f, ", a kept member"));
+  }
+  tx.commit();
+
+  out.snapshot.nodes.reserve(places.size());
+  for (auto& entry : places)
+    out.snapshot.nodes.push_back(std::move(entry.second));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Map files
+// ---------------------------------------------------------------------------------------------
+std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, Pipeline& pipeline)
+{
+  if (lowerExtension(path) == ".json")
+    throw std::runtime_error(concat("loadMapFile: '", path, "' is a JSON map: it holds no features to match new "
+                                    "frames against; load the map's .db database instead"));
+  auto store = std::make_unique<MapStore>(path, read_only, pipeline.params().matching);
+  store->loadInto(pipeline);
+  if (read_only)
+  {
+    store->close();
+    return nullptr;
+  }
+  return store;
+}
+
+void saveMapFile(const Pipeline& pipeline, const std::string& path)
+{
+  if (path.empty())
+    throw std::runtime_error("saveMapFile: the path is empty");
+  const std::string ext = lowerExtension(path);
+  if (ext == ".json")
+  {
+    writeMapJson(pipeline.snapshot(), path);
+    return;
+  }
+  if (ext != ".db")
+    throw std::runtime_error(concat("saveMapFile: '", path, "' has ", ext.empty() ? "no extension" : "the extension '" + ext + "'",
+                                    ": use .db (the complete map, with features) or .json (interchange, no features)"));
+  requireFolder(path, "saveMapFile");
+  const std::string folder = parentFolder(path);
+  if (::access(folder.c_str(), W_OK) != 0)
+    throw std::runtime_error(concat("saveMapFile: '", path, "': the folder '", folder, "' is not writable"));
+  struct stat st{};
+  const bool target_exists = ::stat(path.c_str(), &st) == 0;
+  if (target_exists && S_ISDIR(st.st_mode))
+    throw std::runtime_error(concat("saveMapFile: '", path, "' is a directory"));
+
+  // A target with a write-ahead log is either open for writing (refused) or was left by a
+  // killed writer: its log must not survive next to the new file, where SQLite would replay it.
+  if (pathExists(path + "-wal"))
+  {
+    try
+    {
+      MapStore old(path, false, pipeline.params().matching);
+      old.close();  // replays and removes the log
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error(concat("saveMapFile: cannot replace '", path, "': ", e.what()));
+    }
+  }
+
+  static std::atomic<unsigned> counter{ 0 };
+  const std::string temp = concat(path, ".tmp-", ::getpid(), "-", counter++);
+  removeDatabaseFiles(temp);  // a leftover of a killed process that had the same pid
+  try
+  {
+    MapStore out(temp, false, pipeline.params().matching);
+    out.writeAll(pipeline);
+    out.close();
+    if (target_exists)
+      ::chmod(temp.c_str(), st.st_mode & 07777);  // the replacement keeps the file's permissions
+    syncToDisk(temp, false);
+    if (std::rename(temp.c_str(), path.c_str()) != 0)
+      throw std::runtime_error(concat("saveMapFile: cannot rename '", temp, "' to '", path, "': ", std::strerror(errno)));
+  }
+  catch (...)
+  {
+    removeDatabaseFiles(temp);
+    throw;
+  }
+  syncToDisk(folder, true);
+}
+
+}  // namespace omni_topo_slam

@@ -1,0 +1,840 @@
+#include "omni_topo_slam/ros/topo_slam_ros.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include <visualization_msgs/MarkerArray.h>
+
+#include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/stats.h"
+#include "omni_topo_slam/ros/param_loader.h"
+#include "omni_topo_slam/ros/visualization.h"
+
+namespace omni_topo_slam_ros
+{
+namespace fs = std::filesystem;
+using omni_topo_slam::concat;
+
+namespace
+{
+/// Seconds between two repetitions of the same throttled warning.
+constexpr double kWarnPeriod = 5.0;
+/// Seconds without an image before the node warns, naming the topic.
+constexpr double kNoImageTimeout = 5.0;
+/// Least seconds between two map publications when the place did not change.
+constexpr double kMapPeriod = 0.5;
+/// Seconds between diagnostics.
+constexpr double kDiagnosticsPeriod = 1.0;
+/// Frames in the latency / processing-time figures.
+constexpr std::size_t kFigureWindow = 50;
+/// Transport queue of the image subscription: the callback only converts, so a few suffice.
+constexpr std::uint32_t kSubscriberQueue = 10;
+/// Places ranked by ~query_place when the request says 0.
+constexpr std::size_t kDefaultQueryResults = 5;
+/// Poll step while waiting for a transform (s).
+constexpr double kTfPollStep = 0.005;
+
+double msBetween(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b)
+{
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+void pushFigure(std::deque<double>& window, double value)
+{
+  window.push_back(value);
+  if (window.size() > kFigureWindow)
+    window.pop_front();
+}
+
+double mean(const std::deque<double>& values)
+{
+  return values.empty() ? 0.0 : std::accumulate(values.begin(), values.end(), 0.0) / values.size();
+}
+
+/// Why `path` cannot be a map file for the services, or "" if it may be.
+std::string pathProblem(const std::string& path, bool must_exist)
+{
+  if (path.empty())
+    return "empty path";
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    return concat("'", path, "' is a directory, not a map file");
+  if (must_exist && !fs::exists(path, ec))
+    return concat("'", path, "' does not exist");
+  return "";
+}
+
+bool sameFile(const std::string& a, const std::string& b)
+{
+  std::error_code ec;
+  return fs::equivalent(a, b, ec) && !ec;
+}
+
+bool isDatabasePath(const std::string& path)
+{
+  return fs::path(path).extension() == ".db";
+}
+
+/// Points the core's log at rosconsole (named logger "ros.omni_topo_slam.core").
+void routeCoreLogToRosconsole()
+{
+  omni_topo_slam::setLogSink([](omni_topo_slam::LogLevel level, const std::string& message) {
+    switch (level)
+    {
+      case omni_topo_slam::LogLevel::Debug:
+        ROS_DEBUG_NAMED("core", "%s", message.c_str());
+        break;
+      case omni_topo_slam::LogLevel::Info:
+        ROS_INFO_NAMED("core", "%s", message.c_str());
+        break;
+      case omni_topo_slam::LogLevel::Warn:
+        ROS_WARN_NAMED("core", "%s", message.c_str());
+        break;
+      case omni_topo_slam::LogLevel::Error:
+        ROS_ERROR_NAMED("core", "%s", message.c_str());
+        break;
+    }
+  });
+}
+
+/// The resolved name of the input topic for the chosen transport.
+std::string inputTopic(const ros::NodeHandle& nh, const omni_topo_slam::Params& params)
+{
+  const std::string base = nh.resolveName("image");
+  return params.runtime.transport == "compressed" ? base + "/compressed" : base;
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Set-up and shutdown
+// ---------------------------------------------------------------------------------------------
+
+TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+  : nh_(nh)
+  , pnh_(pnh)
+  , params_(loadParams(pnh))
+  , image_topic_(inputTopic(nh, params_))
+  , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
+  , it_(nh)
+  , diagnostics_(nh, pnh, pnh.getNamespace())
+{
+  routeCoreLogToRosconsole();
+  try
+  {
+    pipeline_ = std::make_unique<omni_topo_slam::Pipeline>(params_);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    ROS_FATAL("%s: invalid configuration: %s", pnh_.getNamespace().c_str(), e.what());
+    throw;
+  }
+  openDatabase();
+
+  if (!params_.runtime.map_frame.empty())
+  {
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
+  }
+  advertise();
+  last_image_time_ = Clock::now();
+  last_diagnostics_time_ = last_image_time_;
+  worker_ = std::thread(&TopoSlamRos::workerLoop, this);
+  publishMap();
+  ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
+           params_.runtime.transport.c_str(),
+           store_ ? concat("database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
+                    "no database (map in memory only)");
+}
+
+TopoSlamRos::~TopoSlamRos()
+{
+  stopping_ = true;
+  // No callback may start once the members it uses begin to go away.
+  image_sub_.shutdown();
+  compressed_sub_.shutdown();
+  for (auto& service : services_)
+    service.shutdown();
+  map_timer_.stop();
+  diagnostics_timer_.stop();
+  // The worker finishes (commits, publishes) the frame in flight; waiting frames are discarded.
+  queue_.close();
+  if (worker_.joinable())
+    worker_.join();
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  if (!store_)
+    return;
+  try
+  {
+    store_->close();
+    ROS_INFO("%s: closed database '%s'", pnh_.getNamespace().c_str(), store_->path().c_str());
+  }
+  catch (const std::exception& e)
+  {
+    ROS_ERROR("%s: closing database '%s': %s", pnh_.getNamespace().c_str(), store_->path().c_str(), e.what());
+  }
+  store_.reset();
+}
+
+void TopoSlamRos::openDatabase()
+{
+  const std::string& path = params_.runtime.database;
+  if (path.empty())
+    return;
+  const bool read_only = params_.runtime.read_only;
+  try
+  {
+    std::error_code ec;
+    const bool exists = fs::exists(path, ec);
+    if (!exists && read_only)
+      throw std::runtime_error("read_only is set but the database does not exist");
+    store_ = std::make_unique<omni_topo_slam::MapStore>(path, read_only, params_.matching);
+    if (exists)
+    {
+      // A restarted node continues the same map in a new session.
+      if (!store_->empty())
+        store_->loadInto(*pipeline_);
+      pipeline_->startSession();
+      if (!read_only)
+        store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
+      continueFrameIndices();
+      ROS_INFO("%s: continuing the map of '%s': %zu places, %zu frames", pnh_.getNamespace().c_str(), path.c_str(),
+               pipeline_->map().numPlaces(), pipeline_->map().numFrames());
+    }
+    else
+    {
+      ROS_INFO("%s: created the database '%s'", pnh_.getNamespace().c_str(), path.c_str());
+    }
+  }
+  catch (const std::exception& e)
+  {
+    store_.reset();
+    const std::string message = concat("cannot use database '", path, "': ", e.what());
+    ROS_FATAL("%s: %s", pnh_.getNamespace().c_str(), message.c_str());
+    throw std::runtime_error(message);
+  }
+}
+
+void TopoSlamRos::advertise()
+{
+  place_pub_ = pnh_.advertise<omni_topo_slam::PlaceEvent>("place", 100);
+  map_pub_ = pnh_.advertise<omni_topo_slam::TopologicalMapMsg>("map", 1, true);
+  // A new rviz gets the markers at the next timer tick, not only after the next change.
+  markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>(
+      "markers", 1, [this](const ros::SingleSubscriberPublisher&) { map_dirty_ = true; });
+  debug_pub_ = image_transport::ImageTransport(pnh_).advertise("debug_image", 1);
+
+  services_.push_back(pnh_.advertiseService("get_current_place", &TopoSlamRos::getCurrentPlace, this));
+  services_.push_back(pnh_.advertiseService("query_place", &TopoSlamRos::queryPlace, this));
+  services_.push_back(pnh_.advertiseService("get_map", &TopoSlamRos::getMap, this));
+  services_.push_back(pnh_.advertiseService("save_map", &TopoSlamRos::saveMap, this));
+  services_.push_back(pnh_.advertiseService("load_map", &TopoSlamRos::loadMap, this));
+  services_.push_back(pnh_.advertiseService("set_label", &TopoSlamRos::setLabel, this));
+  services_.push_back(pnh_.advertiseService("reset", &TopoSlamRos::reset, this));
+  services_.push_back(pnh_.advertiseService("pause", &TopoSlamRos::pause, this));
+  services_.push_back(pnh_.advertiseService("resume", &TopoSlamRos::resume, this));
+
+  diagnostics_.setHardwareID("none");
+  diagnostics_.add("topological SLAM", this, &TopoSlamRos::diagnose);
+  map_timer_ = nh_.createSteadyTimer(ros::WallDuration(kMapPeriod), &TopoSlamRos::mapTimer, this);
+  diagnostics_timer_ =
+      nh_.createSteadyTimer(ros::WallDuration(kDiagnosticsPeriod), &TopoSlamRos::diagnosticsTimer, this);
+
+  if (params_.runtime.transport == "compressed")
+    compressed_sub_ = nh_.subscribe(image_topic_, kSubscriberQueue, &TopoSlamRos::compressedCallback, this);
+  else
+    image_sub_ = it_.subscribe("image", kSubscriberQueue, &TopoSlamRos::imageCallback, this,
+                               image_transport::TransportHints("raw"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Input
+// ---------------------------------------------------------------------------------------------
+
+void TopoSlamRos::imageCallback(const sensor_msgs::ImageConstPtr& msg)
+{
+  if (const auto frame = admit(msg->header))
+    handOver(imageToCv(*msg), msg->header, *frame);
+}
+
+void TopoSlamRos::compressedCallback(const sensor_msgs::CompressedImageConstPtr& msg)
+{
+  if (const auto frame = admit(msg->header))
+    handOver(compressedToCv(*msg), msg->header, *frame);
+}
+
+std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header& header)
+{
+  const FrameIndex frame = next_frame_++;
+  ++received_;
+  const double stamp = header.stamp.toSec();
+  bool backwards = false;
+  double previous = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    last_image_time_ = Clock::now();
+    backwards = stamp < last_stamp_;
+    previous = last_stamp_;
+    last_stamp_ = stamp;
+  }
+  if (backwards)
+  {
+    // A looped bag: the stream restarts in time. Old transforms would only mislead lookups.
+    ROS_WARN_THROTTLE(kWarnPeriod,
+                      "%s: stamps went backwards on %s (%.3f s after %.3f s at frame %ld): a looped bag? "
+                      "Processing continues; frame indices keep counting.",
+                      pnh_.getNamespace().c_str(), image_topic_.c_str(), stamp, previous, static_cast<long>(frame));
+    if (tf_buffer_)
+      tf_buffer_->clear();
+  }
+  if (paused_)
+    return std::nullopt;
+  if (frame % params_.runtime.process_every_n != 0)
+    return std::nullopt;
+  return frame;
+}
+
+void TopoSlamRos::handOver(ImageConversion converted, const std_msgs::Header& header, FrameIndex frame)
+{
+  if (!converted.ok())
+  {
+    reject(frame, converted.error);
+    return;
+  }
+  QueuedFrame queued;
+  queued.input.image = std::move(converted.image);
+  queued.input.stamp = header.stamp.toSec();
+  queued.input.frame = frame;
+  queued.header = header;
+  queued.received = Clock::now();
+  queued.generation = generation_;
+  if (queue_.push(std::move(queued)))
+  {
+    const auto dropped = ++dropped_;
+    ROS_WARN_THROTTLE(kWarnPeriod,
+                      "%s: processing queue full (%zu frames): dropped the oldest waiting frame (%ld dropped so "
+                      "far); the input is faster than the pipeline, consider ~process_every_n",
+                      pnh_.getNamespace().c_str(), queue_.capacity(), static_cast<long>(dropped));
+  }
+}
+
+void TopoSlamRos::reject(FrameIndex frame, const std::string& why)
+{
+  const auto rejected = ++rejected_;
+  ROS_WARN_THROTTLE(kWarnPeriod, "%s: frame %ld on %s rejected (%ld so far), map unchanged: %s",
+                    pnh_.getNamespace().c_str(), static_cast<long>(frame), image_topic_.c_str(),
+                    static_cast<long>(rejected), why.c_str());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Worker
+// ---------------------------------------------------------------------------------------------
+
+void TopoSlamRos::workerLoop()
+{
+  while (auto frame = queue_.pop())
+    processFrame(std::move(*frame));
+}
+
+std::optional<omni_topo_slam::Pose2D> TopoSlamRos::lookupPose(const ros::Time& stamp, FrameIndex frame)
+{
+  if (!tf_buffer_)
+    return std::nullopt;
+  const auto& rt = params_.runtime;
+  // Wait in wall time: with a paused simulated clock a ROS-time timeout would never expire.
+  const auto deadline = Clock::now() + std::chrono::duration<double>(rt.tf_timeout);
+  std::string error;
+  while (!stopping_)
+  {
+    if (tf_buffer_->canTransform(rt.map_frame, rt.base_frame, stamp, &error))
+    {
+      try
+      {
+        return poseFromTransform(tf_buffer_->lookupTransform(rt.map_frame, rt.base_frame, stamp).transform);
+      }
+      catch (const tf2::TransformException& e)
+      {
+        error = e.what();
+        break;
+      }
+    }
+    if (Clock::now() >= deadline)
+      break;
+    std::this_thread::sleep_for(std::chrono::duration<double>(kTfPollStep));
+  }
+  ROS_WARN_THROTTLE(kWarnPeriod, "%s: no pose for frame %ld (%s -> %s at %.3f s): %s", pnh_.getNamespace().c_str(),
+                    static_cast<long>(frame), rt.map_frame.c_str(), rt.base_frame.c_str(), stamp.toSec(),
+                    error.c_str());
+  return std::nullopt;
+}
+
+void TopoSlamRos::processFrame(QueuedFrame frame)
+{
+  frame.input.pose = lookupPose(frame.header.stamp, frame.input.frame);
+  const bool want_debug = debug_pub_.getNumSubscribers() > 0;
+  omni_topo_slam::FrameResult result;
+  omni_topo_slam::FrameDetails details;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    if (frame.generation != generation_)
+      return;  // queued before a load replaced the map
+    pipeline_->setKeepDetails(want_debug);
+    try
+    {
+      result = pipeline_->process(frame.input);
+    }
+    catch (const std::exception& e)
+    {
+      result.accepted = false;
+      result.error = concat("processing failed: ", e.what());
+    }
+    if (result.accepted)
+    {
+      persistFrame(result);
+      ++map_version_;
+      if (want_debug)
+        details = pipeline_->lastDetails();
+    }
+  }
+  if (!result.accepted)
+  {
+    reject(frame.input.frame, result.error);
+    return;
+  }
+  ++processed_;
+  // After ros::shutdown() (a signal) the frame is committed; its publishers are gone.
+  if (!ros::ok())
+    return;
+  place_pub_.publish(eventToMsg(result, frame.header, rejected_, dropped_));
+
+  const auto& d = result.decision;
+  const bool place_changed = d.new_place || d.loop_closure || !d.representative_changes.empty();
+  bool due = place_changed;
+  {
+    std::lock_guard<std::mutex> lock(publish_mutex_);
+    due = due || msBetween(last_map_publish_, Clock::now()) >= kMapPeriod * 1e3;
+  }
+  if (due)
+    publishMap();
+  else
+    map_dirty_ = true;
+
+  if (want_debug)
+  {
+    const cv::Mat canvas = drawDebugImage(details, result);
+    if (!canvas.empty())
+      debug_pub_.publish(imageFromCv(canvas, frame.header));
+  }
+  std::lock_guard<std::mutex> lock(figures_mutex_);
+  pushFigure(latency_ms_, msBetween(frame.received, Clock::now()));
+  pushFigure(processing_ms_, result.times.total());
+}
+
+void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result)
+{
+  if (!store_ || store_->readOnly())
+    return;
+  try
+  {
+    if (store_needs_rewrite_)
+      store_->writeAll(*pipeline_);
+    else
+      store_->commitFrame(result, *pipeline_);
+    store_needs_rewrite_ = false;
+    store_error_.clear();
+  }
+  catch (const std::exception& e)
+  {
+    // The database misses this frame now: the next successful write rewrites everything.
+    store_needs_rewrite_ = true;
+    store_error_ = e.what();
+    ROS_ERROR_THROTTLE(kWarnPeriod, "%s: cannot write frame %ld to '%s': %s (the whole map is rewritten at the "
+                                    "next frame)",
+                       pnh_.getNamespace().c_str(), static_cast<long>(result.record.frame), store_->path().c_str(),
+                       e.what());
+  }
+}
+
+std::string TopoSlamRos::persistAll()
+{
+  if (!store_ || store_->readOnly())
+    return "";
+  try
+  {
+    store_->writeAll(*pipeline_);
+    store_needs_rewrite_ = false;
+    store_error_.clear();
+    return "";
+  }
+  catch (const std::exception& e)
+  {
+    store_needs_rewrite_ = true;
+    store_error_ = e.what();
+    return concat("cannot write '", store_->path(), "': ", e.what());
+  }
+}
+
+void TopoSlamRos::continueFrameIndices()
+{
+  const auto& frames = pipeline_->map().frames();
+  if (frames.empty())
+    return;
+  const FrameIndex after_map = frames.back().frame + 1;
+  FrameIndex current = next_frame_;
+  while (current < after_map && !next_frame_.compare_exchange_weak(current, after_map))
+  {
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output
+// ---------------------------------------------------------------------------------------------
+
+omni_topo_slam::TopologicalMapMsg TopoSlamRos::mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
+                                                       omni_topo_slam::PlaceId current) const
+{
+  std_msgs::Header header;
+  header.frame_id = params_.runtime.map_frame;
+  if (!snapshot.frames.empty())
+    header.stamp = timeToMsg(snapshot.frames.back().stamp);
+  return mapToMsg(snapshot, current, header);
+}
+
+void TopoSlamRos::publishMap()
+{
+  omni_topo_slam::TopologicalMapMsg msg;
+  std::uint64_t version = 0;
+  visualization_msgs::MarkerArray markers;
+  const bool want_markers = markers_pub_.getNumSubscribers() > 0;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+    const omni_topo_slam::PlaceId current = pipeline_->map().currentPlace();
+    msg = mapMsg(snapshot, current);
+    version = map_version_;
+    if (want_markers)
+    {
+      // Stamp 0: rviz draws the markers with the latest transform of their frame.
+      std_msgs::Header header = msg.header;
+      header.stamp = ros::Time();
+      markers = mapToMarkers(snapshot, current, header);
+    }
+  }
+  std::lock_guard<std::mutex> lock(publish_mutex_);
+  // Two threads may publish: never replace a newer map by an older one.
+  if (version < published_version_)
+    return;
+  published_version_ = version;
+  last_map_publish_ = Clock::now();
+  map_pub_.publish(msg);
+  if (want_markers)
+    markers_pub_.publish(markers);
+}
+
+void TopoSlamRos::mapTimer(const ros::SteadyTimerEvent&)
+{
+  if (map_dirty_.exchange(false))
+    publishMap();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Services
+// ---------------------------------------------------------------------------------------------
+
+bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
+                                  omni_topo_slam::GetCurrentPlace::Response& res)
+{
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  const auto& map = pipeline_->map();
+  const omni_topo_slam::Place* place = map.place(map.currentPlace());
+  if (!place || map.frames().empty())
+  {
+    res.success = false;
+    res.message = map.numPlaces() == 0 ? "no frame has been processed yet" :
+                                         "no current place (a new session has not processed a frame yet)";
+    res.place = omni_topo_slam::kNoPlace;
+    return true;
+  }
+  const auto& record = place->record;
+  res.success = true;
+  res.place = record.id;
+  res.representative = record.representative;
+  res.similarity = map.frames().back().similarity;
+  res.member_count = static_cast<std::int32_t>(record.members.size());
+  res.has_pose = record.pose.has_value();
+  if (record.pose)
+    res.pose = poseToMsg(*record.pose);
+  else
+    res.pose.orientation.w = 1.0;
+  res.label = record.label;
+  return true;
+}
+
+bool TopoSlamRos::queryPlace(omni_topo_slam::QueryPlace::Request& req, omni_topo_slam::QueryPlace::Response& res)
+{
+  res.best_place = omni_topo_slam::kNoPlace;
+  if (req.max_results < 0)
+  {
+    res.success = false;
+    res.message = concat("max_results = ", req.max_results, " must be >= 0 (0 = ", kDefaultQueryResults, ")");
+    return true;
+  }
+  ImageConversion converted = imageToCv(req.image);
+  if (!converted.ok())
+  {
+    res.success = false;
+    res.message = concat("query image: ", converted.error);
+    return true;
+  }
+  const std::size_t max_results =
+      req.max_results == 0 ? kDefaultQueryResults : static_cast<std::size_t>(req.max_results);
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  queryToMsg(pipeline_->query(converted.image, max_results), params_.map.join_threshold, res);
+  return true;
+}
+
+bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMap::Response& res)
+{
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  res.map = mapMsg(pipeline_->snapshot(), pipeline_->map().currentPlace());
+  return true;
+}
+
+bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam::SaveMap::Response& res)
+{
+  res.success = false;
+  if (const std::string problem = pathProblem(req.path, false); !problem.empty())
+  {
+    res.message = problem;
+    return true;
+  }
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  if (store_ && sameFile(store_->path(), req.path))
+  {
+    // Renaming a new file over the open database would detach this node from it.
+    res.message = concat("'", req.path, "' is the live database (always up to date); save to another path to copy it");
+    return true;
+  }
+  try
+  {
+    omni_topo_slam::saveMapFile(*pipeline_, req.path);
+    res.success = true;
+    res.message = concat("saved ", pipeline_->map().numPlaces(), " places and ", pipeline_->map().numFrames(),
+                         " frames to '", req.path, "'");
+    ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
+  }
+  catch (const std::exception& e)
+  {
+    res.message = e.what();
+  }
+  return true;
+}
+
+bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam::LoadMap::Response& res)
+{
+  res.success = false;
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
+  if (const std::string problem = pathProblem(req.path, true); !problem.empty())
+  {
+    res.message = problem + " (the map in memory is kept)";
+    return true;
+  }
+  const bool read_only = req.read_only || params_.runtime.read_only;
+  if (store_ && sameFile(store_->path(), req.path))
+  {
+    res.success = true;
+    res.message = concat("'", req.path, "' is the live database: the map in memory is its content");
+    return true;
+  }
+  // Writable: mapping continues into that database (loadMapFile hands back the open store).
+  const bool continue_into = isDatabasePath(req.path) && !read_only;
+  std::unique_ptr<omni_topo_slam::MapStore> store;
+  try
+  {
+    // Throws (foreign, corrupt, locked, a .json without features) before touching the pipeline.
+    store = omni_topo_slam::loadMapFile(req.path, !continue_into, *pipeline_);
+  }
+  catch (const std::exception& e)
+  {
+    res.message = concat(e.what(), " (the map in memory is kept)");
+    return true;
+  }
+  pipeline_->startSession();
+  std::string detached;
+  if (store_ && !store)
+    detached = concat("; database '", store_->path(), "' is no longer written");
+  // The old database must not receive frames of another map.
+  store_ = std::move(store);
+  store_needs_rewrite_ = false;
+  store_error_.clear();
+  if (store_)
+  {
+    try
+    {
+      store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
+    }
+    catch (const std::exception& e)
+    {
+      ROS_WARN("%s: cannot record the session start in '%s': %s", pnh_.getNamespace().c_str(), req.path.c_str(),
+               e.what());
+    }
+  }
+  ++generation_;
+  ++map_version_;
+  continueFrameIndices();
+  map_dirty_ = true;
+  res.success = true;
+  res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
+  res.message = concat("loaded ", res.places, " places and ", pipeline_->map().numFrames(), " frames from '",
+                       req.path, "'", store_ ? " (mapping continues into it)" : " (read-only)", detached);
+  ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
+  return true;
+}
+
+bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res)
+{
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  if (!pipeline_->setLabel(req.place, req.label))
+  {
+    res.success = false;
+    res.message = concat("no place ", req.place, " (the map has ", pipeline_->map().numPlaces(), " places)");
+    return true;
+  }
+  ++map_version_;
+  map_dirty_ = true;
+  std::string error;
+  if (store_ && !store_->readOnly())
+  {
+    try
+    {
+      store_->setLabel(req.place, req.label);
+    }
+    catch (const std::exception& e)
+    {
+      // The database lacks the label now: rewrite everything at the next frame.
+      store_needs_rewrite_ = true;
+      error = concat("cannot write '", store_->path(), "': ", e.what());
+    }
+  }
+  res.success = error.empty();
+  res.message = error.empty() ? concat("place ", req.place, " labelled '", req.label, "'",
+                                       store_ && store_->readOnly() ? " (in memory only: read-only database)" : "") :
+                                concat("label set in memory, but ", error);
+  return true;
+}
+
+bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+{
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  const std::size_t places = pipeline_->map().numPlaces();
+  pipeline_->reset();
+  ++map_version_;
+  map_dirty_ = true;
+  const std::string error = persistAll();
+  res.success = error.empty();
+  res.message = error.empty() ? concat("map cleared (", places, " places removed)") :
+                                concat("map cleared in memory, but ", error);
+  ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
+  return true;
+}
+
+bool TopoSlamRos::pause(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+{
+  const bool was_paused = paused_.exchange(true);
+  res.success = true;
+  res.message = was_paused ? "already paused" : "paused: frames are counted but not processed";
+  return true;
+}
+
+bool TopoSlamRos::resume(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+{
+  const bool was_paused = paused_.exchange(false);
+  res.success = true;
+  res.message = was_paused ? "resumed" : "not paused";
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Diagnostics
+// ---------------------------------------------------------------------------------------------
+
+void TopoSlamRos::diagnosticsTimer(const ros::SteadyTimerEvent&)
+{
+  double silent_s = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    silent_s = msBetween(last_image_time_, Clock::now()) / 1e3;
+  }
+  if (silent_s >= kNoImageTimeout)
+    ROS_WARN_THROTTLE(kWarnPeriod, "%s: no image on %s for %.0f s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
+                      silent_s);
+  diagnostics_.force_update();
+}
+
+void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  const auto now = Clock::now();
+  double silent_s = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    silent_s = msBetween(last_image_time_, now) / 1e3;
+  }
+  double rate_hz = 0.0;
+  double latency = 0.0;
+  double latency_max = 0.0;
+  double processing = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(figures_mutex_);
+    const double elapsed_s = msBetween(last_diagnostics_time_, now) / 1e3;
+    const std::int64_t received = received_;
+    if (elapsed_s > 0.0)
+      rate_hz = (received - received_at_last_diagnostics_) / elapsed_s;
+    received_at_last_diagnostics_ = received;
+    last_diagnostics_time_ = now;
+    latency = mean(latency_ms_);
+    latency_max = latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end());
+    processing = mean(processing_ms_);
+  }
+  std::size_t places = 0;
+  std::size_t frames = 0;
+  std::string store_error;
+  std::string database = "none (memory only)";
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    places = pipeline_->map().numPlaces();
+    frames = pipeline_->map().numFrames();
+    store_error = store_error_;
+    if (store_)
+      database = store_->path() + (store_->readOnly() ? " (read-only)" : "");
+  }
+
+  if (!store_error.empty())
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "database write failing: %s", store_error.c_str());
+  else if (silent_s >= kNoImageTimeout)
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no image on %s for %.0f s", image_topic_.c_str(),
+                    silent_s);
+  else if (paused_)
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "paused");
+  else
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "mapping: %zu places", places);
+  status.add("input topic", image_topic_);
+  status.addf("input rate [Hz]", "%.2f", rate_hz);
+  status.add("frames received", received_.load());
+  status.add("frames processed", processed_.load());
+  status.add("frames rejected", rejected_.load());
+  status.add("frames dropped (queue full)", dropped_.load());
+  status.add("queue", concat(queue_.size(), " / ", queue_.capacity()));
+  status.addf("latency mean [ms]", "%.1f", latency);
+  status.addf("latency max [ms]", "%.1f", latency_max);
+  status.addf("processing mean [ms]", "%.1f", processing);
+  status.add("places", places);
+  status.add("frames in map", frames);
+  status.add("database", database);
+  status.add("paused", paused_ ? "true" : "false");
+}
+
+}  // namespace omni_topo_slam_ros

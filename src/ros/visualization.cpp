@@ -1,0 +1,185 @@
+#include "omni_topo_slam/ros/visualization.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <opencv2/imgproc.hpp>
+
+#include "omni_topo_slam/core/log.h"
+
+namespace omni_topo_slam_ros
+{
+using omni_topo_slam::concat;
+
+namespace
+{
+/// Spiral layout: distance between neighbouring places (m) and the golden angle (rad).
+constexpr double kSpiralSpacing = 2.0;
+constexpr double kGoldenAngle = 2.399963229728653;
+/// Marker sizes (m).
+constexpr double kPlaceDiameter = 0.8;
+constexpr double kCurrentPlaceDiameter = 1.4;
+constexpr double kEdgeWidth = 0.12;
+constexpr double kTextHeight = 0.6;
+constexpr double kTextLift = 0.9;
+/// Debug image drawing.
+const cv::Scalar kBoundaryColour(255, 0, 255);
+const cv::Scalar kFeatureColour(0, 220, 255);
+const cv::Scalar kInlierColour(0, 255, 0);
+const cv::Scalar kCaptionColour(255, 255, 255);
+constexpr int kMinFeatureRadius = 2;
+constexpr double kCaptionScale = 0.5;
+
+std_msgs::ColorRGBA colour(float r, float g, float b, float a = 1.f)
+{
+  std_msgs::ColorRGBA c;
+  c.r = r;
+  c.g = g;
+  c.b = b;
+  c.a = a;
+  return c;
+}
+
+visualization_msgs::Marker baseMarker(const std_msgs::Header& header, const char* ns, int id, int type)
+{
+  visualization_msgs::Marker m;
+  m.header = header;
+  m.ns = ns;
+  m.id = id;
+  m.type = type;
+  m.action = visualization_msgs::Marker::ADD;
+  m.pose.orientation.w = 1.0;
+  return m;
+}
+
+/// Paints the pixels where the label differs from the right or lower neighbour.
+void drawBoundaries(cv::Mat& canvas, const cv::Mat1i& labels)
+{
+  cv::Mat1i map = labels;
+  if (labels.size() != canvas.size())
+    cv::resize(labels, map, canvas.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat boundary = cv::Mat::zeros(canvas.size(), CV_8U);
+  if (map.cols > 1)
+  {
+    cv::Mat left = boundary.colRange(0, map.cols - 1);
+    cv::bitwise_or(left, map.colRange(0, map.cols - 1) != map.colRange(1, map.cols), left);
+  }
+  if (map.rows > 1)
+  {
+    cv::Mat top = boundary.rowRange(0, map.rows - 1);
+    cv::bitwise_or(top, map.rowRange(0, map.rows - 1) != map.rowRange(1, map.rows), top);
+  }
+  canvas.setTo(kBoundaryColour, boundary);
+}
+}  // namespace
+
+geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place)
+{
+  geometry_msgs::Point p;
+  if (place.pose)
+  {
+    p.x = place.pose->x;
+    p.y = place.pose->y;
+    return p;
+  }
+  const double k = std::max(0, place.id);
+  const double radius = kSpiralSpacing * std::sqrt(k + 0.5);
+  p.x = radius * std::cos(k * kGoldenAngle);
+  p.y = radius * std::sin(k * kGoldenAngle);
+  return p;
+}
+
+visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                             const std_msgs::Header& header_in)
+{
+  std_msgs::Header header = header_in;
+  if (header.frame_id.empty())
+    header.frame_id = kDefaultMarkerFrame;
+
+  visualization_msgs::MarkerArray out;
+  visualization_msgs::Marker clear;
+  clear.header = header;
+  clear.action = visualization_msgs::Marker::DELETEALL;
+  out.markers.push_back(clear);
+
+  for (const auto& node : map.nodes)
+  {
+    const bool is_current = node.id == current;
+    auto sphere = baseMarker(header, "places", node.id, visualization_msgs::Marker::SPHERE);
+    sphere.pose.position = placePosition(node);
+    const double d = is_current ? kCurrentPlaceDiameter : kPlaceDiameter;
+    sphere.scale.x = sphere.scale.y = sphere.scale.z = d;
+    sphere.color = is_current ? colour(1.f, 0.45f, 0.f) : colour(0.2f, 0.5f, 1.f);
+    out.markers.push_back(sphere);
+
+    auto text = baseMarker(header, "labels", node.id, visualization_msgs::Marker::TEXT_VIEW_FACING);
+    text.pose.position = sphere.pose.position;
+    text.pose.position.z += kTextLift;
+    text.scale.z = kTextHeight;
+    text.color = colour(1.f, 1.f, 1.f);
+    text.text = node.label.empty() ? concat(node.id) : concat(node.id, ": ", node.label);
+    out.markers.push_back(text);
+  }
+
+  auto lines = baseMarker(header, "edges", 0, visualization_msgs::Marker::LINE_LIST);
+  lines.scale.x = kEdgeWidth;
+  lines.color = colour(0.8f, 0.8f, 0.8f, 0.8f);
+  for (const auto& edge : map.edges)
+  {
+    const auto* a = map.findPlace(edge.a);
+    const auto* b = map.findPlace(edge.b);
+    if (!a || !b)
+      continue;
+    lines.points.push_back(placePosition(*a));
+    lines.points.push_back(placePosition(*b));
+  }
+  if (!lines.points.empty())
+    out.markers.push_back(lines);
+  return out;
+}
+
+cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_topo_slam::FrameResult& result)
+{
+  if (details.image.empty())
+    return cv::Mat();
+  cv::Mat canvas;
+  if (details.image.channels() == 1)
+    cv::cvtColor(details.image, canvas, cv::COLOR_GRAY2BGR);
+  else
+    canvas = details.image.clone();
+  if (!details.labels.empty())
+    drawBoundaries(canvas, details.labels);
+
+  // Keypoints refer to an image of features.image_width columns (the frame itself).
+  const auto& features = details.features;
+  const double to_canvas = features.image_width > 0 ? static_cast<double>(canvas.cols) / features.image_width : 1.0;
+  std::set<int> inliers;
+  for (const auto& match : details.match.matches)
+    inliers.insert(match.query);
+  for (std::size_t i = 0; i < features.keypoints.size(); ++i)
+  {
+    const auto& kp = features.keypoints[i];
+    const cv::Point centre(cvRound(kp.pt.x * to_canvas), cvRound(kp.pt.y * to_canvas));
+    const int radius = std::max(kMinFeatureRadius, cvRound(0.5 * kp.size * to_canvas));
+    if (inliers.count(static_cast<int>(i)))
+      cv::circle(canvas, centre, radius, kInlierColour, 2, cv::LINE_AA);
+    else
+      cv::circle(canvas, centre, radius, kFeatureColour, 1, cv::LINE_AA);
+  }
+
+  const std::string caption =
+      concat("frame ", result.record.frame, "  place ", result.decision.place,
+             result.decision.new_place ? " (new)" : "", result.decision.loop_closure ? " (loop)" : "",
+             "  C=", cv::format("%.3f", result.decision.similarity), "  features ", result.num_features,
+             "  matches ", result.num_tentative, "  GTM inliers ", result.num_inliers, " vs frame ", details.base_frame);
+  int baseline = 0;
+  const cv::Size text = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, 1, &baseline);
+  cv::rectangle(canvas, cv::Rect(0, 0, std::min(canvas.cols, text.width + 8), text.height + baseline + 8),
+                cv::Scalar::all(0), cv::FILLED);
+  cv::putText(canvas, caption, cv::Point(4, text.height + 4), cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, kCaptionColour, 1,
+              cv::LINE_AA);
+  return canvas;
+}
+
+}  // namespace omni_topo_slam_ros

@@ -1,0 +1,949 @@
+/**
+ * @file test_map_store.cpp
+ * @brief The SQLite map store: round trips that continue with the same decisions, lossless
+ * features, crash safety, exclusive writing, read-only opens that never write, refusals that
+ * leave file and pipeline untouched, and saves that never damage an existing file.
+ */
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+
+#include <sqlite3.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "omni_topo_slam/core/features/mser_sift.h"
+#include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/storage/map_json.h"
+#include "omni_topo_slam/core/storage/map_store.h"
+
+namespace omni_topo_slam
+{
+namespace
+{
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------------------------
+// Synthetic panoramas: a few random "scenes" of coloured shapes; a frame is a scene turned by a
+// few pixels (circular shift) with sensor noise, so frames of one scene share a place.
+// ---------------------------------------------------------------------------------------------
+constexpr int kWidth = 512;
+constexpr int kHeight = 155;
+constexpr int kShapesPerScene = 70;
+constexpr int kNumScenes = 5;
+constexpr double kNoiseSigma = 4.0;
+/// Scene index of a dark, featureless frame (low confidence).
+constexpr int kDark = -1;
+
+cv::Mat makeScene(unsigned seed)
+{
+  cv::RNG rng(seed);
+  cv::Mat img(kHeight, kWidth, CV_8UC3);
+  rng.fill(img, cv::RNG::UNIFORM, cv::Scalar::all(70), cv::Scalar::all(110));
+  cv::GaussianBlur(img, img, cv::Size(7, 7), 0);
+  for (int i = 0; i < kShapesPerScene; ++i)
+  {
+    const int w = rng.uniform(6, 40);
+    const int h = rng.uniform(6, 40);
+    const cv::Rect r(rng.uniform(0, kWidth - w), rng.uniform(0, kHeight - h), w, h);
+    const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
+    if (rng.uniform(0, 2) == 0)
+      cv::rectangle(img, r, colour, cv::FILLED);
+    else
+      cv::ellipse(img, cv::RotatedRect(cv::Point2f(r.x + w / 2.f, r.y + h / 2.f), cv::Size2f(w, h), rng.uniform(0.f, 180.f)),
+                  colour, cv::FILLED);
+  }
+  return img;
+}
+
+const std::vector<cv::Mat>& scenes()
+{
+  static const std::vector<cv::Mat> all = [] {
+    std::vector<cv::Mat> v;
+    for (int k = 0; k < kNumScenes; ++k)
+      v.push_back(makeScene(100 + static_cast<unsigned>(k)));
+    return v;
+  }();
+  return all;
+}
+
+/// Scene `scene` turned by `dx` pixels, with noise seeded by `seed`.
+cv::Mat view(int scene, int dx, unsigned seed)
+{
+  if (scene == kDark)
+    return cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar::all(12));
+  const cv::Mat& src = scenes()[static_cast<std::size_t>(scene)];
+  const int s = ((dx % kWidth) + kWidth) % kWidth;
+  cv::Mat shifted;
+  if (s == 0)
+    shifted = src.clone();
+  else
+    cv::hconcat(src.colRange(kWidth - s, kWidth), src.colRange(0, kWidth - s), shifted);
+  cv::Mat noise(src.size(), CV_16SC3);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0, kNoiseSigma);
+  cv::Mat wide;
+  shifted.convertTo(wide, CV_16SC3);
+  wide += noise;
+  cv::Mat out;
+  wide.convertTo(out, CV_8UC3);
+  return out;
+}
+
+struct Step
+{
+  int scene;
+  int dx;
+};
+
+/// The frames of the stored map: four scenes, revisits (loop closures), a dark frame, and a
+/// second session (from kSessionStart) that opens a place of its own.
+const std::vector<Step> kStoredSteps = { { 0, 0 },  { 0, 4 },  { 0, 9 },  { 0, 15 }, { 1, 0 },     { 1, 5 },
+                                         { 1, 11 }, { 1, 18 }, { 2, 0 },  { 2, 4 },  { 2, 8 },     { 2, 13 },
+                                         { 0, -5 }, { kDark, 0 }, { 0, 20 }, { 1, -4 }, { 1, 7 }, { 3, 0 },
+                                         { 3, 6 },  { 3, 12 }, { 2, -3 }, { 2, 6 } };
+constexpr std::size_t kSessionStart = 17;
+constexpr double kSessionStamp = 1000.5;
+constexpr PlaceId kLabelledPlace = 1;
+const std::string kLabel = "corridor";
+/// Frames processed after the map was stored: a new scene, revisits, another dark frame.
+const std::vector<Step> kNextSteps = { { 4, 0 }, { 4, 5 }, { 0, 11 }, { 0, -9 }, { kDark, 0 }, { 3, 3 }, { 3, -6 } };
+
+constexpr double kFirstStamp = 100.0;
+constexpr double kFramePeriod = 0.2;
+
+FrameInput frameInput(const Step& step, FrameIndex frame)
+{
+  FrameInput in;
+  in.image = view(step.scene, step.dx, 1000u + static_cast<unsigned>(frame));
+  in.stamp = kFirstStamp + kFramePeriod * static_cast<double>(frame);
+  in.frame = frame;
+  // Every fifth frame has no pose (no tf): both cases must survive storage.
+  if (frame % 5 != 4)
+    in.pose = Pose2D{ 0.5 * static_cast<double>(frame), -0.25 * static_cast<double>(frame), 0.01 * static_cast<double>(frame) };
+  return in;
+}
+
+Params testParams()
+{
+  Params p;
+  p.features.scale = 1.0;           // small images: features at full resolution
+  p.segmentation.enabled = false;   // one region per image (regions are tested on hand-made features)
+  p.features.max_features = 150;    // quick matching; still clear places (C of 0.2-0.35 within one)
+  p.map.max_member_features = 3;    // members are evicted (released) within a few frames
+  // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
+  // so two indexes over the same descriptors answer approximate queries differently; only an
+  // exhaustive search (checks >= descriptors) makes the original and the restored pipeline
+  // comparable frame by frame. One tree: the exhaustive search walks it once.
+  p.matching.kdtree_trees = 1;
+  p.matching.kdtree_checks = 4096;
+  return p;
+}
+
+/** @brief A pipeline driven through kStoredSteps, and what it returned. */
+struct BuiltMap
+{
+  std::unique_ptr<Pipeline> pipeline;
+  std::vector<FrameResult> results;
+};
+
+/// Processes kStoredSteps, committing every frame, the session start and the label to `store`
+/// (if any) the way the node does.
+BuiltMap buildMap(MapStore* store)
+{
+  BuiltMap built{ std::make_unique<Pipeline>(testParams()), {} };
+  Pipeline& p = *built.pipeline;
+  for (std::size_t i = 0; i < kStoredSteps.size(); ++i)
+  {
+    if (i == kSessionStart)
+    {
+      p.startSession();
+      if (store)
+        store->startSession(p.map().session(), kSessionStamp);
+    }
+    FrameResult r = p.process(frameInput(kStoredSteps[i], static_cast<FrameIndex>(i)));
+    EXPECT_TRUE(r.accepted) << r.error;
+    if (store)
+      store->commitFrame(r, p);
+    built.results.push_back(std::move(r));
+    if (i == kSessionStart - 2)
+    {
+      EXPECT_TRUE(p.setLabel(kLabelledPlace, kLabel));
+      if (store)
+        store->setLabel(kLabelledPlace, kLabel);
+    }
+  }
+  return built;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Comparisons (exact: doubles are stored as 8-byte REALs, features losslessly)
+// ---------------------------------------------------------------------------------------------
+void expectSamePose(const std::optional<Pose2D>& a, const std::optional<Pose2D>& b, const std::string& what)
+{
+  ASSERT_EQ(a.has_value(), b.has_value()) << what;
+  if (a)
+  {
+    EXPECT_EQ(a->x, b->x) << what;
+    EXPECT_EQ(a->y, b->y) << what;
+    EXPECT_EQ(a->yaw, b->yaw) << what;
+  }
+}
+
+void expectSameSnapshot(const MapSnapshot& a, const MapSnapshot& b)
+{
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  for (std::size_t i = 0; i < a.nodes.size(); ++i)
+  {
+    const PlaceRecord& x = a.nodes[i];
+    const PlaceRecord& y = b.nodes[i];
+    const std::string what = concat("place ", x.id);
+    EXPECT_EQ(x.id, y.id);
+    EXPECT_EQ(x.representative, y.representative) << what;
+    EXPECT_EQ(x.members, y.members) << what;
+    EXPECT_EQ(x.min_similarity, y.min_similarity) << what;
+    EXPECT_EQ(x.label, y.label) << what;
+    EXPECT_EQ(x.session, y.session) << what;
+    expectSamePose(x.pose, y.pose, what);
+  }
+  ASSERT_EQ(a.edges.size(), b.edges.size());
+  for (std::size_t i = 0; i < a.edges.size(); ++i)
+  {
+    EXPECT_EQ(a.edges[i].a, b.edges[i].a);
+    EXPECT_EQ(a.edges[i].b, b.edges[i].b);
+    EXPECT_EQ(a.edges[i].traversals, b.edges[i].traversals);
+  }
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i)
+  {
+    const FrameRecord& x = a.frames[i];
+    const FrameRecord& y = b.frames[i];
+    const std::string what = concat("frame ", x.frame);
+    EXPECT_EQ(x.frame, y.frame);
+    EXPECT_EQ(x.stamp, y.stamp) << what;
+    EXPECT_EQ(x.node, y.node) << what;
+    EXPECT_EQ(x.similarity, y.similarity) << what;
+    EXPECT_EQ(x.new_place, y.new_place) << what;
+    EXPECT_EQ(x.loop_closure, y.loop_closure) << what;
+    EXPECT_EQ(x.low_confidence, y.low_confidence) << what;
+    expectSamePose(x.pose, y.pose, what);
+  }
+}
+
+void expectSameFeatures(const FeatureSet& a, const FeatureSet& b, const std::string& what)
+{
+  EXPECT_EQ(a.image_width, b.image_width) << what;
+  EXPECT_EQ(a.image_height, b.image_height) << what;
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i)
+  {
+    ASSERT_EQ(a.keypoints[i].pt, b.keypoints[i].pt) << what << " keypoint " << i;
+    ASSERT_EQ(a.keypoints[i].size, b.keypoints[i].size) << what << " keypoint " << i;
+  }
+  EXPECT_EQ(a.regions, b.regions) << what;
+  ASSERT_EQ(b.descriptors.type(), CV_32F) << what;
+  ASSERT_EQ(a.descriptors.size(), b.descriptors.size()) << what;
+  if (!a.descriptors.empty())
+  {
+    EXPECT_EQ(cv::norm(a.descriptors, b.descriptors, cv::NORM_INF), 0.0) << what;
+  }
+}
+
+/// Same snapshot, kept members (in order), similarities and features.
+void expectSameMapState(const Pipeline& a, const Pipeline& b)
+{
+  expectSameSnapshot(a.snapshot(), b.snapshot());
+  ASSERT_EQ(a.map().places().size(), b.map().places().size());
+  for (const auto& [id, place] : a.map().places())
+  {
+    const Place* other = b.map().place(id);
+    ASSERT_NE(other, nullptr) << "place " << id;
+    EXPECT_EQ(place.kept, other->kept) << "place " << id;
+    EXPECT_EQ(place.sim, other->sim) << "place " << id;
+  }
+  EXPECT_EQ(a.map().session(), b.map().session());
+  EXPECT_EQ(a.map().currentPlace(), b.map().currentPlace());
+  ASSERT_EQ(a.features().size(), b.features().size());
+  for (const auto& [frame, features] : a.features())
+  {
+    const auto it = b.features().find(frame);
+    ASSERT_NE(it, b.features().end()) << "frame " << frame;
+    expectSameFeatures(features->features(), it->second->features(), concat("frame ", frame));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+// ---------------------------------------------------------------------------------------------
+/** @brief A fresh folder, removed with its content at the end of the test. */
+class TempFolder
+{
+public:
+  TempFolder()
+  {
+    static int counter = 0;
+    path_ = fs::path(::testing::TempDir()) / concat("test_map_store_", ::getpid(), "_", counter++);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempFolder()
+  {
+    std::error_code ec;
+    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
+    fs::remove_all(path_, ec);
+  }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
+  /// Names of the entries in the folder.
+  std::set<std::string> entries() const
+  {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(path_))
+      names.insert(e.path().filename().string());
+    return names;
+  }
+
+private:
+  fs::path path_;
+};
+
+std::string readBytes(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void writeBytes(const std::string& path, const std::string& bytes)
+{
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+/** @brief What a file looks like from outside: existence, bytes and modification time. */
+struct FileState
+{
+  bool exists = false;
+  bool directory = false;
+  std::string bytes;
+  fs::file_time_type mtime;
+
+  static FileState of(const std::string& path)
+  {
+    FileState s;
+    std::error_code ec;
+    s.exists = fs::exists(path, ec);
+    if (!s.exists)
+      return s;
+    s.directory = fs::is_directory(path);
+    if (!s.directory)
+      s.bytes = readBytes(path);
+    s.mtime = fs::last_write_time(path);
+    return s;
+  }
+  bool operator==(const FileState& o) const
+  {
+    return exists == o.exists && directory == o.directory && bytes == o.bytes && mtime == o.mtime;
+  }
+};
+
+bool hasSideFiles(const std::string& db)
+{
+  return fs::exists(db + "-wal") || fs::exists(db + "-shm") || fs::exists(db + "-journal");
+}
+
+/// Runs SQL on a database with the plain SQLite API (to forge files and inspect content).
+std::vector<std::vector<std::string>> rawSql(const std::string& db, const std::string& sql)
+{
+  sqlite3* handle = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
+  std::vector<std::vector<std::string>> rows;
+  char* error = nullptr;
+  const int rc = sqlite3_exec(
+      handle, sql.c_str(),
+      [](void* out, int n, char** values, char**) {
+        auto& r = *static_cast<std::vector<std::vector<std::string>>*>(out);
+        r.emplace_back();
+        for (int i = 0; i < n; ++i)
+          r.back().push_back(values[i] ? values[i] : "NULL");
+        return 0;
+      },
+      &rows, &error);
+  EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(handle);
+  return rows;
+}
+
+/// Kills the calling process on the spot, as a crash: no destructor, no close, no flush.
+[[noreturn]] void crash()
+{
+  ::raise(SIGKILL);
+  ::_exit(4);
+}
+
+/// Runs `body` in a child process; body must end with crash() (while its store is open).
+void runAndKill(const std::function<void()>& body)
+{
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0)
+  {
+    ::alarm(60);  // a hang shows up as SIGALRM, not as a stuck test
+    try
+    {
+      body();
+    }
+    catch (...)
+    {
+      ::_exit(3);
+    }
+    ::_exit(5);  // body returned without crashing
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "child exited with " << WEXITSTATUS(status);
+  ASSERT_EQ(WTERMSIG(status), SIGKILL);
+}
+
+template <class F>
+std::string errorOf(F&& f)
+{
+  try
+  {
+    f();
+  }
+  catch (const std::runtime_error& e)
+  {
+    return e.what();
+  }
+  return "";
+}
+
+/** @brief One map built (and committed frame by frame) for all tests that only read it. */
+class MapStoreTest : public ::testing::Test
+{
+protected:
+  static void SetUpTestSuite()
+  {
+    folder_ = new TempFolder();
+    db_ = *folder_ / "built.db";
+    MapStore store(db_, false, testParams().matching);
+    built_ = new BuiltMap(buildMap(&store));
+  }
+  static void TearDownTestSuite()
+  {
+    delete built_;
+    delete folder_;
+  }
+  static const Pipeline& built() { return *built_->pipeline; }
+  /// A pipeline holding the built map (restored: cheap, and free to be modified).
+  static std::unique_ptr<Pipeline> copyOfBuilt()
+  {
+    auto p = std::make_unique<Pipeline>(testParams());
+    loadMapFile(db_, true, *p);
+    return p;
+  }
+
+  static TempFolder* folder_;
+  static std::string db_;
+  static BuiltMap* built_;
+};
+TempFolder* MapStoreTest::folder_ = nullptr;
+std::string MapStoreTest::db_;
+BuiltMap* MapStoreTest::built_ = nullptr;
+
+// ---------------------------------------------------------------------------------------------
+// Tests
+// ---------------------------------------------------------------------------------------------
+TEST(SiftDescriptors, AreIntegersInByteRangeSoUint8StorageIsLossless)
+{
+  // OpenCV's SIFT scales by 512 and saturate_casts to uchar before writing floats.
+  FeatureExtractor extractor(testParams().features, true);
+  const FeatureSet set = extractor.extract(view(0, 0, 1), nullptr);
+  ASSERT_GT(set.size(), 100u);
+  ASSERT_EQ(set.descriptors.type(), CV_32F);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(set.descriptors, &lo, &hi);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 255.0);
+  EXPECT_GT(hi, 1.0);  // not normalised to [0, 1]
+  for (int r = 0; r < set.descriptors.rows; ++r)
+  {
+    for (int c = 0; c < set.descriptors.cols; ++c)
+    {
+      const float v = set.descriptors.at<float>(r, c);
+      ASSERT_EQ(v, std::round(v)) << "descriptor " << r << " value " << c;
+    }
+  }
+}
+
+TEST_F(MapStoreTest, TheBuiltMapExercisesWhatIsStored)
+{
+  // The scenario must contain every kind of change commitFrame records, or the round trip
+  // below proves little.
+  const MapSnapshot map = built().snapshot();
+  int loops = 0, low = 0, rep_moves = 0, released = 0, sessions = 0;
+  for (const auto& r : built_->results)
+  {
+    loops += r.decision.loop_closure && !r.decision.new_place;
+    low += r.decision.low_confidence;
+    released += static_cast<int>(r.decision.released.size());
+    for (const auto& change : r.decision.representative_changes)
+    {
+      const PlaceRecord* p = map.findPlace(change.first);
+      rep_moves += p && change.second != p->members.front();
+    }
+  }
+  for (const auto& node : map.nodes)
+    sessions = std::max(sessions, node.session);
+  EXPECT_GE(map.nodes.size(), 4u);
+  EXPECT_GE(loops, 2);
+  EXPECT_GE(low, 1);
+  EXPECT_GE(rep_moves, 1);
+  EXPECT_GE(released, 1);
+  EXPECT_EQ(sessions, 1);
+  bool traversed_twice = false;
+  for (const auto& e : map.edges)
+    traversed_twice |= e.traversals > 1;
+  EXPECT_TRUE(traversed_twice);
+}
+
+TEST_F(MapStoreTest, RoundTripRestoresTheMapAndContinuesWithTheSameDecisions)
+{
+  TempFolder folder;
+  const std::string db = folder / "map.db";
+  std::unique_ptr<MapStore> store = std::make_unique<MapStore>(db, false, testParams().matching);
+  BuiltMap original = buildMap(store.get());
+  store.reset();  // closed: the file is complete
+
+  Pipeline restored(testParams());
+  std::unique_ptr<MapStore> continued = loadMapFile(db, false, restored);
+  ASSERT_NE(continued, nullptr);
+  expectSameMapState(*original.pipeline, restored);
+  EXPECT_EQ(restored.snapshot().findPlace(kLabelledPlace)->label, kLabel);
+  EXPECT_EQ(restored.imageSize(), cv::Size(kWidth, kHeight));
+
+  const StoredMap stored = continued->load();
+  ASSERT_EQ(stored.sessions.size(), 2u);
+  EXPECT_EQ(stored.sessions[0].id, 0);
+  EXPECT_EQ(stored.sessions[0].started_stamp, std::optional<double>(kFirstStamp));  // from its first frame
+  EXPECT_EQ(stored.sessions[1].id, 1);
+  EXPECT_EQ(stored.sessions[1].started_stamp, std::optional<double>(kSessionStamp));
+
+  // The same next frames on both: the same decisions; the restored one commits them.
+  for (std::size_t i = 0; i < kNextSteps.size(); ++i)
+  {
+    const auto frame = static_cast<FrameIndex>(kStoredSteps.size() + i);
+    const FrameResult a = original.pipeline->process(frameInput(kNextSteps[i], frame));
+    const FrameResult b = restored.process(frameInput(kNextSteps[i], frame));
+    ASSERT_TRUE(a.accepted && b.accepted);
+    EXPECT_EQ(a.decision.place, b.decision.place) << "frame " << frame;
+    EXPECT_EQ(a.decision.new_place, b.decision.new_place) << "frame " << frame;
+    EXPECT_EQ(a.decision.loop_closure, b.decision.loop_closure) << "frame " << frame;
+    EXPECT_EQ(a.decision.low_confidence, b.decision.low_confidence) << "frame " << frame;
+    EXPECT_NEAR(a.decision.similarity, b.decision.similarity, 1e-6) << "frame " << frame;
+    EXPECT_EQ(a.decision.base_frame, b.decision.base_frame) << "frame " << frame;
+    EXPECT_EQ(a.decision.released, b.decision.released) << "frame " << frame;
+    continued->commitFrame(b, restored);
+  }
+  expectSameMapState(*original.pipeline, restored);
+
+  // The frames committed after loading are there too.
+  continued.reset();
+  Pipeline reloaded(testParams());
+  loadMapFile(db, true, reloaded);
+  expectSameMapState(restored, reloaded);
+
+  // SIFT descriptors went in as bytes, and no features of released frames were left behind.
+  EXPECT_EQ(rawSql(db, "SELECT DISTINCT descriptor_bytes FROM features"), (std::vector<std::vector<std::string>>{ { "1" } }));
+  EXPECT_EQ(rawSql(db, "SELECT count(*) FROM features")[0][0], std::to_string(restored.features().size()));
+}
+
+TEST(MapStore, HandMadeFeaturesRoundTripLosslessly)
+{
+  // Regions, fractional descriptors (stored as float32), byte descriptors, an empty feature set.
+  const MatchParams match;
+  cv::RNG rng(7);
+  const auto makeSet = [&](int n, bool fractional) {
+    FeatureSet s;
+    s.image_width = 640;
+    s.image_height = 200;
+    s.descriptors = cv::Mat(n, 128, CV_32F);
+    for (int i = 0; i < n; ++i)
+    {
+      s.keypoints.emplace_back(rng.uniform(0.f, 640.f), rng.uniform(0.f, 200.f), rng.uniform(2.f, 40.f));
+      s.regions.push_back(rng.uniform(0, 9));
+    }
+    if (n == 0)
+      return s;
+    rng.fill(s.descriptors, cv::RNG::UNIFORM, 0, 256);
+    if (!fractional)
+    {
+      cv::Mat bytes;
+      s.descriptors.convertTo(bytes, CV_8U);
+      bytes.convertTo(s.descriptors, CV_32F);
+    }
+    return s;
+  };
+  MapSnapshot snap;
+  PlaceRecord p0;
+  p0.id = 0;
+  p0.representative = 1;
+  p0.members = { 0, 1, 2 };
+  p0.min_similarity = 0.3125;
+  p0.label = "l'atelier \"quoted\"";
+  p0.pose = Pose2D{ 1.5, -2.25, 3.0 };
+  PlaceRecord p1;
+  p1.id = 1;
+  p1.representative = 3;
+  p1.members = { 3 };
+  snap.nodes = { p0, p1 };
+  snap.edges = { EdgeRecord{ 0, 1, 3 } };
+  for (FrameIndex f = 0; f < 4; ++f)
+  {
+    FrameRecord r;
+    r.frame = f;
+    r.stamp = 10.0 + 0.1 * static_cast<double>(f);
+    r.node = f < 3 ? 0 : 1;
+    r.similarity = f == 3 ? 1.0 : 0.2;
+    r.new_place = f == 0 || f == 3;
+    snap.frames.push_back(r);
+  }
+  const std::map<PlaceId, std::vector<FrameIndex>> kept = { { 0, { 2, 0, 1 } }, { 1, { 3 } } };
+  const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>> sims = {
+    { 0, { { { 0, 1 }, 0.4 }, { { 0, 2 }, 0.3125 }, { { 1, 2 }, 0.5 } } }
+  };
+  std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features;
+  features[0] = std::make_shared<const IndexedFeatures>(makeSet(50, true), match);
+  features[1] = std::make_shared<const IndexedFeatures>(makeSet(40, false), match);
+  features[2] = std::make_shared<const IndexedFeatures>(makeSet(30, true), match);
+  features[3] = std::make_shared<const IndexedFeatures>(makeSet(0, false), match);
+  Pipeline original(testParams());
+  original.restore(snap, kept, sims, features);
+
+  TempFolder folder;
+  const std::string db = folder / "hand.db";
+  {
+    MapStore store(db, false, match);
+    store.writeAll(original);
+  }
+  Pipeline restored(testParams());
+  loadMapFile(db, true, restored);
+  expectSameMapState(original, restored);
+  EXPECT_EQ(rawSql(db, "SELECT frame, descriptor_bytes FROM features ORDER BY frame"),
+            (std::vector<std::vector<std::string>>{ { "0", "4" }, { "1", "1" }, { "2", "4" }, { "3", "1" } }));
+}
+
+TEST_F(MapStoreTest, CommittedFramesSurviveAKilledWriter)
+{
+  TempFolder folder;
+  const std::string db = folder / "killed.db";
+  runAndKill([&] {
+    MapStore store(db, false, testParams().matching);
+    store.writeAll(built());
+    crash();
+  });
+  ASSERT_TRUE(fs::exists(db + "-wal")) << "the kill should have left the log unfolded";
+  Pipeline p(testParams());
+  EXPECT_EQ(loadMapFile(db, true, p), nullptr);
+  expectSameMapState(built(), p);
+  // A writer recovers the log and folds it back on close.
+  {
+    MapStore store(db, false, testParams().matching);
+    EXPECT_FALSE(store.empty());
+  }
+  EXPECT_FALSE(hasSideFiles(db));
+  Pipeline again(testParams());
+  loadMapFile(db, true, again);
+  expectSameMapState(built(), again);
+}
+
+TEST_F(MapStoreTest, AWriterHoldsTheDatabaseExclusively)
+{
+  TempFolder folder;
+  const std::string db = folder / "busy.db";
+  saveMapFile(built(), db);
+  auto writer = std::make_unique<MapStore>(db, false, testParams().matching);
+  EXPECT_NE(errorOf([&] { MapStore second(db, false, testParams().matching); }).find("locked"), std::string::npos);
+  EXPECT_NE(errorOf([&] { MapStore reader(db, true, testParams().matching); }).find("locked"), std::string::npos);
+  Pipeline p(testParams());
+  EXPECT_NE(errorOf([&] { loadMapFile(db, false, p); }).find("locked"), std::string::npos);
+  EXPECT_EQ(p.map().numFrames(), 0u);
+  writer->commitFrame(FrameResult{}, built());  // a rejected frame writes nothing, still fine
+  writer.reset();
+  MapStore second(db, false, testParams().matching);
+  EXPECT_FALSE(second.empty());
+}
+
+TEST_F(MapStoreTest, ReadOnlyOpenNeverWrites)
+{
+  TempFolder folder;
+  const std::string db = folder / "ro.db";
+  saveMapFile(built(), db);
+  ASSERT_FALSE(hasSideFiles(db));
+  const FileState before = FileState::of(db);
+  {
+    Pipeline p(testParams());
+    EXPECT_EQ(loadMapFile(db, true, p), nullptr);
+    expectSameMapState(built(), p);
+    MapStore store(db, true, testParams().matching);
+    EXPECT_TRUE(store.readOnly());
+    EXPECT_FALSE(store.empty());
+    const auto refusedAsReadOnly = [](const std::string& message) {
+      return message.find("read-only") != std::string::npos;
+    };
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.commitFrame(built_->results.back(), built()); })));
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.writeAll(built()); })));
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.setLabel(0, "x"); })));
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.startSession(5, 1.0); })));
+    EXPECT_FALSE(hasSideFiles(db));
+  }
+  EXPECT_TRUE(FileState::of(db) == before);
+  EXPECT_FALSE(hasSideFiles(db));
+}
+
+/** @brief A file that must be refused, and the words the refusal must use. */
+struct Refusal
+{
+  std::string name;
+  std::function<std::string(const TempFolder&, const std::string& good_db)> make;  ///< returns the path
+  std::string message;
+};
+
+TEST_F(MapStoreTest, RefusalsLeaveFileAndPipelineUntouched)
+{
+  const std::vector<Refusal> refusals = {
+    { "text file",
+      [](const TempFolder& f, const std::string&) {
+        writeBytes(f / "notes.db", "these are not the maps you are looking for\n");
+        return f / "notes.db";
+      },
+      "not an SQLite database" },
+    { "truncated database",
+      [](const TempFolder& f, const std::string& good) {
+        writeBytes(f / "cut.db", readBytes(good).substr(0, 4096));
+        return f / "cut.db";
+      },
+      "truncated" },
+    { "newer schema version",
+      [](const TempFolder& f, const std::string& good) {
+        fs::copy_file(good, f / "v2.db");
+        rawSql(f / "v2.db", "PRAGMA user_version = 2; UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+        return f / "v2.db";
+      },
+      "was written by schema version 2; this build reads version 1" },
+    { "another application's database",
+      [](const TempFolder& f, const std::string&) { return f / "other.db"; },  // made below
+      "not an omni_topo_slam map" },
+    { "missing folder", [](const TempFolder& f, const std::string&) { return f / "no_such_folder/map.db"; },
+      "does not exist" },
+    { "directory", [](const TempFolder& f, const std::string&) { return f.path().string(); }, "directory" },
+    { "empty path", [](const TempFolder&, const std::string&) { return std::string(); }, "empty" },
+    { "JSON map",
+      [](const TempFolder& f, const std::string&) {
+        writeMapJson(built().snapshot(), f / "map.json");
+        return f / "map.json";
+      },
+      "JSON map" },
+  };
+
+  TempFolder folder;
+  const std::string good = folder / "good.db";
+  saveMapFile(built(), good);
+  // "Another application": a real SQLite file with tables of its own.
+  {
+    sqlite3* handle = nullptr;
+    ASSERT_EQ(sqlite3_open_v2((folder / "other.db").c_str(), &handle, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr),
+              SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(handle, "CREATE TABLE recipes(name TEXT); INSERT INTO recipes VALUES('soup')", nullptr, nullptr,
+                           nullptr),
+              SQLITE_OK);
+    sqlite3_close(handle);
+  }
+
+  std::unique_ptr<Pipeline> pipeline = copyOfBuilt();
+  const auto features_before = pipeline->features();  // the very same shared pointers
+  for (const Refusal& refusal : refusals)
+  {
+    SCOPED_TRACE(refusal.name);
+    const std::string path = refusal.make(folder, good);
+    const FileState before = FileState::of(path);
+    const std::set<std::string> entries_before = folder.entries();
+
+    const std::string load_error = errorOf([&] { loadMapFile(path, false, *pipeline); });
+    EXPECT_NE(load_error.find(refusal.message), std::string::npos) << load_error;
+    const std::string ro_error = errorOf([&] { loadMapFile(path, true, *pipeline); });
+    EXPECT_NE(ro_error.find(refusal.message), std::string::npos) << ro_error;
+    if (refusal.name != "JSON map")  // a JSON path is refused by loadMapFile, not by the store
+    {
+      const std::string open_error = errorOf([&] { MapStore store(path, false, testParams().matching); });
+      EXPECT_NE(open_error.find(refusal.message), std::string::npos) << open_error;
+    }
+
+    EXPECT_TRUE(FileState::of(path) == before);
+    EXPECT_EQ(folder.entries(), entries_before);  // no side file, no folder created
+    expectSameSnapshot(built().snapshot(), pipeline->snapshot());
+    EXPECT_EQ(pipeline->features(), features_before);
+  }
+}
+
+TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
+{
+  TempFolder folder;
+  saveMapFile(built(), folder / "map.db");
+  EXPECT_FALSE(hasSideFiles(folder / "map.db"));
+  Pipeline p(testParams());
+  loadMapFile(folder / "map.db", true, p);
+  expectSameMapState(built(), p);
+
+  saveMapFile(built(), folder / "map.json");
+  const MapSnapshot json = readMapJson(folder / "map.json");
+  EXPECT_EQ(json.nodes.size(), built().snapshot().nodes.size());
+  EXPECT_EQ(json.frames.size(), built().snapshot().frames.size());
+
+  // Saving again replaces the file with the current map (here: an empty one).
+  Pipeline empty(testParams());
+  saveMapFile(empty, folder / "map.db");
+  Pipeline q(testParams());
+  loadMapFile(folder / "map.db", true, q);
+  EXPECT_EQ(q.map().numFrames(), 0u);
+  EXPECT_EQ(folder.entries(), (std::set<std::string>{ "map.db", "map.json" }));
+}
+
+TEST_F(MapStoreTest, SaveRefusesUnknownExtensions)
+{
+  TempFolder folder;
+  for (const std::string name : { "map.txt", "map", "map.sqlite" })
+  {
+    const std::string message = errorOf([&] { saveMapFile(built(), folder / name); });
+    EXPECT_NE(message.find(".db"), std::string::npos) << message;
+    EXPECT_NE(message.find(".json"), std::string::npos) << message;
+  }
+  EXPECT_TRUE(folder.entries().empty());
+}
+
+TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
+{
+  TempFolder folder;
+  const std::string target = folder / "map.db";
+  saveMapFile(built(), target);
+  const FileState before = FileState::of(target);
+  Pipeline other(testParams());  // a different (empty) map
+
+  // A missing folder.
+  EXPECT_NE(errorOf([&] { saveMapFile(other, folder / "missing/map.db"); }).find("does not exist"), std::string::npos);
+  EXPECT_FALSE(fs::exists(folder / "missing"));
+
+  // The disk fills up while the new file is written (file size limit; works for root too).
+  {
+    struct rlimit old_limit{};
+    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old_limit), 0);
+    const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit small = old_limit;
+    small.rlim_cur = 64 * 1024;
+    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+    const std::string message = errorOf([&] { saveMapFile(built(), target); });
+    ::setrlimit(RLIMIT_FSIZE, &old_limit);
+    std::signal(SIGXFSZ, old_handler);
+    EXPECT_FALSE(message.empty());
+  }
+  EXPECT_TRUE(FileState::of(target) == before);
+  EXPECT_EQ(folder.entries(), std::set<std::string>{ "map.db" });  // the temporary file is gone
+
+  // A target that a store has open for writing (the live database) is not replaced.
+  {
+    MapStore live(target, false, testParams().matching);
+    const std::string message = errorOf([&] { saveMapFile(other, target); });
+    EXPECT_NE(message.find("locked"), std::string::npos) << message;
+  }
+  Pipeline check(testParams());
+  loadMapFile(target, true, check);
+  expectSameSnapshot(built().snapshot(), check.snapshot());
+
+  // A read-only folder (meaningless for root, who may write anywhere).
+  if (::geteuid() != 0)
+  {
+    const FileState now = FileState::of(target);
+    fs::permissions(folder.path(), fs::perms::owner_read | fs::perms::owner_exec);
+    const std::string message = errorOf([&] { saveMapFile(other, target); });
+    fs::permissions(folder.path(), fs::perms::owner_all);
+    EXPECT_NE(message.find("not writable"), std::string::npos) << message;
+    EXPECT_TRUE(FileState::of(target) == now);
+  }
+}
+
+TEST_F(MapStoreTest, SavingOverACrashedWritersDatabaseDropsItsLog)
+{
+  TempFolder folder;
+  const std::string db = folder / "crashed.db";
+  runAndKill([&] {
+    MapStore store(db, false, testParams().matching);
+    store.writeAll(built());
+    crash();
+  });
+  ASSERT_TRUE(fs::exists(db + "-wal"));
+  Pipeline empty(testParams());
+  saveMapFile(empty, db);
+  EXPECT_FALSE(hasSideFiles(db));
+  // Had the old log survived beside the new file, SQLite would replay the old map into it.
+  Pipeline p(testParams());
+  loadMapFile(db, true, p);
+  EXPECT_EQ(p.map().numFrames(), 0u);
+  EXPECT_EQ(p.map().numPlaces(), 0u);
+}
+
+TEST_F(MapStoreTest, CommitRejectsAResultThatIsNotThePipelinesLastFrame)
+{
+  TempFolder folder;
+  MapStore store(folder / "stale.db", false, testParams().matching);
+  EXPECT_THROW(store.commitFrame(built_->results.front(), built()), std::invalid_argument);
+  EXPECT_TRUE(store.empty());
+  // A frame index that is already stored is refused with the reason, leaving the map as it was.
+  store.writeAll(built());
+  const std::string message = errorOf([&] { store.commitFrame(built_->results.back(), built()); });
+  EXPECT_NE(message.find("already stored"), std::string::npos) << message;
+  Pipeline p(testParams());
+  store.loadInto(p);
+  expectSameMapState(built(), p);
+}
+
+TEST_F(MapStoreTest, WriteAllOfAResetPipelineEmptiesTheDatabase)
+{
+  TempFolder folder;
+  const std::string db = folder / "reset.db";
+  MapStore store(db, false, testParams().matching);
+  store.writeAll(built());
+  EXPECT_FALSE(store.empty());
+  EXPECT_EQ(store.load().sessions.size(), 2u);
+  Pipeline empty(testParams());
+  store.writeAll(empty);
+  EXPECT_TRUE(store.empty());
+  const StoredMap stored = store.load();
+  EXPECT_TRUE(stored.snapshot.nodes.empty());
+  EXPECT_TRUE(stored.features.empty());
+  EXPECT_TRUE(stored.sessions.empty());
+  EXPECT_NE(errorOf([&] { store.setLabel(0, "gone"); }).find("no place 0"), std::string::npos);
+}
+
+TEST_F(MapStoreTest, LoadIntoAPipelineWithAnotherMapReplacesIt)
+{
+  TempFolder folder;
+  const std::string db = folder / "small.db";
+  // A one-place map of another pipeline replaces the built map completely.
+  Pipeline small(testParams());
+  small.process(frameInput({ 2, 0 }, 0));
+  saveMapFile(small, db);
+  std::unique_ptr<Pipeline> p = copyOfBuilt();
+  loadMapFile(db, true, *p);
+  expectSameMapState(small, *p);
+}
+
+}  // namespace
+}  // namespace omni_topo_slam

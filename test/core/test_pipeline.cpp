@@ -1,0 +1,131 @@
+// The whole per-frame method on photographic "panoramas": revisits, new places, queries, bad input.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "omni_topo_slam/core/pipeline.h"
+
+using namespace omni_topo_slam;
+
+namespace
+{
+const char* const kPhotos[] = { "/usr/share/backgrounds/mate/nature/Dune.jpg",
+                                "/usr/share/backgrounds/mate/nature/Garden.jpg",
+                                "/usr/share/backgrounds/mate/nature/LadyBird.jpg" };
+
+/// A 1024x309 strip of photo `k`, starting `offset` columns in (a small robot motion).
+cv::Mat strip(int k, int offset = 0)
+{
+  cv::Mat photo = cv::imread(kPhotos[k], cv::IMREAD_COLOR);
+  if (photo.empty())
+  {
+    ADD_FAILURE() << "missing " << kPhotos[k] << " (Debian package mate-backgrounds)";
+    return cv::Mat(309, 1024, CV_8UC3, cv::Scalar::all(0));
+  }
+  cv::Mat resized;
+  cv::resize(photo, resized, cv::Size(1100, 1100 * photo.rows / photo.cols), 0, 0, cv::INTER_AREA);
+  return resized(cv::Rect(offset, (resized.rows - 309) / 2, 1024, 309)).clone();
+}
+
+cv::Mat rotated(const cv::Mat& image, int shift)
+{
+  cv::Mat out;
+  cv::hconcat(image.colRange(image.cols - shift, image.cols), image.colRange(0, image.cols - shift), out);
+  return out;
+}
+
+Params testParams()
+{
+  Params p;
+  p.segmentation.enabled = false;  // this test is about matching and mapping
+  return p;
+}
+
+FrameResult feed(Pipeline& pipeline, const cv::Mat& image, FrameIndex frame)
+{
+  return pipeline.process(FrameInput{ image, 10.0 + 0.2 * static_cast<double>(frame), frame, std::nullopt });
+}
+}  // namespace
+
+TEST(Pipeline, RevisitJoinsPlaceAndNewSceneOpensOne)
+{
+  Pipeline pipeline(testParams());
+  const auto a0 = feed(pipeline, strip(0, 0), 0);
+  ASSERT_TRUE(a0.accepted) << a0.error;
+  EXPECT_TRUE(a0.record.new_place);
+  const auto a1 = feed(pipeline, strip(0, 20), 1);
+  EXPECT_EQ(a1.record.node, a0.record.node) << "similarity " << a1.record.similarity;
+  EXPECT_GT(a1.num_inliers, 20);
+  const auto b = feed(pipeline, strip(1, 0), 2);
+  EXPECT_TRUE(b.record.new_place) << "similarity " << b.record.similarity;
+  // Back at the first scene, turned by 90 degrees (a quarter circular shift): a loop closure.
+  const auto a2 = feed(pipeline, rotated(strip(0, 10), 256), 3);
+  EXPECT_EQ(a2.record.node, a0.record.node) << "similarity " << a2.record.similarity;
+  EXPECT_TRUE(a2.record.loop_closure);
+  EXPECT_EQ(pipeline.map().numPlaces(), 2u);
+  EXPECT_EQ(pipeline.map().edges().size(), 1u);
+  // Every stage is timed.
+  for (const char* stage : { "mser", "descriptors", "candidates", "map" })
+    EXPECT_GT(a2.times.get(stage), 0.0) << stage;
+}
+
+TEST(Pipeline, QueryRanksPlacesWithoutChangingTheMap)
+{
+  Pipeline pipeline(testParams());
+  feed(pipeline, strip(0), 0);
+  feed(pipeline, strip(1), 1);
+  feed(pipeline, strip(2), 2);
+  ASSERT_EQ(pipeline.map().numPlaces(), 3u);
+  const auto frames_before = pipeline.map().numFrames();
+  const QueryResult q = pipeline.query(strip(1, 30), 5);
+  ASSERT_TRUE(q.ok) << q.error;
+  ASSERT_FALSE(q.ranked.empty());
+  EXPECT_EQ(q.ranked.front().place, pipeline.map().frames()[1].node);
+  EXPECT_EQ(pipeline.map().numFrames(), frames_before);
+}
+
+TEST(Pipeline, MalformedFramesAreRejectedAndMapUntouched)
+{
+  Pipeline pipeline(testParams());
+  feed(pipeline, strip(0), 0);
+  const auto snapshot_frames = pipeline.map().numFrames();
+  EXPECT_FALSE(feed(pipeline, cv::Mat(), 1).accepted);
+  EXPECT_FALSE(feed(pipeline, cv::Mat(309, 1024, CV_32FC1, cv::Scalar(0.5)), 2).accepted);
+  const auto resized = feed(pipeline, cv::Mat(200, 640, CV_8UC3, cv::Scalar::all(0)), 3);
+  EXPECT_FALSE(resized.accepted);
+  EXPECT_NE(resized.error.find("size"), std::string::npos) << resized.error;
+  EXPECT_EQ(pipeline.map().numFrames(), snapshot_frames);
+  EXPECT_EQ(pipeline.map().numPlaces(), 1u);
+}
+
+TEST(Pipeline, DarkFrameStaysInCurrentPlaceAsLowConfidence)
+{
+  Pipeline pipeline(testParams());
+  const auto a = feed(pipeline, strip(0), 0);
+  cv::Mat dark(309, 1024, CV_8UC3, cv::Scalar::all(3));
+  const auto d = feed(pipeline, dark, 1);
+  ASSERT_TRUE(d.accepted);
+  EXPECT_TRUE(d.record.low_confidence);
+  EXPECT_FALSE(d.record.new_place);
+  EXPECT_EQ(d.record.node, a.record.node);
+}
+
+TEST(Pipeline, IndexedCandidatesGiveTheSameDecisionsAsExhaustiveComparison)
+{
+  Params ranked = testParams();
+  Params exhaustive = testParams();
+  exhaustive.map.max_candidates = 0;
+  Pipeline a(ranked), b(exhaustive);
+  const int order[][2] = { { 0, 0 }, { 0, 15 }, { 1, 0 }, { 1, 20 }, { 2, 0 }, { 0, 30 }, { 2, 25 }, { 1, 40 } };
+  FrameIndex i = 0;
+  for (const auto& [photo, offset] : order)
+  {
+    const cv::Mat image = strip(photo, offset);
+    const auto ra = feed(a, image, i);
+    const auto rb = feed(b, image, i);
+    EXPECT_EQ(ra.record.node, rb.record.node) << "frame " << i;
+    EXPECT_EQ(ra.record.new_place, rb.record.new_place) << "frame " << i;
+    ++i;
+  }
+}

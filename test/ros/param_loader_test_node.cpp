@@ -1,0 +1,162 @@
+// Tests of the ROS parameter loader against a live parameter server (run by param_loader.test).
+#include <algorithm>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+
+#include "omni_topo_slam/ros/param_loader.h"
+
+using namespace omni_topo_slam_ros;
+using omni_topo_slam::Params;
+
+namespace
+{
+/// A private namespace of its own for each test.
+ros::NodeHandle freshNamespace(const std::string& name)
+{
+  ros::NodeHandle pnh("~" + name);
+  pnh.deleteParam("");
+  return pnh;
+}
+
+/// Every parameter as text, in registry order.
+std::vector<std::string> asText(const Params& params)
+{
+  std::vector<std::string> out;
+  omni_topo_slam::visitParams(params, [&out](const omni_topo_slam::ParamInfo& info, const auto& value) {
+    out.push_back(std::string(info.key) + "=" + omni_topo_slam::paramToString(value));
+  });
+  return out;
+}
+
+/// The message of the std::invalid_argument thrown by readParams, or "" if it did not throw.
+std::string readError(const ros::NodeHandle& pnh)
+{
+  try
+  {
+    readParams(pnh);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(ReadParams, AnEmptyNamespaceGivesTheStructDefaults)
+{
+  const ros::NodeHandle pnh = freshNamespace("empty");
+  EXPECT_EQ(asText(readParams(pnh)), asText(Params{}));
+}
+
+TEST(ReadParams, EveryScalarTypeIsAccepted)
+{
+  ros::NodeHandle pnh = freshNamespace("types");
+  pnh.setParam("feature_scale", 1);             // int for a double
+  pnh.setParam("mser_delta", 7.0);              // integral double for an int
+  pnh.setParam("panorama_wrap", false);         // bool
+  pnh.setParam("feature_equalize", 0);          // 0/1 for a bool
+  pnh.setParam("gtm_threshold", "mean");        // text choice
+  pnh.setParam("transport", "compressed");
+  pnh.setParam("database", "maps/lab.db");
+  pnh.setParam("join_threshold", 0.1);          // not exact in binary: must survive the text form
+  pnh.setParam("recompute_threshold", 0.1);
+  const Params p = readParams(pnh);
+  EXPECT_EQ(p.features.scale, 1.0);
+  EXPECT_EQ(p.features.mser_delta, 7);
+  EXPECT_FALSE(p.map.wrap);
+  EXPECT_FALSE(p.features.equalize);
+  EXPECT_EQ(p.gtm.threshold, omni_topo_slam::GtmThreshold::Mean);
+  EXPECT_EQ(p.runtime.transport, "compressed");
+  EXPECT_EQ(p.runtime.database, "maps/lab.db");
+  EXPECT_EQ(p.map.join_threshold, 0.1);
+  EXPECT_EQ(p.map.recompute_threshold, 0.1);
+  // Untouched keys keep their defaults.
+  EXPECT_EQ(p.matching.kdtree_trees, Params{}.matching.kdtree_trees);
+}
+
+TEST(ReadParams, OutOfRangeValuesNameTheParameterAndItsRange)
+{
+  ros::NodeHandle pnh = freshNamespace("range");
+  pnh.setParam("queue_size", 0);
+  const std::string error = readError(pnh);
+  EXPECT_NE(error.find("queue_size"), std::string::npos) << error;
+  EXPECT_NE(error.find("[1, 1000]"), std::string::npos) << error;
+}
+
+TEST(ReadParams, WrongTypesAndChoicesNameTheParameter)
+{
+  ros::NodeHandle pnh = freshNamespace("type_error");
+  pnh.setParam("mser_delta", 5.5);
+  std::string error = readError(pnh);
+  EXPECT_NE(error.find("mser_delta"), std::string::npos) << error;
+  EXPECT_NE(error.find("integer"), std::string::npos) << error;
+
+  pnh = freshNamespace("choice_error");
+  pnh.setParam("transport", "theora");
+  error = readError(pnh);
+  EXPECT_NE(error.find("transport"), std::string::npos) << error;
+  EXPECT_NE(error.find("raw"), std::string::npos) << error;
+
+  pnh = freshNamespace("list_error");
+  pnh.setParam("kdtree_checks", std::vector<int>{ 1, 2 });
+  error = readError(pnh);
+  EXPECT_NE(error.find("kdtree_checks"), std::string::npos) << error;
+  EXPECT_NE(error.find("single value"), std::string::npos) << error;
+
+  pnh = freshNamespace("bool_error");
+  pnh.setParam("gtm_enabled", "sometimes");
+  error = readError(pnh);
+  EXPECT_NE(error.find("gtm_enabled"), std::string::npos) << error;
+}
+
+TEST(ReadParams, CrossParameterRulesAreChecked)
+{
+  ros::NodeHandle pnh = freshNamespace("cross");
+  pnh.setParam("map_frame", "map");  // base_frame missing
+  const std::string error = readError(pnh);
+  EXPECT_NE(error.find("base_frame"), std::string::npos) << error;
+}
+
+TEST(UnknownParams, ListsTyposButNotKnownKeysOrNestedNamespaces)
+{
+  ros::NodeHandle pnh = freshNamespace("unknown");
+  pnh.setParam("join_treshold", 0.2);
+  pnh.setParam("queue_size", 3);
+  pnh.setParam("nested/whatever", 1);
+  const std::vector<std::string> unknown = unknownParams(pnh);
+  ASSERT_EQ(unknown.size(), 1u);
+  EXPECT_EQ(unknown[0], pnh.resolveName("join_treshold"));
+}
+
+TEST(LoadParams, ReturnsWhatReadParamsReadsAndRethrowsItsErrors)
+{
+  ros::NodeHandle pnh = freshNamespace("load");
+  pnh.setParam("max_candidates", 3);
+  EXPECT_EQ(loadParams(pnh).map.max_candidates, 3);
+  pnh.setParam("max_candidates", -1);
+  EXPECT_THROW(loadParams(pnh), std::invalid_argument);
+}
+
+TEST(XmlRpcToString, DoublesKeepFullPrecision)
+{
+  for (const double v : { 0.1, 1.0 / 3.0, 1e-7, 123456.789 })
+  {
+    double parsed = 0.0;
+    omni_topo_slam::paramFromString("x", xmlRpcToString("x", XmlRpc::XmlRpcValue(v)), parsed);
+    EXPECT_EQ(parsed, v);
+  }
+  EXPECT_EQ(xmlRpcToString("x", XmlRpc::XmlRpcValue(true)), "true");
+  EXPECT_EQ(xmlRpcToString("x", XmlRpc::XmlRpcValue(-4)), "-4");
+  EXPECT_EQ(xmlRpcToString("x", XmlRpc::XmlRpcValue(std::string("a b"))), "a b");
+}
+
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "param_loader_test");
+  ros::NodeHandle keep_alive;
+  return RUN_ALL_TESTS();
+}

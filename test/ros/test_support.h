@@ -1,0 +1,258 @@
+/**
+ * @file test_support.h
+ * @brief Helpers shared by the rostest nodes: temporary folders, running the package's tools,
+ * starting and stopping node processes, synthetic images, waiting for ROS answers.
+ */
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <functional>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <ros/ros.h>
+#include <ros/service.h>
+
+#include "omni_topo_slam/core/types.h"
+#include "omni_topo_slam/ros/messages.h"
+
+extern char** environ;
+
+namespace omni_topo_slam_test
+{
+namespace fs = std::filesystem;
+
+/** @brief A fresh folder under the system temporary directory, removed on destruction. */
+class TempDir
+{
+public:
+  explicit TempDir(const std::string& stem)
+  {
+    std::string pattern = (fs::temp_directory_path() / (stem + "_XXXXXX")).string();
+    if (!::mkdtemp(pattern.data()))
+      throw std::runtime_error("cannot create a temporary folder from " + pattern);
+    path_ = pattern;
+  }
+  ~TempDir()
+  {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  std::string path() const { return path_.string(); }
+
+private:
+  fs::path path_;
+};
+
+/// Debian's ROS tools need Debian's python: put the system folders first for child processes.
+inline std::string systemPathFirst()
+{
+  const char* path = std::getenv("PATH");
+  return std::string("/usr/bin:/bin:") + (path ? path : "");
+}
+
+/// Runs `rosrun omni_topo_slam <tool> args...` and returns its exit status (-1 if it died).
+inline int runTool(const std::string& tool, const std::vector<std::string>& args)
+{
+  std::string command = "PATH='" + systemPathFirst() + "' rosrun omni_topo_slam " + tool;
+  for (const auto& a : args)
+    command += " '" + a + "'";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/** @brief A child process (e.g. a topo_slam_node) started with posix_spawn. */
+class Process
+{
+public:
+  /// Starts `rosrun omni_topo_slam <executable> args...` (rosrun execs the binary: same pid);
+  /// with a `log_file`, the process's stdout and stderr go to it.
+  Process(const std::string& executable, const std::vector<std::string>& args, const std::string& log_file = "")
+  {
+    std::vector<std::string> argv_strings = { "/usr/bin/env", "PATH=" + systemPathFirst(), "rosrun", "omni_topo_slam",
+                                              executable };
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& s : argv_strings)
+      argv.push_back(s.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    ::posix_spawn_file_actions_init(&actions);
+    if (!log_file.empty())
+    {
+      ::posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+    }
+    const int error = ::posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
+    ::posix_spawn_file_actions_destroy(&actions);
+    if (error != 0)
+      throw std::runtime_error("cannot start " + executable);
+  }
+  ~Process()
+  {
+    if (pid_ > 0 && !exited_)
+    {
+      ::kill(pid_, SIGKILL);
+      wait(std::chrono::seconds(5));
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  /// Sends a signal (SIGINT for a clean shutdown).
+  void signal(int sig) { ::kill(pid_, sig); }
+
+  /// Waits for the exit; returns the exit status, or -1 if it died by a signal or did not exit in time.
+  int wait(std::chrono::duration<double> timeout)
+  {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!exited_ && std::chrono::steady_clock::now() < deadline)
+    {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_)
+      {
+        exited_ = true;
+        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return exited_ ? status_ : -1;
+  }
+  bool exited() const { return exited_; }
+
+private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = -1;
+};
+
+/// The whole content of a file ("" if it cannot be read).
+inline std::string readText(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+/// Spins the global callback queue until `done()` or the timeout; returns done().
+inline bool spinUntil(const std::function<bool()>& done, std::chrono::duration<double> timeout)
+{
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done() && std::chrono::steady_clock::now() < deadline && ros::ok())
+  {
+    ros::spinOnce();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return done();
+}
+
+/**
+ * @brief A textured BGR test image: random rectangles and ellipses of random colours on a
+ * noisy background, so MSER finds features and every seed gives a different scene.
+ */
+inline cv::Mat texturedImage(int width, int height, unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> colour(0, 255);
+  cv::Mat image(height, width, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(60), cv::Scalar::all(200));
+  cv::GaussianBlur(image, image, cv::Size(5, 5), 2.0);
+  std::uniform_int_distribution<int> x(0, width - 1), y(0, height - 1), size(4, std::max(5, height / 4));
+  for (int i = 0; i < 120; ++i)
+  {
+    const cv::Scalar c(colour(rng), colour(rng), colour(rng));
+    const cv::Point p(x(rng), y(rng));
+    if (i % 2)
+      cv::rectangle(image, cv::Rect(p.x, p.y, size(rng), size(rng)), c, cv::FILLED);
+    else
+      cv::ellipse(image, p, cv::Size(size(rng), size(rng)), 0, 0, 360, c, cv::FILLED);
+  }
+  return image;
+}
+
+/** @brief Collects the PlaceEvents of one node. */
+class EventLog
+{
+public:
+  EventLog(ros::NodeHandle& nh, const std::string& topic)
+    : sub_(nh.subscribe(topic, 1000, &EventLog::callback, this))
+  {
+  }
+  /// Waits for an event of frame `frame` (true) or the timeout (false).
+  bool waitFor(omni_topo_slam::FrameIndex frame, double timeout_s = 30.0)
+  {
+    return spinUntil([&] { return find(frame) != nullptr; }, std::chrono::duration<double>(timeout_s));
+  }
+  const omni_topo_slam::PlaceEvent* find(omni_topo_slam::FrameIndex frame) const
+  {
+    for (const auto& e : events_)
+      if (e.frame == frame)
+        return &e;
+    return nullptr;
+  }
+  const std::vector<omni_topo_slam::PlaceEvent>& events() const { return events_; }
+  std::size_t publishers() const { return sub_.getNumPublishers(); }
+
+private:
+  void callback(const omni_topo_slam::PlaceEvent::ConstPtr& msg) { events_.push_back(*msg); }
+
+  ros::Subscriber sub_;
+  std::vector<omni_topo_slam::PlaceEvent> events_;
+};
+
+/// Calls a service, failing the test (false) if the call itself fails.
+template <class Srv>
+bool call(const std::string& name, Srv& srv)
+{
+  if (!ros::service::call(name, srv))
+  {
+    ADD_FAILURE() << "service call " << name << " failed";
+    return false;
+  }
+  return true;
+}
+
+/// The place holding `frame` as a member in a map message, or -1.
+inline int placeOfFrame(const omni_topo_slam::TopologicalMapMsg& map, omni_topo_slam::FrameIndex frame)
+{
+  for (const auto& place : map.places)
+    for (const auto member : place.members)
+      if (member == frame)
+        return place.id;
+  return -1;
+}
+
+/// Every frame index of a map message, ascending.
+inline std::vector<omni_topo_slam::FrameIndex> framesOf(const omni_topo_slam::TopologicalMapMsg& map)
+{
+  std::vector<omni_topo_slam::FrameIndex> frames;
+  for (const auto& place : map.places)
+    frames.insert(frames.end(), place.members.begin(), place.members.end());
+  std::sort(frames.begin(), frames.end());
+  return frames;
+}
+
+}  // namespace omni_topo_slam_test
