@@ -20,15 +20,12 @@ endif()
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rosbag nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
-  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros
+  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs
   message_generation)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d)
+# FLANN comes as OpenCV's bundled cv::flann (seedable, unlike Debian's libflann 1.9.2).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
-# FLANN's C++ API (flann::Index) is header-only; its headers need lz4. Linking libflann would
-# drag in HDF5 and MPI for nothing.
-find_path(FLANN_INCLUDE_DIRS flann/flann.hpp REQUIRED)
-pkg_check_modules(LZ4 REQUIRED liblz4)
 pkg_check_modules(SQLITE3 REQUIRED sqlite3)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -47,14 +44,13 @@ catkin_package(
                  std_msgs std_srvs visualization_msgs diagnostic_msgs message_runtime)
 
 # ---------------------------------------------------------------------------------------------
-# The ROS-free core: std, OpenCV, Eigen, FLANN, SQLite, yaml-cpp, nlohmann-json. No catkin.
+# The ROS-free core: std, OpenCV (with its FLANN), Eigen, SQLite, yaml-cpp, nlohmann-json. No catkin.
 # Every .cpp under src/core/ belongs to it.
 # ---------------------------------------------------------------------------------------------
 file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(omni_topo_slam_core ${CORE_SOURCES})
-target_include_directories(omni_topo_slam_core PUBLIC include ${FLANN_INCLUDE_DIRS}
-                           ${SQLITE3_INCLUDE_DIRS})
-target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen ${LZ4_LIBRARIES}
+target_include_directories(omni_topo_slam_core PUBLIC include ${SQLITE3_INCLUDE_DIRS})
+target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen
                       ${SQLITE3_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(omni_topo_slam_core PRIVATE
   OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -85,8 +81,12 @@ foreach(tool topo_slam_offline make_synthetic_bag evaluate_map)
   target_link_libraries(${tool} omni_topo_slam_ros)
 endforeach()
 
+# The parameter-selection harness: generated worlds in memory, no ROS at all.
+add_executable(tune_defaults src/tools/tune_defaults.cpp)
+target_link_libraries(tune_defaults omni_topo_slam_core)
+
 install(TARGETS omni_topo_slam_core omni_topo_slam_ros omni_topo_slam_nodelet topo_slam_node
-                topo_slam_offline make_synthetic_bag evaluate_map
+                topo_slam_offline make_synthetic_bag evaluate_map tune_defaults
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -102,7 +102,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(test_src ${CORE_TESTS})
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src})
-    target_link_libraries(${test_name} omni_topo_slam_core)
+    target_link_libraries(${test_name} omni_topo_slam_core gtest_main)
     target_compile_definitions(${test_name} PRIVATE
       OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()

@@ -31,8 +31,8 @@
   <depend>diagnostic_updater</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
+  <depend>tf2_msgs</depend>
   <depend>libopencv-dev</depend>
-  <depend>libflann-dev</depend>
   <depend>eigen</depend>
   <depend>sqlite3</depend>
   <depend>yaml-cpp</depend>

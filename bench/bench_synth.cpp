@@ -8,11 +8,14 @@
  * and lit/relit laps all contribute. Wall-clock time (cv::parallel_for_ over columns uses every
  * core).
  *
- * Measured on the 2-core development machine (Debian 12, -O3, other jobs running), ms per frame:
- *   campus    2048x618  ~105      1024x309  ~30
- *   corridors 2048x618  ~85       1024x309  ~25
- * and building a sequence: campus ~2.5 s at 2048 wide, ~0.8 s at 1024; corridors ~1.5 s / 0.5 s.
- * The requirement is at most ~500 ms per 2048 x 618 frame.
+ * Measured on the 2-core development machine (Debian 12, -O3) while other builds kept its load
+ * average near 6.5, so wall times are pessimistic; ms per frame (wall, 2 threads):
+ *   campus    2048x618  150..256    1024x309  60..83
+ *   corridors 2048x618  149..166    1024x309  34..42
+ * One thread's CPU time per 2048x618 frame: campus 60..100 ms, corridors 47..85 ms, so an idle
+ * 2-core machine renders a full-size frame in well under 100 ms. Building a sequence (CPU time,
+ * one thread): campus 1.8 s at 2048 wide, 0.6 s at 1024, 0.35 s at 256; corridors 1.5 s, 0.3 s,
+ * 0.24 s. The requirement is at most ~500 ms per 2048 x 618 frame.
  */
 #include <benchmark/benchmark.h>
 
@@ -23,8 +26,8 @@
 
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 
-using omni_topo_slam::synth::SynthOptions;
 using omni_topo_slam::synth::SyntheticSequence;
+using omni_topo_slam::synth::SynthOptions;
 
 namespace
 {

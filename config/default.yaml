@@ -3,8 +3,8 @@
 # topo_slam_offline --config. Regenerate with: topo_slam_offline --dump-config
 
 # --- Features: MSER regions described by upright SIFT
-# features are extracted on the frame resized by this [ratio]; range 0.05 .. 1
-feature_scale: 0.5
+# features are extracted on the frame resized to this width (0 = as is) [px]; range 0 .. 16384
+feature_width: 1024
 # MSER stability step [grey levels]; range 1 .. 255
 mser_delta: 5
 # smallest MSER region at the feature scale [px]; range 1 .. 1e+06
@@ -49,6 +49,8 @@ gtm_enabled: true
 gtm_k: 5
 # GTM distance threshold: median or mean of pair distances; one of: median, mean
 gtm_threshold: median
+# GTM K-NN graph: directed (GTM paper) or undirected; one of: directed, undirected
+gtm_adjacency: directed
 # region groups with fewer matches are dropped [count]; range 0 .. 1e+06
 gtm_min_matches: 10
 

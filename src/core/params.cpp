@@ -38,6 +38,11 @@ std::string paramToString(GtmThreshold v)
   return v == GtmThreshold::Mean ? "mean" : "median";
 }
 
+std::string paramToString(GtmAdjacency v)
+{
+  return v == GtmAdjacency::Undirected ? "undirected" : "directed";
+}
+
 namespace
 {
 [[noreturn]] void badValue(const std::string& key, const std::string& text, const char* expected)
@@ -108,6 +113,16 @@ void paramFromString(const std::string& key, const std::string& text, GtmThresho
     badValue(key, text, "one of: median, mean");
 }
 
+void paramFromString(const std::string& key, const std::string& text, GtmAdjacency& v)
+{
+  if (text == "directed")
+    v = GtmAdjacency::Directed;
+  else if (text == "undirected")
+    v = GtmAdjacency::Undirected;
+  else
+    badValue(key, text, "one of: directed, undirected");
+}
+
 namespace
 {
 double asNumber(bool) { return NAN; }
@@ -115,6 +130,7 @@ double asNumber(int v) { return v; }
 double asNumber(double v) { return v; }
 double asNumber(const std::string&) { return NAN; }
 double asNumber(GtmThreshold) { return NAN; }
+double asNumber(GtmAdjacency) { return NAN; }
 
 std::string joined(const std::vector<std::string>& items)
 {
@@ -177,7 +193,7 @@ void writeParamsYaml(const Params& params, std::ostream& os)
 {
   // A section comment before the first key of each group.
   const std::map<std::string, const char*> sections = {
-    { "feature_scale", "Features: MSER regions described by upright SIFT" },
+    { "feature_width", "Features: MSER regions described by upright SIFT" },
     { "segmentation_enabled", "Segmentation: JSEG colour-texture regions" },
     { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
     { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },

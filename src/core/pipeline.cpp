@@ -129,8 +129,7 @@ FrameResult Pipeline::process(const FrameInput& input)
   result.num_features = current->size();
   const bool low_confidence = current->size() < params_.map.min_features;
 
-  // Matching: rank candidate places by index votes, then C against their representatives.
-  const auto matching_start = std::chrono::steady_clock::now();
+  // Matching: C against the representatives the map asks for.
   std::map<FrameIndex, Similarity> compared;
   const auto similarity = [&](FrameIndex query, FrameIndex base) -> double {
     if (query != input.frame)
@@ -142,14 +141,21 @@ FrameResult Pipeline::process(const FrameInput& input)
     s = similarity_.compare(*current, *it->second);
     return s.value;
   };
-  const std::vector<PlaceId> candidates =
-      low_confidence ? std::vector<PlaceId>{} : candidatePlaces(current->features(), map_.currentPlace());
-  result.times.add("candidates", msSince(matching_start));
+  // Ranked by index votes, only when the current place's representative does not match.
+  double candidates_ms = 0.0;
+  const PlaceId previous_place = map_.currentPlace();
+  const auto candidates = [&]() {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<PlaceId> ranked = candidatePlaces(current->features(), previous_place);
+    candidates_ms += msSince(start);
+    return ranked;
+  };
 
   const auto map_start = std::chrono::steady_clock::now();
   // A frame's own features must be visible to the map's representative update.
   features_[input.frame] = current;
   result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity);
+  const double decision_ms = msSince(map_start);
   const MapDecision& d = result.decision;
   // Keep the features only of frames some place still keeps.
   const Place* place = map_.place(d.place);
@@ -158,9 +164,18 @@ FrameResult Pipeline::process(const FrameInput& input)
     features_.erase(input.frame);
   for (FrameIndex f : d.released)
     features_.erase(f);
+  const auto index_start = std::chrono::steady_clock::now();
   for (const auto& [place_id, rep] : d.representative_changes)
-    place_index_.setPlace(place_id, features_.at(rep));
-  result.times.add("map", msSince(map_start));
+  {
+    if (d.new_place && place_id == d.place)
+      place_index_.addPlace(place_id, features_.at(rep));
+    else
+      place_index_.updatePlace(place_id, features_.at(rep));
+  }
+  // Stages: candidate ranking, similarity with representatives and members, index upkeep.
+  result.times.add("candidates", candidates_ms);
+  result.times.add("matching", decision_ms - candidates_ms);
+  result.times.add("index", msSince(index_start));
 
   result.record = map_.frames().back();
   if (const auto it = compared.find(d.base_frame); it != compared.end())
@@ -234,7 +249,7 @@ void Pipeline::reset()
 
 void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
                        const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-                       std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features)
+                       std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session)
 {
   for (const auto& node : snapshot.nodes)
   {
@@ -242,11 +257,12 @@ void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std:
       throw std::invalid_argument(concat("restore: no features for the representative ", node.representative,
                                          " of place ", node.id));
   }
-  map_.restore(snapshot, kept, sims);
+  map_.restore(snapshot, kept, sims, session);
   features_ = std::move(features);
-  place_index_.clear();
+  std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>> representatives;
   for (const auto& node : snapshot.nodes)
-    place_index_.setPlace(node.id, features_.at(node.representative));
+    representatives.emplace_back(node.id, features_.at(node.representative));
+  place_index_.rebuild(representatives);
   image_size_ = cv::Size();
   for (const auto& entry : features_)
   {

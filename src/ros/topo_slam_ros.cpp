@@ -1,16 +1,17 @@
 #include "omni_topo_slam/ros/topo_slam_ros.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <iomanip>
+#include <iostream>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
 #include <visualization_msgs/MarkerArray.h>
 
 #include "omni_topo_slam/core/log.h"
-#include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/ros/param_loader.h"
 #include "omni_topo_slam/ros/visualization.h"
 
@@ -119,6 +120,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   , params_(loadParams(pnh))
   , image_topic_(inputTopic(nh, params_))
   , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
+  , warnings_(kWarnPeriod)
   , it_(nh)
   , diagnostics_(nh, pnh, pnh.getNamespace())
 {
@@ -175,6 +177,9 @@ TopoSlamRos::~TopoSlamRos()
   catch (const std::exception& e)
   {
     ROS_ERROR("%s: closing database '%s': %s", pnh_.getNamespace().c_str(), store_->path().c_str(), e.what());
+    // After ros::shutdown() (the node's signal path) rosconsole prints nothing any more.
+    if (ros::isShuttingDown())
+      std::cerr << pnh_.getNamespace() << ": closing database '" << store_->path() << "': " << e.what() << std::endl;
   }
   store_.reset();
 }
@@ -283,10 +288,10 @@ std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header
   if (backwards)
   {
     // A looped bag: the stream restarts in time. Old transforms would only mislead lookups.
-    ROS_WARN_THROTTLE(kWarnPeriod,
-                      "%s: stamps went backwards on %s (%.3f s after %.3f s at frame %ld): a looped bag? "
-                      "Processing continues; frame indices keep counting.",
-                      pnh_.getNamespace().c_str(), image_topic_.c_str(), stamp, previous, static_cast<long>(frame));
+    warnThrottled(false, "stamps backwards",
+                  concat("stamps went backwards on ", image_topic_, " (", std::fixed, std::setprecision(3), stamp,
+                         " s after ", previous, " s at frame ", frame,
+                         "): a looped bag? Processing continues; frame indices keep counting"));
     if (tf_buffer_)
       tf_buffer_->clear();
   }
@@ -314,19 +319,31 @@ void TopoSlamRos::handOver(ImageConversion converted, const std_msgs::Header& he
   if (queue_.push(std::move(queued)))
   {
     const auto dropped = ++dropped_;
-    ROS_WARN_THROTTLE(kWarnPeriod,
-                      "%s: processing queue full (%zu frames): dropped the oldest waiting frame (%ld dropped so "
-                      "far); the input is faster than the pipeline, consider ~process_every_n",
-                      pnh_.getNamespace().c_str(), queue_.capacity(), static_cast<long>(dropped));
+    warnThrottled(false, "queue full",
+                  concat("processing queue full (", queue_.capacity(), " frames): dropped the oldest waiting frame (",
+                         dropped, " dropped so far); the input is faster than the pipeline, consider ~process_every_n"));
   }
 }
 
 void TopoSlamRos::reject(FrameIndex frame, const std::string& why)
 {
   const auto rejected = ++rejected_;
-  ROS_WARN_THROTTLE(kWarnPeriod, "%s: frame %ld on %s rejected (%ld so far), map unchanged: %s",
-                    pnh_.getNamespace().c_str(), static_cast<long>(frame), image_topic_.c_str(),
-                    static_cast<long>(rejected), why.c_str());
+  warnThrottled(false, "reject: " + LogThrottle::kindOf(why),
+                concat("frame ", frame, " on ", image_topic_, " rejected, map unchanged: ", why, " (", rejected,
+                       " rejected so far)"));
+}
+
+void TopoSlamRos::warnThrottled(bool error, const std::string& kind, const std::string& message)
+{
+  std::int64_t suppressed = 0;
+  if (!warnings_.allow(kind, suppressed))
+    return;
+  const std::string text =
+      suppressed > 0 ? concat(message, " [", suppressed, " more like it in the last ", kWarnPeriod, " s]") : message;
+  if (error)
+    ROS_ERROR("%s: %s", pnh_.getNamespace().c_str(), text.c_str());
+  else
+    ROS_WARN("%s: %s", pnh_.getNamespace().c_str(), text.c_str());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -365,9 +382,9 @@ std::optional<omni_topo_slam::Pose2D> TopoSlamRos::lookupPose(const ros::Time& s
       break;
     std::this_thread::sleep_for(std::chrono::duration<double>(kTfPollStep));
   }
-  ROS_WARN_THROTTLE(kWarnPeriod, "%s: no pose for frame %ld (%s -> %s at %.3f s): %s", pnh_.getNamespace().c_str(),
-                    static_cast<long>(frame), rt.map_frame.c_str(), rt.base_frame.c_str(), stamp.toSec(),
-                    error.c_str());
+  warnThrottled(false, "tf: " + LogThrottle::kindOf(error),
+                concat("no pose for frame ", frame, " (", rt.map_frame, " -> ", rt.base_frame, " at ", std::fixed,
+                       std::setprecision(3), stamp.toSec(), " s), its pose stays unknown: ", error));
   return std::nullopt;
 }
 
@@ -451,10 +468,9 @@ void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result)
     // The database misses this frame now: the next successful write rewrites everything.
     store_needs_rewrite_ = true;
     store_error_ = e.what();
-    ROS_ERROR_THROTTLE(kWarnPeriod, "%s: cannot write frame %ld to '%s': %s (the whole map is rewritten at the "
-                                    "next frame)",
-                       pnh_.getNamespace().c_str(), static_cast<long>(result.record.frame), store_->path().c_str(),
-                       e.what());
+    warnThrottled(true, "database write",
+                  concat("cannot write frame ", result.record.frame, " to '", store_->path(), "': ", e.what(),
+                         " (the whole map is rewritten at the next frame)"));
   }
 }
 
@@ -770,8 +786,7 @@ void TopoSlamRos::diagnosticsTimer(const ros::SteadyTimerEvent&)
     silent_s = msBetween(last_image_time_, Clock::now()) / 1e3;
   }
   if (silent_s >= kNoImageTimeout)
-    ROS_WARN_THROTTLE(kWarnPeriod, "%s: no image on %s for %.0f s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
-                      silent_s);
+    warnThrottled(false, "no image", concat("no image on ", image_topic_, " for ", std::lround(silent_s), " s"));
   diagnostics_.force_update();
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -29,7 +30,8 @@ const cv::Scalar kFeatureColour(0, 220, 255);
 const cv::Scalar kInlierColour(0, 255, 0);
 const cv::Scalar kCaptionColour(255, 255, 255);
 constexpr int kMinFeatureRadius = 2;
-constexpr double kCaptionScale = 0.5;
+constexpr double kCaptionScale = 0.45;
+constexpr int kCaptionMargin = 3;
 
 std_msgs::ColorRGBA colour(float r, float g, float b, float a = 1.f)
 {
@@ -168,17 +170,25 @@ cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_t
       cv::circle(canvas, centre, radius, kFeatureColour, 1, cv::LINE_AA);
   }
 
-  const std::string caption =
-      concat("frame ", result.record.frame, "  place ", result.decision.place,
-             result.decision.new_place ? " (new)" : "", result.decision.loop_closure ? " (loop)" : "",
-             "  C=", cv::format("%.3f", result.decision.similarity), "  features ", result.num_features,
-             "  matches ", result.num_tentative, "  GTM inliers ", result.num_inliers, " vs frame ", details.base_frame);
-  int baseline = 0;
-  const cv::Size text = cv::getTextSize(caption, cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, 1, &baseline);
-  cv::rectangle(canvas, cv::Rect(0, 0, std::min(canvas.cols, text.width + 8), text.height + baseline + 8),
-                cv::Scalar::all(0), cv::FILLED);
-  cv::putText(canvas, caption, cv::Point(4, text.height + 4), cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, kCaptionColour, 1,
-              cv::LINE_AA);
+  // Two short lines fit even a narrow panorama.
+  const std::vector<std::string> caption = {
+    concat("frame ", result.record.frame, "  place ", result.decision.place, result.decision.new_place ? " (new)" : "",
+           result.decision.loop_closure ? " (loop)" : "", "  C=", cv::format("%.3f", result.decision.similarity)),
+    concat("features ", result.num_features, "  matches ", result.num_tentative, "  GTM inliers ", result.num_inliers,
+           details.base_frame >= 0 ? concat(" vs frame ", details.base_frame) : std::string()),
+  };
+  int y = 0;
+  for (const auto& line : caption)
+  {
+    int baseline = 0;
+    const cv::Size text = cv::getTextSize(line, cv::FONT_HERSHEY_SIMPLEX, kCaptionScale, 1, &baseline);
+    const int height = text.height + baseline + 2 * kCaptionMargin;
+    cv::rectangle(canvas, cv::Rect(0, y, std::min(canvas.cols, text.width + 2 * kCaptionMargin), height),
+                  cv::Scalar::all(0), cv::FILLED);
+    cv::putText(canvas, line, cv::Point(kCaptionMargin, y + kCaptionMargin + text.height), cv::FONT_HERSHEY_SIMPLEX,
+                kCaptionScale, kCaptionColour, 1, cv::LINE_AA);
+    y += height;
+  }
   return canvas;
 }
 

@@ -35,8 +35,8 @@
 namespace fs = std::filesystem;
 using omni_topo_slam::GroundTruthFrame;
 using omni_topo_slam::Pose2D;
-using omni_topo_slam::synth::SynthOptions;
 using omni_topo_slam::synth::SyntheticSequence;
+using omni_topo_slam::synth::SynthOptions;
 
 namespace
 {
@@ -86,21 +86,27 @@ void printUsage(std::ostream& os)
         "and writes it to a rosbag (no ROS master needed).\n"
         "\n"
         "Options:\n"
-        "  --world " << worldList() << "   world to drive through (default " << d.world << ")\n"
+        "  --world "
+     << worldList() << "   world to drive through (default " << d.world << ")\n"
      << "  --seed N               details, walkers, noise and later laps' lighting (default " << d.seed
      << ")\n"
         "  --laps N               laps of the route; every 3rd lap (2, 5, ...) is driven in reverse\n"
         "                         (default "
-     << d.laps << ")\n"
-        "  --width W              panorama width in px, even (default " << d.width << ")\n"
+     << d.laps
+     << ")\n"
+        "  --width W              panorama width in px, even (default "
+     << d.width << ")\n"
      << "  --height H             panorama height in px (default " << d.height << ")\n"
      << "  --frames N             write at most N frames, 0 = all (default 0)\n"
         "  --rate HZ              frame rate (default "
-     << d.rate_hz << ")\n"
+     << d.rate_hz
+     << ")\n"
         "  --noise SIGMA          sensor noise in grey levels (default "
-     << d.noise_sigma << ")\n"
+     << d.noise_sigma
+     << ")\n"
         "  --no-occluders         no walking people\n"
-        "  --textures DIR         folder of photographs (default " << d.texture_dir << ",\n"
+        "  --textures DIR         folder of photographs (default "
+     << d.texture_dir << ",\n"
      << "                         from the Debian package mate-backgrounds)\n"
         "  --out FILE.bag         the bag to write (required)\n"
         "  --gt-csv FILE.csv      ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)\n"
@@ -215,8 +221,8 @@ Args parseArgs(int argc, char** argv)
   if (a.out.empty())
     throw UsageError("--out FILE.bag is required");
   if (a.synth.width <= 0 || a.synth.height <= 0)
-    throw UsageError("--width and --height must be positive (got " + std::to_string(a.synth.width) +
-                     "x" + std::to_string(a.synth.height) + ")");
+    throw UsageError("--width and --height must be positive (got " + std::to_string(a.synth.width) + "x" +
+                     std::to_string(a.synth.height) + ")");
   if (a.synth.max_frames < 0)
     throw UsageError("--frames must be >= 0 (0 = all)");
   if (a.compression != "none" && a.compression != "lz4" && a.compression != "bz2")
@@ -369,8 +375,8 @@ int run(const Args& a)
     bag.setCompression(rosbag::compression::BZ2);
 
   const auto t0 = std::chrono::steady_clock::now();
-  std::cerr << "make_synthetic_bag: building world '" << a.synth.world << "' (seed " << a.synth.seed
-            << ", " << a.synth.width << "x" << a.synth.height << ")..." << std::endl;
+  std::cerr << "make_synthetic_bag: building world '" << a.synth.world << "' (seed " << a.synth.seed << ", "
+            << a.synth.width << "x" << a.synth.height << ")..." << std::endl;
   std::unique_ptr<SyntheticSequence> seq;
   try
   {

@@ -66,7 +66,7 @@ TEST(Features, PhotoGivesHundredsOfFeaturesWithDescriptors)
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
   FeatureParams params;
-  params.scale = 1.0;
+  params.width = 0;
   const FeatureSet f = FeatureExtractor(params, true).extract(pano);
   EXPECT_GT(f.size(), 300u);
   ASSERT_EQ(f.descriptors.rows, static_cast<int>(f.size()));
@@ -87,7 +87,7 @@ TEST(Features, CircularShiftGivesShiftedFeatures)
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
   FeatureParams params;
-  params.scale = 1.0;
+  params.width = 0;
   params.max_features = 0;
   const FeatureExtractor extractor(params, true);
   const FeatureSet a = extractor.extract(pano);
@@ -107,7 +107,7 @@ TEST(Features, GlobalGainAndGammaKeepMostFeatures)
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
   FeatureParams params;
-  params.scale = 1.0;
+  params.width = 0;
   params.max_features = 0;
   const FeatureExtractor extractor(params, true);
   const FeatureSet a = extractor.extract(pano);
@@ -135,7 +135,7 @@ TEST(Features, ScaledExtractionReportsInputCoordinates)
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
   FeatureParams params;
-  params.scale = 0.5;
+  params.width = 512;
   const FeatureSet f = FeatureExtractor(params, true).extract(pano);
   ASSERT_GT(f.size(), 50u);
   EXPECT_EQ(f.image_width, 1024);

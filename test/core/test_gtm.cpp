@@ -267,8 +267,8 @@ Matrix referenceGraph(const std::vector<std::vector<float>>& d, float eta2, int 
   return a;
 }
 
-ReferenceResult referenceGtm(const Points& p, const Points& q, const GtmParams& params, float wrap_p,
-                             float wrap_q)
+ReferenceResult referenceGtm(const Points& p, const Points& q, const GtmParams& params,
+                             float wrap_p, float wrap_q)
 {
   const auto dp = referenceDistances(p, wrap_p);
   const auto dq = referenceDistances(q, wrap_q);
@@ -490,12 +490,14 @@ TEST(GtmReference, UnevenLayoutsEqualFullRebuilds)
     {
       GtmParams params = paramsWithK(4);
       params.adjacency = adjacency;
-      const std::vector<Scene> scenes = {layoutScene(90, seed, clusters), layoutScene(70, seed, line),
+      const std::vector<Scene> scenes = {layoutScene(90, seed, clusters),
+                                         layoutScene(70, seed, line),
                                          layoutScene(80, seed, lattice)};
       for (std::size_t s = 0; s < scenes.size(); ++s)
         for (float wrap : {0.f, kWidth})
         {
-          const ReferenceResult expected = referenceGtm(scenes[s].p, scenes[s].q, params, wrap, wrap);
+          const ReferenceResult expected =
+              referenceGtm(scenes[s].p, scenes[s].q, params, wrap, wrap);
           GraphTransformationMatcher matcher(params);
           EXPECT_EQ(matcher.filter(scenes[s].p, scenes[s].q, wrap, wrap), expected.survivors)
               << "layout " << s << " seed " << seed << " wrap " << wrap;

@@ -134,7 +134,7 @@ FrameInput frameInput(const Step& step, FrameIndex frame)
 Params testParams()
 {
   Params p;
-  p.features.scale = 1.0;           // small images: features at full resolution
+  p.features.width = 0;             // small images: features at full resolution
   p.segmentation.enabled = false;   // one region per image (regions are tested on hand-made features)
   p.features.max_features = 150;    // quick matching; still clear places (C of 0.2-0.35 within one)
   p.map.max_member_features = 3;    // members are evicted (released) within a few frames

@@ -37,7 +37,7 @@ TEST(Params, DefaultYamlValuesAreTheStructDefaults)
 {
   Params from_yaml;
   // Start from values that differ from every default so that each key must be read.
-  from_yaml.features.scale = 0.9;
+  from_yaml.features.width = 333;
   from_yaml.map.join_threshold = 0.99;
   from_yaml.gtm.threshold = GtmThreshold::Mean;
   from_yaml.runtime.transport = "compressed";

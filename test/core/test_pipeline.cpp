@@ -66,7 +66,7 @@ TEST(Pipeline, RevisitJoinsPlaceAndNewSceneOpensOne)
   EXPECT_EQ(pipeline.map().numPlaces(), 2u);
   EXPECT_EQ(pipeline.map().edges().size(), 1u);
   // Every stage is timed.
-  for (const char* stage : { "mser", "descriptors", "candidates", "map" })
+  for (const char* stage : { "mser", "descriptors", "matching" })
     EXPECT_GT(a2.times.get(stage), 0.0) << stage;
 }
 

@@ -34,8 +34,8 @@ bool photosInstalled()
   return std::filesystem::is_directory(kDefaultTextureDir);
 }
 
-#define REQUIRE_PHOTOS()                                                                        \
-  if (!photosInstalled())                                                                       \
+#define REQUIRE_PHOTOS()                                                                                     \
+  if (!photosInstalled())                                                                                    \
   GTEST_SKIP() << "no photographs in " << kDefaultTextureDir << " (install mate-backgrounds)"
 
 SynthOptions smallOptions(const std::string& world)
@@ -149,8 +149,8 @@ TEST(PanoramaRenderer, ColumnAzimuthMappingIsTheDocumentedOne)
 {
   const PanoramaRenderer r(kW, kH);
   EXPECT_DOUBLE_EQ(r.focal(), kW / (2.0 * M_PI));
-  EXPECT_NEAR(r.azimuthOfColumn(kW / 2.0 - 0.5), 0.0, 1e-12);         // straight ahead
-  EXPECT_NEAR(r.azimuthOfColumn(kW / 4.0 - 0.5), M_PI / 2, 1e-12);    // left
+  EXPECT_NEAR(r.azimuthOfColumn(kW / 2.0 - 0.5), 0.0, 1e-12);       // straight ahead
+  EXPECT_NEAR(r.azimuthOfColumn(kW / 4.0 - 0.5), M_PI / 2, 1e-12);  // left
   EXPECT_NEAR(r.azimuthOfColumn(3 * kW / 4.0 - 0.5), -M_PI / 2, 1e-12);
   for (double x : { 0.0, 10.5, 127.0, 255.9 })
     EXPECT_NEAR(r.columnOfAzimuth(r.azimuthOfColumn(x)), x, 1e-9);
@@ -232,8 +232,8 @@ TEST(PanoramaRenderer, SpriteOccludesTheWallAndIsTransparentWhereItsAlphaIsZero)
   const double right_col = r.columnOfAzimuth(std::atan2(-0.25, 2.5));
   const cv::Vec3b l = img.at<cv::Vec3b>(y, static_cast<int>(left_col));
   const cv::Vec3b rr = img.at<cv::Vec3b>(y, static_cast<int>(right_col));
-  EXPECT_EQ(l, cv::Vec3b(0, 0, 255));        // red sprite in front of the wall
-  EXPECT_EQ(rr, cv::Vec3b(255, 255, 255));   // see-through: the white wall behind
+  EXPECT_EQ(l, cv::Vec3b(0, 0, 255));       // red sprite in front of the wall
+  EXPECT_EQ(rr, cv::Vec3b(255, 255, 255));  // see-through: the white wall behind
 }
 
 TEST(PanoramaRenderer, HalfTurnIsAnExactHalfWidthShift)
@@ -262,7 +262,8 @@ TEST(PanoramaRenderer, LightingCurveAndNoise)
     EXPECT_NEAR(centre[c], 127.5, 0.6);
   Lighting cast;
   cast.cast = cv::Vec3d(0.5, 1.0, 1.0);
-  const cv::Vec3b blueless = r.render(w, { 0.0, 0.0, 0.0 }, 0.0, cast, clean()).at<cv::Vec3b>(kH / 2 + 1, kW / 2);
+  const cv::Vec3b blueless =
+      r.render(w, { 0.0, 0.0, 0.0 }, 0.0, cast, clean()).at<cv::Vec3b>(kH / 2 + 1, kW / 2);
   EXPECT_NEAR(blueless[0], 127.5, 0.6);
   EXPECT_EQ(blueless[2], 255);
 
@@ -323,16 +324,16 @@ TEST(Texture, SamplesBilinearlyWrapsAndBuildsLevels)
   cv::Mat img(16, 16, CV_8UC3, cv::Scalar(0, 0, 0));
   img.col(5).setTo(cv::Scalar(100, 100, 100));
   const Texture t(img, 16.0, true, false);  // 1 m x 1 m, 16 texels per metre
-  EXPECT_EQ(t.levels(), 3);                  // 16, 8 and 4 texels (levels stop at 4)
+  EXPECT_EQ(t.levels(), 3);                 // 16, 8 and 4 texels (levels stop at 4)
   EXPECT_EQ(t.level(2).cols, 4);
   EXPECT_NEAR(t.sample(5.5 / 16, 0.5, 0)[0], 100.0, 1e-4);        // centre of texel column 5
   EXPECT_NEAR(t.sample(5.0 / 16, 0.5, 0)[0], 50.0, 1e-4);         // half way between 4 and 5
   EXPECT_NEAR(t.sample(1.0 + 5.5 / 16, 0.5, 0)[0], 100.0, 1e-4);  // wraps in u
   EXPECT_NEAR(t.sample(5.5 / 16, 7.0, 0)[0], 100.0, 1e-4);        // clamps in v
   EXPECT_NEAR(t.widthMetres(), 1.0, 1e-12);
-  EXPECT_EQ(t.levelFor(0.01), 0);     // finer than a texel
-  EXPECT_EQ(t.levelFor(0.125), 1);    // 2 texels per pixel
-  EXPECT_EQ(t.levelFor(1.0), 2);      // clamped to the last level
+  EXPECT_EQ(t.levelFor(0.01), 0);   // finer than a texel
+  EXPECT_EQ(t.levelFor(0.125), 1);  // 2 texels per pixel
+  EXPECT_EQ(t.levelFor(1.0), 2);    // clamped to the last level
   EXPECT_THROW(Texture(cv::Mat(), 1.0, false, false), std::invalid_argument);
   EXPECT_THROW(Texture(img, 0.0, false, false), std::invalid_argument);
 }
@@ -613,7 +614,8 @@ TEST_F(SynthWorlds, TunnelIsMuchDarkerThanTheRest)
     ASSERT_GT(s1 - s0, 10.0);  // long enough to matter
     const double mid = 0.5 * (s0 + s1);
     const cv::Point2d pt = w.route.point(mid);
-    const double dark = meanGrey(s.renderPanorama({ pt.x, pt.y, w.route.heading(mid) }, 0.0, Lighting{}, clean()));
+    const double dark =
+        meanGrey(s.renderPanorama({ pt.x, pt.y, w.route.heading(mid) }, 0.0, Lighting{}, clean()));
     double lit = 0.0;
     int n = 0;
     for (double a = s1 + 15.0; a < s0 + w.route.length() - 15.0; a += 20.0, ++n)

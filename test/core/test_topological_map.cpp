@@ -163,7 +163,7 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   map.addFrame(frame(1), false, {}, sim);  // place 1
   map.addFrame(frame(5), false, {}, sim);  // place 2, current
   // ... but only place 1 is a candidate, so it opens a new place instead.
-  const auto d = map.addFrame(frame(2), false, { 1 }, sim);
+  const auto d = map.addFrame(frame(2), false, [] { return std::vector<PlaceId>{ 1 }; }, sim);
   EXPECT_TRUE(d.new_place);
   EXPECT_EQ(map.numPlaces(), 4u);
 }

@@ -1,6 +1,6 @@
 // Malformed input into topo_slam_node (run by bad_input.test): every bad frame is rejected and
 // counted, the node keeps running and its map holds exactly the good frames. Two nodes run: one
-// on raw images (/bad_input), one with ~transport compressed (/bad_compressed).
+// on raw images (/bad_raw), one with ~transport compressed (/bad_compressed).
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -68,7 +68,7 @@ class BadInput : public ::testing::Test
 protected:
   void SetUp() override
   {
-    ASSERT_TRUE(ros::service::waitForService("/bad_input/get_map", ros::Duration(60)));
+    ASSERT_TRUE(ros::service::waitForService("/bad_raw/get_map", ros::Duration(60)));
     ASSERT_TRUE(ros::service::waitForService("/bad_compressed/get_map", ros::Duration(60)));
   }
 };
@@ -85,7 +85,7 @@ TEST_F(BadInput, RawImagesAreRejectedAndCountedWithTheMapIntact)
 {
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/bad/image", 20);
-  EventLog events(nh, "/bad_input/place");
+  EventLog events(nh, "/bad_raw/place");
   ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
                         std::chrono::seconds(20)));
   double stamp = 1000.0;
@@ -156,20 +156,20 @@ TEST_F(BadInput, RawImagesAreRejectedAndCountedWithTheMapIntact)
   EXPECT_EQ(dark_event->place, events.find(back)->place);
 
   omni_topo_slam::GetMap map;
-  ASSERT_TRUE(call("/bad_input/get_map", map));
+  ASSERT_TRUE(call("/bad_raw/get_map", map));
   EXPECT_EQ(framesOf(map.response.map), accepted);
   omni_topo_slam::GetCurrentPlace current;
-  ASSERT_TRUE(call("/bad_input/get_current_place", current));
+  ASSERT_TRUE(call("/bad_raw/get_current_place", current));
   EXPECT_TRUE(current.response.success) << current.response.message;
 
   // Query images are checked the same way.
   omni_topo_slam::QueryPlace query;
   query.request.image = truncated;
-  ASSERT_TRUE(call("/bad_input/query_place", query));
+  ASSERT_TRUE(call("/bad_raw/query_place", query));
   EXPECT_FALSE(query.response.success);
   EXPECT_NE(query.response.message.find("truncated"), std::string::npos) << query.response.message;
   query.request.image = *omni_topo_slam_ros::imageFromCv(texturedImage(kWidth / 2, kHeight, 3), headerAt(12.0));
-  ASSERT_TRUE(call("/bad_input/query_place", query));
+  ASSERT_TRUE(call("/bad_raw/query_place", query));
   EXPECT_FALSE(query.response.success);
   EXPECT_NE(query.response.message.find("size"), std::string::npos) << query.response.message;
 }

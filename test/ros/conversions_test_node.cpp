@@ -1,5 +1,5 @@
-// Unit tests of the ROS layer's pure parts: message conversions, markers, the debug image and
-// the frame queue. No master is needed (run by conversions.test).
+// Unit tests of the ROS layer's pure parts: message conversions, markers, the debug image, the
+// frame queue and the warning throttle. No master is needed (run by conversions.test).
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -12,6 +12,7 @@
 
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/frame_queue.h"
+#include "omni_topo_slam/ros/log_throttle.h"
 #include "omni_topo_slam/ros/visualization.h"
 
 namespace enc = sensor_msgs::image_encodings;
@@ -545,6 +546,31 @@ TEST(FrameQueue, DropsTheOldestWhenFullAndStopsOnClose)
   EXPECT_FALSE(queue.push(frame(3)));
   EXPECT_EQ(queue.size(), 0u);
   EXPECT_FALSE(queue.pop().has_value());
+}
+
+// ---------------------------------------------------------------------------- warning throttle
+
+TEST(LogThrottle, EachKindOfProblemIsThrottledOnItsOwn)
+{
+  LogThrottle throttle(5.0);
+  const auto t0 = LogThrottle::Clock::now();
+  const auto at = [t0](double s) {
+    return t0 + std::chrono::duration_cast<LogThrottle::Clock::duration>(std::chrono::duration<double>(s));
+  };
+  std::int64_t suppressed = -1;
+  EXPECT_TRUE(throttle.allow("truncated", suppressed, at(0)));
+  EXPECT_EQ(suppressed, 0);
+  EXPECT_FALSE(throttle.allow("truncated", suppressed, at(1)));
+  EXPECT_FALSE(throttle.allow("truncated", suppressed, at(4.9)));
+  EXPECT_TRUE(throttle.allow("encoding", suppressed, at(2)));  // another kind is not held back
+  EXPECT_TRUE(throttle.allow("truncated", suppressed, at(5.1)));
+  EXPECT_EQ(suppressed, 2);  // the two held back since the last one
+  EXPECT_FALSE(throttle.allow("truncated", suppressed, at(6)));
+
+  EXPECT_EQ(LogThrottle::kindOf("image size changed to 256x155 at frame 12"),
+            LogThrottle::kindOf("image size changed to 300x155 at frame 7"));
+  EXPECT_NE(LogThrottle::kindOf("truncated image: 10 bytes"), LogThrottle::kindOf("unsupported encoding '32FC1'"));
+  EXPECT_EQ(LogThrottle::kindOf("a 12 b 3"), "a # b #");
 }
 
 int main(int argc, char** argv)

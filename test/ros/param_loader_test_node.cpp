@@ -54,7 +54,7 @@ TEST(ReadParams, AnEmptyNamespaceGivesTheStructDefaults)
 TEST(ReadParams, EveryScalarTypeIsAccepted)
 {
   ros::NodeHandle pnh = freshNamespace("types");
-  pnh.setParam("feature_scale", 1);             // int for a double
+  pnh.setParam("mser_max_variation", 1);        // int for a double
   pnh.setParam("mser_delta", 7.0);              // integral double for an int
   pnh.setParam("panorama_wrap", false);         // bool
   pnh.setParam("feature_equalize", 0);          // 0/1 for a bool
@@ -64,7 +64,7 @@ TEST(ReadParams, EveryScalarTypeIsAccepted)
   pnh.setParam("join_threshold", 0.1);          // not exact in binary: must survive the text form
   pnh.setParam("recompute_threshold", 0.1);
   const Params p = readParams(pnh);
-  EXPECT_EQ(p.features.scale, 1.0);
+  EXPECT_EQ(p.features.mser_max_variation, 1.0);
   EXPECT_EQ(p.features.mser_delta, 7);
   EXPECT_FALSE(p.map.wrap);
   EXPECT_FALSE(p.features.equalize);

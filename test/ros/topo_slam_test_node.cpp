@@ -245,15 +245,26 @@ TEST_F(TopoSlamNode, TheLatchedMapTopicEqualsGetMap)
 TEST_F(TopoSlamNode, PlacesTakeTheirRepresentativesPoseFromTf)
 {
   const PlayedBag& r = run();
+  constexpr double kTolerance = 1e-4;  // m, rad: the same transform, only float round-trips
+  std::string wrong;
   for (const auto& place : r.map.places)
   {
-    ASSERT_TRUE(place.has_pose) << "place " << place.id;
+    if (!place.has_pose)
+    {
+      wrong += "\n  place " + std::to_string(place.id) + ": no pose";
+      continue;
+    }
     const auto& odom = odometryAt(r.images[place.representative].header.stamp);
-    EXPECT_NEAR(place.pose.position.x, odom.pose.pose.position.x, 1e-4) << "place " << place.id;
-    EXPECT_NEAR(place.pose.position.y, odom.pose.pose.position.y, 1e-4) << "place " << place.id;
-    EXPECT_NEAR(std::remainder(tf2::getYaw(place.pose.orientation) - tf2::getYaw(odom.pose.pose.orientation), 2 * M_PI),
-                0.0, 1e-4);
+    const double dx = place.pose.position.x - odom.pose.pose.position.x;
+    const double dy = place.pose.position.y - odom.pose.pose.position.y;
+    const double dyaw =
+        std::remainder(tf2::getYaw(place.pose.orientation) - tf2::getYaw(odom.pose.pose.orientation), 2 * M_PI);
+    if (std::abs(dx) > kTolerance || std::abs(dy) > kTolerance || std::abs(dyaw) > kTolerance)
+      wrong += "\n  place " + std::to_string(place.id) + " (representative " + std::to_string(place.representative) +
+               "): pose off by (" + std::to_string(dx) + ", " + std::to_string(dy) + ") m, " + std::to_string(dyaw) +
+               " rad";
   }
+  EXPECT_TRUE(wrong.empty()) << "places whose pose is not their representative's:" << wrong;
 }
 
 TEST_F(TopoSlamNode, MarkersShowEveryPlaceAndEdge)

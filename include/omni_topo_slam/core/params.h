@@ -22,7 +22,7 @@ namespace omni_topo_slam
 /** @brief MSER detection and SIFT description. */
 struct FeatureParams
 {
-  double scale = 0.5;                 ///< features are extracted on a copy resized by this factor
+  int width = 1024;                   ///< features are extracted on a copy this wide (px; 0 = input size)
   int mser_delta = 5;                 ///< MSER stability step (grey levels)
   int mser_min_area = 30;             ///< smallest MSER (px, at the feature scale)
   double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
@@ -88,15 +88,16 @@ struct ParamInfo
 
 /**
  * @brief Calls `visit(const ParamInfo&, T& field)` for every parameter, in YAML order.
- * T is bool, int, double, std::string or GtmThreshold. Works on const and non-const Params.
+ * T is bool, int, double, std::string, GtmThreshold or GtmAdjacency. Works on const and non-const Params.
  */
 template <class P, class Visitor>
 void visitParams(P& p, Visitor&& visit)
 {
   constexpr double inf = std::numeric_limits<double>::infinity();
   // Features
-  visit(ParamInfo{ "feature_scale", "ratio", "features are extracted on the frame resized by this", 0.05, 1.0 },
-        p.features.scale);
+  visit(ParamInfo{ "feature_width", "px", "features are extracted on the frame resized to this width (0 = as is)",
+                   0, 16384 },
+        p.features.width);
   visit(ParamInfo{ "mser_delta", "grey levels", "MSER stability step", 1, 255 }, p.features.mser_delta);
   visit(ParamInfo{ "mser_min_area", "px", "smallest MSER region at the feature scale", 1, 1e6 },
         p.features.mser_min_area);
@@ -139,6 +140,9 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "gtm_threshold", "text", "GTM distance threshold: median or mean of pair distances",
                    -inf, inf, { "median", "mean" } },
         p.gtm.threshold);
+  visit(ParamInfo{ "gtm_adjacency", "text", "GTM K-NN graph: directed (GTM paper) or undirected",
+                   -inf, inf, { "directed", "undirected" } },
+        p.gtm.adjacency);
   visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
         p.gtm.min_matches);
   // Map
@@ -174,6 +178,7 @@ std::string paramToString(int v);
 std::string paramToString(double v);
 std::string paramToString(const std::string& v);
 std::string paramToString(GtmThreshold v);
+std::string paramToString(GtmAdjacency v);
 
 /// Parses a value; @throws std::invalid_argument naming `key` if the text is not of the type.
 void paramFromString(const std::string& key, const std::string& text, bool& v);
@@ -181,6 +186,7 @@ void paramFromString(const std::string& key, const std::string& text, int& v);
 void paramFromString(const std::string& key, const std::string& text, double& v);
 void paramFromString(const std::string& key, const std::string& text, std::string& v);
 void paramFromString(const std::string& key, const std::string& text, GtmThreshold& v);
+void paramFromString(const std::string& key, const std::string& text, GtmAdjacency& v);
 
 /// @throws std::invalid_argument naming the first parameter out of range and its allowed range.
 void validate(const Params& params);

@@ -101,9 +101,10 @@ public:
   /// Features of every kept member (what persistence stores).
   const std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>>& features() const { return features_; }
   /// Replaces the map and features (loading). Features must cover every place's kept members.
+  /// @param session the last mapping session recorded with the map
   void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
                const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-               std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features);
+               std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session = 0);
 
   /// Keep the intermediate products of each frame for lastDetails() (costs a copy per frame).
   void setKeepDetails(bool keep) { keep_details_ = keep; }
@@ -113,7 +114,6 @@ public:
   /// Size of the images the map was built from (0x0 before the first frame).
   cv::Size imageSize() const { return image_size_; }
 
-private:
   /** @brief Features of an image grouped by region. */
   struct Extracted
   {
@@ -121,7 +121,15 @@ private:
     cv::Mat1i labels;
     int num_regions = 0;
   };
+  /// Segmentation and features of one image, without touching the map (studies, queries).
   Extracted extract(const cv::Mat& image, StageTimes& times) const;
+  /// C between two described images, as the map computes it.
+  Similarity compare(const IndexedFeatures& current, const IndexedFeatures& base) const
+  {
+    return similarity_.compare(current, base);
+  }
+
+private:
   std::vector<PlaceId> candidatePlaces(const FeatureSet& features, PlaceId current) const;
 
   Params params_;

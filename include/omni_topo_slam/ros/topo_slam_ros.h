@@ -21,6 +21,8 @@
  * any change still pending, so the last state always arrives. ~markers follow the map while
  * someone subscribes. Stamps that go backwards (a looped bag) are warned about (throttled), the
  * tf buffer is cleared, and the frames are processed with their indices still counting up.
+ * Repeated warnings are throttled per kind of problem (LogThrottle), so a stream of one bad
+ * encoding does not hide a truncated image.
  */
 #pragma once
 
@@ -49,6 +51,7 @@
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/frame_queue.h"
+#include "omni_topo_slam/ros/log_throttle.h"
 #include "omni_topo_slam/ros/messages.h"
 
 namespace omni_topo_slam_ros
@@ -86,6 +89,9 @@ private:
   std::optional<FrameIndex> admit(const std_msgs::Header& header);
   void handOver(ImageConversion converted, const std_msgs::Header& header, FrameIndex frame);
   void reject(FrameIndex frame, const std::string& why);
+  /// ROS_WARN (or ROS_ERROR) unless a message of the same kind went out in the last few seconds
+  /// of wall time (ROS_*_THROTTLE would count simulated time, which stops with a paused bag).
+  void warnThrottled(bool error, const std::string& kind, const std::string& message);
 
   // --- worker
   void workerLoop();
@@ -151,6 +157,7 @@ private:
   std::atomic<std::int64_t> processed_{ 0 };
   std::atomic<std::int64_t> rejected_{ 0 };
   std::atomic<std::int64_t> dropped_{ 0 };
+  LogThrottle warnings_;  ///< per-kind throttling of every repeating warning
   std::mutex figures_mutex_;  ///< guards the fields below
   std::deque<double> latency_ms_;     ///< arrival to publication, recent frames
   std::deque<double> processing_ms_;  ///< pipeline time, recent frames

@@ -150,9 +150,11 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
   else
     grey = image;
-  const double scale = params_.scale;
-  if (std::abs(scale - 1.0) > 1e-9)
-    cv::resize(grey, grey, cv::Size(), scale, scale, cv::INTER_AREA);
+  // Work at params_.width (never upscaled); coordinates are mapped back at the end.
+  const double scale = params_.width > 0 && params_.width < image.cols ? static_cast<double>(params_.width) / image.cols : 1.0;
+  if (scale < 1.0)
+    cv::resize(grey, grey, cv::Size(params_.width, std::max(1, static_cast<int>(std::lround(image.rows * scale)))), 0, 0,
+               cv::INTER_AREA);
   if (params_.equalize)
     cv::equalizeHist(grey, grey);
 
@@ -199,7 +201,7 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
     sift->compute(padded, keypoints, descriptors);
   }
   // Back to input-image coordinates, x in [0, width).
-  const double to_input = 1.0 / scale;
+  const double to_input = static_cast<double>(image.cols) / grey.cols;
   const double input_width = image.cols;
   for (auto& kp : keypoints)
   {

@@ -24,8 +24,8 @@ const Place* TopologicalMap::place(PlaceId id) const
   return it == places_.end() ? nullptr : &it->second;
 }
 
-MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confidence,
-                                     const std::vector<PlaceId>& candidates, const SimilarityFn& similarity)
+MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
+                                     const SimilarityFn& similarity)
 {
   MapDecision decision;
   FrameRecord frame = record;
@@ -74,14 +74,15 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
           decision.base_frame = it->second.record.representative;
         }
       };
-      if (candidates.empty())
+      const std::vector<PlaceId> ranked = candidates ? candidates() : std::vector<PlaceId>{};
+      if (ranked.empty())
       {
         for (const auto& entry : places_)
           consider(entry.first);
       }
       else
       {
-        for (PlaceId id : candidates)
+        for (PlaceId id : ranked)
           consider(id);
       }
     }
@@ -180,7 +181,18 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
   updateRepresentative(place);
   if (place.record.representative != rep)
   {
-    place.record.pose = place.record.representative == record.frame ? record.pose : place.record.pose;
+    // The place sits where its representative was taken.
+    const FrameIndex rep_frame = place.record.representative;
+    if (rep_frame == record.frame)
+    {
+      place.record.pose = record.pose;
+    }
+    else
+    {
+      const auto it = std::lower_bound(frames_.begin(), frames_.end(), rep_frame,
+                                       [](const FrameRecord& f, FrameIndex i) { return f.frame < i; });
+      place.record.pose = it != frames_.end() && it->frame == rep_frame ? it->pose : std::nullopt;
+    }
     decision.representative_changes.emplace_back(place.record.id, place.record.representative);
   }
   // The new frame's features are needed only if it stays among the kept members.
@@ -300,9 +312,11 @@ MapSnapshot TopologicalMap::snapshot() const
 }
 
 void TopologicalMap::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-                             const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims)
+                             const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
+                             int session)
 {
   clear();
+  session_ = session;
   for (const auto& record : snapshot.nodes)
   {
     Place place;

@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numeric>
 #include <unordered_map>
 
-#include <flann/flann.hpp>
+#include <opencv2/flann.hpp>
 
 namespace omni_topo_slam
 {
@@ -13,6 +14,12 @@ namespace
 {
 /// Seed of FLANN's tree randomisation: the same descriptors always give the same index.
 constexpr unsigned kFlannSeed = 42;
+
+/// Squared L2 distances as FLANN returns them -> L2.
+inline float root(float d2)
+{
+  return std::sqrt(std::max(0.f, d2));
+}
 }  // namespace
 
 DescriptorIndex::DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params) : params_(params)
@@ -21,10 +28,11 @@ DescriptorIndex::DescriptorIndex(const cv::Mat& descriptors, const MatchParams& 
   data_ = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors.clone();
   if (data_.rows == 0)
     return;
-  flann::Matrix<float> points(data_.ptr<float>(), static_cast<std::size_t>(data_.rows), 128);
-  index_ = std::make_unique<flann::Index<flann::L2<float>>>(points, flann::KDTreeIndexParams(params_.kdtree_trees));
-  flann::seed_random(kFlannSeed);
-  index_->buildIndex();
+  // cvflann draws from cv::theRNG() (tree shuffles) and std::rand() (split choices).
+  cv::theRNG().state = kFlannSeed;
+  std::srand(kFlannSeed);
+  index_ = std::make_unique<cv::flann::Index>(data_, cv::flann::KDTreeIndexParams(params_.kdtree_trees),
+                                              cvflann::FLANN_DIST_L2);
 }
 
 DescriptorIndex::~DescriptorIndex() = default;
@@ -36,18 +44,15 @@ void DescriptorIndex::nearest(const cv::Mat& query, std::vector<int>& indices, s
   distances.assign(n, 0.f);
   if (!index_ || n == 0)
     return;
-  cv::Mat q = query.isContinuous() ? query : query.clone();
-  flann::Matrix<float> queries(const_cast<float*>(q.ptr<float>()), n, 128);
-  std::vector<std::vector<size_t>> idx;
-  std::vector<std::vector<float>> dist2;
-  flann::SearchParams search(params_.kdtree_checks);
-  index_->knnSearch(queries, idx, dist2, 1, search);
+  cv::Mat idx, dist2;
+  index_->knnSearch(query, idx, dist2, 1, cv::flann::SearchParams(params_.kdtree_checks));
   for (std::size_t i = 0; i < n; ++i)
   {
-    if (!idx[i].empty())
+    const int j = idx.at<int>(static_cast<int>(i), 0);
+    if (j >= 0 && j < data_.rows)
     {
-      indices[i] = static_cast<int>(idx[i][0]);
-      distances[i] = std::sqrt(dist2[i][0]);
+      indices[i] = j;
+      distances[i] = root(dist2.at<float>(static_cast<int>(i), 0));
     }
   }
 }
@@ -75,11 +80,9 @@ std::vector<Correspondence> DescriptorIndex::match(const cv::Mat& query, const s
     row_of = rows;
   }
   const auto n = static_cast<std::size_t>(selected.rows);
-  const std::size_t k = std::min<std::size_t>(2, size());
-  flann::Matrix<float> queries(selected.ptr<float>(), n, 128);
-  std::vector<std::vector<size_t>> idx;
-  std::vector<std::vector<float>> dist2;
-  index_->knnSearch(queries, idx, dist2, k, flann::SearchParams(params_.kdtree_checks));
+  const int k = static_cast<int>(std::min<std::size_t>(2, size()));
+  cv::Mat idx, dist2;
+  index_->knnSearch(selected, idx, dist2, k, cv::flann::SearchParams(params_.kdtree_checks));
 
   // Step 2: absolute threshold and ratio test, on squared distances.
   const double max_d2 = params_.max_distance * params_.max_distance;
@@ -87,11 +90,14 @@ std::vector<Correspondence> DescriptorIndex::match(const cv::Mat& query, const s
   std::unordered_map<int, std::size_t> best_for_train;  // train -> position in out
   for (std::size_t i = 0; i < n; ++i)
   {
-    if (idx[i].empty() || dist2[i][0] > max_d2)
+    const int row = static_cast<int>(i);
+    const int best = idx.at<int>(row, 0);
+    const float d0 = dist2.at<float>(row, 0);
+    if (best < 0 || best >= data_.rows || d0 > max_d2)
       continue;
-    if (params_.ratio < 1.0 && idx[i].size() > 1 && dist2[i][0] > ratio2 * dist2[i][1])
+    if (params_.ratio < 1.0 && k > 1 && idx.at<int>(row, 1) >= 0 && d0 > ratio2 * dist2.at<float>(row, 1))
       continue;
-    Correspondence c{ row_of[i], static_cast<int>(idx[i][0]), std::sqrt(dist2[i][0]) };
+    Correspondence c{ row_of[i], best, root(d0) };
     // Step 3: one-to-one, the closest query wins a train feature.
     const auto [it, inserted] = best_for_train.emplace(c.train, out.size());
     if (inserted)

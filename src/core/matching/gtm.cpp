@@ -91,7 +91,8 @@ struct PointSet
 
   int size() const { return static_cast<int>(x.size()); }
 
-  void assign(const std::vector<cv::Point2f>& points, const std::vector<int>& subset, double wrap_width)
+  void assign(const std::vector<cv::Point2f>& points, const std::vector<int>& subset,
+              double wrap_width)
   {
     wrap = static_cast<float>(wrap_width);
     const int n = static_cast<int>(subset.size());
@@ -208,7 +209,8 @@ struct CellGrid
     else if (std::max(spread_x, extent_y) > 0.0)
       side = kCellCandidates * candidates * std::max(spread_x, extent_y) / n;
     cols = static_cast<int>(std::clamp(extent_x / side, 1.0, static_cast<double>(n)));
-    rows = static_cast<int>(std::clamp(extent_y / side, 1.0, static_cast<double>(kMaxCellsPerPoint * n / cols)));
+    const double max_rows = static_cast<double>(kMaxCellsPerPoint) * n / cols;
+    rows = static_cast<int>(std::clamp(extent_y / side, 1.0, max_rows));
     cell_w = extent_x > 0.0 ? static_cast<float>(extent_x / cols) : 1.f;
     cell_h = extent_y > 0.0 ? static_cast<float>(extent_y / rows) : 1.f;
 
@@ -344,9 +346,11 @@ struct KnnGraph
 void throwIfBadParams(const GtmParams& params)
 {
   if (params.k < 1 || params.k > kGtmMaxK)
-    throw std::invalid_argument(concat("GtmParams.k = ", params.k, " must be in [1, ", kGtmMaxK, "]"));
+    throw std::invalid_argument(
+        concat("GtmParams.k = ", params.k, " must be in [1, ", kGtmMaxK, "]"));
   if (params.min_matches < 0)
-    throw std::invalid_argument(concat("GtmParams.min_matches = ", params.min_matches, " must be >= 0"));
+    throw std::invalid_argument(
+        concat("GtmParams.min_matches = ", params.min_matches, " must be >= 0"));
 }
 
 void throwIfBadWrap(double wrap_width, const char* name)
@@ -396,7 +400,9 @@ struct GraphTransformationMatcher::Workspace
     const PointSet& pts = points[g];
     const float max_d2 = pts.maxSquaredDistance();
     const float bin_scale = max_d2 > 0.f ? static_cast<float>(kHistogramBins) / max_d2 : 0.f;
-    const auto bin_of = [bin_scale](float d2) { return static_cast<int>(std::min(d2 * bin_scale, kLastBin)); };
+    const auto bin_of = [bin_scale](float d2) {
+      return static_cast<int>(std::min(d2 * bin_scale, kLastBin));
+    };
     histogram.assign(kHistogramBins, 0);
     float* d = row.data();
     int* bins = row_bins.data();
@@ -639,16 +645,18 @@ GraphTransformationMatcher::GraphTransformationMatcher(const GtmParams& params)
 }
 
 GraphTransformationMatcher::~GraphTransformationMatcher() = default;
-GraphTransformationMatcher::GraphTransformationMatcher(GraphTransformationMatcher&&) noexcept = default;
-GraphTransformationMatcher& GraphTransformationMatcher::operator=(GraphTransformationMatcher&&) noexcept =
+GraphTransformationMatcher::GraphTransformationMatcher(GraphTransformationMatcher&&) noexcept =
     default;
+GraphTransformationMatcher&
+GraphTransformationMatcher::operator=(GraphTransformationMatcher&&) noexcept = default;
 
 std::vector<int> GraphTransformationMatcher::filter(const std::vector<cv::Point2f>& p,
                                                     const std::vector<cv::Point2f>& q,
                                                     double wrap_width_p, double wrap_width_q)
 {
   if (p.size() != q.size())
-    throw std::invalid_argument(concat("gtmFilter: p.size() = ", p.size(), " != q.size() = ", q.size()));
+    throw std::invalid_argument(
+        concat("gtmFilter: p.size() = ", p.size(), " != q.size() = ", q.size()));
   throwIfBadWrap(wrap_width_p, "wrap_width_p");
   throwIfBadWrap(wrap_width_q, "wrap_width_q");
   trace_.clear();

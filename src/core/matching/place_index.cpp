@@ -37,29 +37,42 @@ PlaceIndex::PlaceIndex(const MatchParams& params) : params_(params)
 {
 }
 
-void PlaceIndex::setPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
+void PlaceIndex::addPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
 {
   live_[place] = representative;
   recent_.blocks.push_back(Block{ place, std::move(representative) });
-  const auto recent_rows = static_cast<double>(recent_.descriptors.rows);
+  int recent_rows = 0;
+  for (const auto& b : recent_.blocks)
+    recent_rows += b.features->size();
   if (recent_rows > std::max<double>(kMinRecentRows, kGrowthFactor * large_.descriptors.rows))
   {
-    // Fold: one full rebuild over the live blocks only.
-    std::vector<Block> all;
-    for (auto* part : { &large_, &recent_ })
-    {
-      for (auto& b : part->blocks)
-      {
-        const auto it = live_.find(b.place);
-        if (it != live_.end() && it->second == b.features)
-          all.push_back(std::move(b));
-      }
-    }
-    large_.blocks = std::move(all);
+    // Fold: one full rebuild over every place's current representative.
+    large_.blocks.clear();
+    for (const auto& [id, features] : live_)
+      large_.blocks.push_back(Block{ id, features });
     large_.build(params_);
     recent_ = Part{};
+    return;
   }
   recent_.build(params_);
+}
+
+void PlaceIndex::updatePlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
+{
+  const auto it = live_.find(place);
+  if (it != live_.end())
+    it->second = std::move(representative);
+}
+
+void PlaceIndex::rebuild(const std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>>& places)
+{
+  clear();
+  for (const auto& [place, features] : places)
+  {
+    live_[place] = features;
+    large_.blocks.push_back(Block{ place, features });
+  }
+  large_.build(params_);
 }
 
 void PlaceIndex::removePlace(PlaceId place)
@@ -92,9 +105,8 @@ void PlaceIndex::vote(const Part& part, const cv::Mat& query, std::vector<float>
     if (idx[i] < 0 || dist[i] >= best_distance[i])
       continue;
     const Block& block = part.blocks[static_cast<std::size_t>(part.row_block[static_cast<std::size_t>(idx[i])])];
-    const auto it = live_.find(block.place);
-    if (it == live_.end() || it->second != block.features)
-      continue;  // stale: that representative was replaced
+    if (live_.find(block.place) == live_.end())
+      continue;  // the place was removed
     best_distance[i] = dist[i];
     best_place[i] = block.place;
   }

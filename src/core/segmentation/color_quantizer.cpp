@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "omni_topo_slam/core/log.h"
@@ -26,19 +27,26 @@ constexpr int kMaxPeerWindow = 7;
 constexpr int kMaxPeerPoints = kMaxPeerWindow * kMaxPeerWindow;
 /// Low bits of a packed sort key that hold the gather index (kMaxPeerPoints < 64).
 constexpr std::int32_t kKeyIndexMask = 63;
-/// Lloyd iterations per LBG level (the loop also stops when no assignment changes).
+/// Lloyd iterations per LBG level; a level also stops once at most 1/kLloydStopDenominator of the
+/// training weight changes cluster in an iteration.
 constexpr int kMaxLloydIterations = 12;
+constexpr std::int64_t kLloydStopDenominator = 1000;
 /// A cluster is split at +-(this * standard deviation) along its axis of largest variance.
 constexpr double kSplitFraction = 0.5;
 /// Smallest split offset (LUV units), for clusters of (nearly) one colour.
 constexpr double kMinSplitOffset = 0.5;
 /// Pixel weights exp(-(T - T_min)) are stored as integers with this unit.
 constexpr double kWeightOne = 4096.0;
-/// Peer radii are summed in fixed point with this unit (exact, order-free mean).
-constexpr double kRadiusFixedOne = 1024.0;
-/// Offset that makes u and v non-negative before binning (|u|, |v| < 200 for sRGB input).
-constexpr double kChromaOffset = 200.0;
-constexpr int kCellBits = 9;
+/// Means over the image (peer radius, lightness) are summed in fixed point with this unit, so
+/// that they are exact and do not depend on the order of the pixels.
+constexpr double kMeanFixedOne = 1024.0;
+/// Offset that makes u and v non-negative before binning: |u|, |v| < 180 for sRGB input, times
+/// at most kMaxExposureGain.
+constexpr double kChromaOffset = 512.0;
+/// Bits per channel of a colour cell key (cells of kColorCellSize: 2048 LUV units per channel).
+constexpr int kCellBits = 10;
+/// Initial capacity hint of the cell table (natural images have a few thousand cells).
+constexpr std::size_t kExpectedCells = 1 << 14;
 
 // ------------------------------------------------------------------------------------------
 // Peer group filter
@@ -110,6 +118,29 @@ PeerGroup findPeerGroup(const float* d, int k, int half_window)
   return {first, best_cut};
 }
 
+/// CIE lightness L*(Y) (Y relative to white, in [0, 1]), interpolated in a table of
+/// kLightnessTableSize + 1 exact values (error < 1e-3 L* units; the cube root is the costliest
+/// step of the colour conversion otherwise).
+constexpr int kLightnessTableSize = 4096;
+inline double lightnessOf(double y)
+{
+  static const std::array<double, kLightnessTableSize + 2> table = [] {
+    constexpr double kLinearLimit = 0.008856;  // (6/29)^3
+    constexpr double kLinearSlope = 903.3;     // (29/3)^3
+    std::array<double, kLightnessTableSize + 2> t{};
+    for (int i = 0; i <= kLightnessTableSize + 1; ++i)
+    {
+      const double v = static_cast<double>(i) / kLightnessTableSize;
+      t[i] = v > kLinearLimit ? 116.0 * std::cbrt(v) - 16.0 : kLinearSlope * v;
+    }
+    return t;
+  }();
+  const double pos = std::clamp(y, 0.0, 1.0) * kLightnessTableSize;
+  const int i = std::min(static_cast<int>(pos), kLightnessTableSize - 1);
+  const double f = pos - i;
+  return table[i] + f * (table[i + 1] - table[i]);
+}
+
 // ------------------------------------------------------------------------------------------
 // Colour histogram (the GLA's training set)
 // ------------------------------------------------------------------------------------------
@@ -128,41 +159,62 @@ struct ColorCell
 /// Colours are accumulated in fixed point (1/kColorFixedOne LUV units) so that sums are exact.
 constexpr double kColorFixedOne = 64.0;
 
-/// Open-addressing map from cell key to cell index.
+/// Open-addressing map from cell key (>= 0) to cell index; doubles when half full.
 class CellTable
 {
 public:
-  explicit CellTable(std::size_t expected)
-  {
-    std::size_t cap = 64;
-    while (cap < 2 * expected)
-      cap <<= 1;
-    keys_.assign(cap, -1);
-    values_.assign(cap, -1);
-    mask_ = cap - 1;
-  }
+  explicit CellTable(std::size_t expected) { allocate(std::max<std::size_t>(64, 2 * expected)); }
+
   /// Index of `key`, inserting `next` if absent (returns the stored index).
   int findOrInsert(std::int32_t key, int next)
   {
-    std::size_t h = (static_cast<std::uint32_t>(key) * 2654435761u) & mask_;
-    while (true)
+    std::size_t h = slot(key);
+    while (keys_[h] != -1)
     {
       if (keys_[h] == key)
         return values_[h];
-      if (keys_[h] == -1)
-      {
-        keys_[h] = key;
-        values_[h] = next;
-        return next;
-      }
       h = (h + 1) & mask_;
     }
+    keys_[h] = key;
+    values_[h] = next;
+    if (2 * ++size_ > keys_.size())
+      grow();
+    return next;
   }
 
 private:
+  void allocate(std::size_t minimum)
+  {
+    std::size_t capacity = 64;
+    while (capacity < minimum)
+      capacity <<= 1;
+    keys_.assign(capacity, -1);
+    values_.assign(capacity, -1);
+    mask_ = capacity - 1;
+  }
+  std::size_t slot(std::int32_t key) const { return (static_cast<std::uint32_t>(key) * 2654435761u) & mask_; }
+  void grow()
+  {
+    std::vector<std::int32_t> keys;
+    std::vector<int> values;
+    keys.swap(keys_);
+    values.swap(values_);
+    allocate(2 * keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (keys[i] != -1)
+      {
+        std::size_t h = slot(keys[i]);
+        while (keys_[h] != -1)
+          h = (h + 1) & mask_;
+        keys_[h] = keys[i];
+        values_[h] = values[i];
+      }
+  }
+
   std::vector<std::int32_t> keys_;
   std::vector<int> values_;
   std::size_t mask_ = 0;
+  std::size_t size_ = 0;
 };
 
 // ------------------------------------------------------------------------------------------
@@ -190,8 +242,8 @@ inline std::int64_t roundToInt(double v)
 
 inline double squaredDistance(const cv::Vec3d& a, const cv::Vec3d& b)
 {
-  const cv::Vec3d d = a - b;
-  return d.dot(d);
+  const double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+  return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
 /// Index of the nearest centroid (ties -> lowest index).
@@ -219,7 +271,10 @@ public:
     // Training cells: the ones with non-zero weight.
     for (int i = 0; i < static_cast<int>(cells_.size()); ++i)
       if (cells_[i].weight > 0)
+      {
         train_.push_back(i);
+        total_weight_ += cells_[i].weight;
+      }
     assignment_.assign(train_.size(), -1);
   }
 
@@ -259,11 +314,13 @@ private:
     std::fill(assignment_.begin(), assignment_.end(), -1);
     for (int iteration = 0; iteration < kMaxLloydIterations; ++iteration)
     {
-      bool changed = false;
+      // Weight of the cells that change cluster (exact integer: the stop is order free).
+      std::int64_t moved = 0;
       for (std::size_t t = 0; t < train_.size(); ++t)
       {
         const int k = nearest(cells_[train_[t]].mean, centroids);
-        changed |= (k != assignment_[t]);
+        if (k != assignment_[t])
+          moved += cells_[train_[t]].weight;
         assignment_[t] = k;
       }
       clusters.assign(centroids.size(), Cluster{});
@@ -285,8 +342,8 @@ private:
       centroids.resize(clusters.size());
       for (std::size_t k = 0; k < clusters.size(); ++k)
         centroids[k] = clusters[k].centroid;
-      if (!changed)
-        break;
+      if (moved * kLloydStopDenominator <= total_weight_)
+        break;  // (almost) converged: at most 1/kLloydStopDenominator of the weight moved
     }
     return clusters;
   }
@@ -336,6 +393,7 @@ private:
 
   const std::vector<ColorCell>& cells_;
   std::vector<int> train_;
+  std::int64_t total_weight_ = 0;
   std::vector<int> assignment_;
 };
 
@@ -371,12 +429,159 @@ void mergeCloseClusters(std::vector<Cluster>& clusters, double threshold)
 
 cv::Mat3f bgrToLuv(const cv::Mat& bgr)
 {
-  cv::Mat3f unit;
-  bgr.convertTo(unit, CV_32F, 1.0 / 255.0);
-  cv::Mat3f luv;
-  cv::cvtColor(unit, luv, cv::COLOR_BGR2Luv);
+  if (bgr.type() != CV_8UC3)
+    throw std::invalid_argument("bgrToLuv expects a CV_8UC3 image");
+  // sRGB (D65) -> CIE L*u*v*, as cv::COLOR_BGR2Luv on float input in [0, 1]. Computed here, one
+  // pixel at a time, because OpenCV's vectorised path and its scalar tail round differently, so
+  // a pixel's value would depend on its column and a shifted panorama would not quantise the same.
+  static const std::array<double, 256> linear = [] {
+    std::array<double, 256> t{};
+    for (int i = 0; i < 256; ++i)
+    {
+      const double c = i / 255.0;
+      t[i] = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    }
+    return t;
+  }();
+  constexpr double kWhiteX = 0.950456, kWhiteZ = 1.088754;
+  constexpr double kWhiteU = 4.0 * kWhiteX / (kWhiteX + 15.0 + 3.0 * kWhiteZ);
+  constexpr double kWhiteV = 9.0 / (kWhiteX + 15.0 + 3.0 * kWhiteZ);
+  cv::Mat3f luv(bgr.size());
+  cv::parallel_for_(cv::Range(0, bgr.rows), [&](const cv::Range& range) {
+    for (int y = range.start; y < range.end; ++y)
+    {
+      const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
+      cv::Vec3f* out = luv.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < bgr.cols; ++x)
+      {
+        const double b = linear[in[x][0]], g = linear[in[x][1]], r = linear[in[x][2]];
+        const double cx = 0.412453 * r + 0.357580 * g + 0.180423 * b;
+        const double cy = 0.212671 * r + 0.715160 * g + 0.072169 * b;
+        const double cz = 0.019334 * r + 0.119193 * g + 0.950227 * b;
+        const double lightness = lightnessOf(cy);
+        const double denominator = cx + 15.0 * cy + 3.0 * cz;
+        double u = 0.0, v = 0.0;
+        if (denominator > 0.0)
+        {
+          u = 13.0 * lightness * (4.0 * cx / denominator - kWhiteU);
+          v = 13.0 * lightness * (9.0 * cy / denominator - kWhiteV);
+        }
+        out[x] = cv::Vec3f(static_cast<float>(lightness), static_cast<float>(u), static_cast<float>(v));
+      }
+    }
+  });
   return luv;
 }
+
+namespace
+{
+/**
+ * Peer group filter of rows [row_begin, row_end) with a compile-time window, so that the sort of
+ * a complete window (the common case) has a fixed trip count.
+ */
+template <int Window>
+void peerGroupFilterRows(const cv::Mat3f& luv, bool wrap, int row_begin, int row_end,
+                         const std::vector<float>& gauss, cv::Mat3f& smoothed, cv::Mat1f& radius)
+{
+  constexpr int kHalf = Window / 2;
+  constexpr int kFull = Window * Window;
+  constexpr int kPadded = (kFull + 3) / 4 * 4;
+  const int width = luv.cols;
+  const int height = luv.rows;
+  // Column of x + dx for every x and dx (-1 outside a non-wrapping border).
+  std::vector<int> column((width + 2 * kHalf));
+  for (int i = 0; i < width + 2 * kHalf; ++i)
+  {
+    const int x = i - kHalf;
+    column[i] = (x >= 0 && x < width) ? x : (wrap ? (x + width) % width : -1);
+  }
+  std::array<float, kFull> dist2{};
+  std::array<std::int32_t, kPadded> key{};
+  std::array<int, kFull> offset_of{};
+  std::array<const cv::Vec3f*, kFull> colour_of{};
+  std::array<int, kFull> sorted{};
+  std::array<float, kFull> dist{};
+  for (int y = row_begin; y < row_end; ++y)
+  {
+    // Window rows (nullptr beyond the top/bottom border).
+    std::array<const cv::Vec3f*, Window> rows{};
+    for (int dy = -kHalf; dy <= kHalf; ++dy)
+      rows[dy + kHalf] = (y + dy >= 0 && y + dy < height) ? luv.ptr<cv::Vec3f>(y + dy) : nullptr;
+    for (int x = 0; x < width; ++x)
+    {
+      const cv::Vec3f centre = rows[kHalf][x];
+      // Gather the window, the centre first (it heads the sorted list among equal distances).
+      int k = 0;
+      for (int o = 0; o < kFull; ++o)
+      {
+        // Offset o in the order centre, then row-major without the centre.
+        const int idx = o == 0 ? kFull / 2 : (o <= kFull / 2 ? o - 1 : o);
+        const cv::Vec3f* row = rows[idx / Window];
+        const int xx = column[x + idx % Window];
+        if (!row || xx < 0)
+          continue;
+        const cv::Vec3f* c = row + xx;
+        const float d0 = (*c)[0] - centre[0], d1 = (*c)[1] - centre[1], d2 = (*c)[2] - centre[2];
+        dist2[k] = d0 * d0 + d1 * d1 + d2 * d2;
+        offset_of[k] = idx;
+        colour_of[k] = c;
+        ++k;
+      }
+      // Sort by distance: the bits of a non-negative float order like the float; the low bits
+      // carry the gather index, which makes keys unique (centre first) and the rank branch-free.
+      for (int i = 0; i < k; ++i)
+      {
+        std::int32_t bits;
+        std::memcpy(&bits, &dist2[i], sizeof bits);
+        key[i] = (bits & ~kKeyIndexMask) | i;
+      }
+      // Rank of each key among all (padding keys are larger than any real one): a fixed trip
+      // count that vectorises.
+      for (int i = k; i < kPadded; ++i)
+        key[i] = std::numeric_limits<std::int32_t>::max();
+#if CV_SIMD128
+      std::array<cv::v_int32x4, kPadded / 4> blocks;
+      for (int b = 0; b < kPadded / 4; ++b)
+        blocks[b] = cv::v_load(key.data() + 4 * b);
+      for (int i = 0; i < k; ++i)
+      {
+        const cv::v_int32x4 ki = cv::v_setall_s32(key[i]);
+        cv::v_int32x4 below = cv::v_setzero_s32();
+        for (int b = 0; b < kPadded / 4; ++b)
+          below += cv::v_reinterpret_as_s32(blocks[b] < ki);  // -1 per smaller key
+        sorted[-cv::v_reduce_sum(below)] = i;
+      }
+#else
+      for (int i = 0; i < k; ++i)
+      {
+        int rank = 0;
+        for (int j = 0; j < kPadded; ++j)
+          rank += key[j] < key[i];
+        sorted[rank] = i;
+      }
+#endif
+      for (int r = 0; r < k; ++r)
+        dist[r] = std::sqrt(dist2[sorted[r]]);
+
+      const PeerGroup peers = findPeerGroup(dist.data(), k, kHalf);
+      float m0 = 0.f, m1 = 0.f, m2 = 0.f, weight = 0.f;
+      for (int r = peers.first; r < peers.last; ++r)
+      {
+        const int i = sorted[r];
+        const float g = gauss[offset_of[i]];
+        const cv::Vec3f& c = *colour_of[i];
+        m0 += g * c[0];
+        m1 += g * c[1];
+        m2 += g * c[2];
+        weight += g;
+      }
+      smoothed(y, x) = weight > 0.f ? cv::Vec3f(m0 / weight, m1 / weight, m2 / weight) : centre;
+      radius(y, x) = dist[std::max(peers.last - 1, 0)];
+    }
+  }
+}
+
+}  // namespace
 
 void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smoothed,
                      cv::Mat1f& radius)
@@ -384,88 +589,27 @@ void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smo
   if (window < 3 || window > kMaxPeerWindow || window % 2 == 0)
     throw std::invalid_argument("peerGroupFilter: window must be 3, 5 or 7, got " +
                                 std::to_string(window));
-  const int width = luv.cols;
-  const int height = luv.rows;
+  smoothed.create(luv.size());
+  radius.create(luv.size());
+  // Spatial Gaussian weight of each window position (row-major).
   const int half = window / 2;
-  smoothed.create(height, width);
-  radius.create(height, width);
-
-  // Window offsets with the centre first (so that it heads the sorted list among equal distances).
-  std::vector<cv::Point> offsets{{0, 0}};
-  std::vector<float> gauss{1.f};
+  std::vector<float> gauss;
   for (int dy = -half; dy <= half; ++dy)
     for (int dx = -half; dx <= half; ++dx)
-      if (dx != 0 || dy != 0)
-      {
-        offsets.emplace_back(dx, dy);
-        gauss.push_back(static_cast<float>(
-            std::exp(-(dx * dx + dy * dy) / (2.0 * kPeerGaussSigma * kPeerGaussSigma))));
-      }
-
-  cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& range) {
-    std::array<float, kMaxPeerPoints> dist2{};
-    std::array<std::int32_t, kMaxPeerPoints> key{};
-    std::array<int, kMaxPeerPoints> offset_of{};
-    std::array<const cv::Vec3f*, kMaxPeerPoints> colour_of{};
-    std::array<int, kMaxPeerPoints> sorted{};
-    std::array<float, kMaxPeerPoints> dist{};
-    for (int y = range.start; y < range.end; ++y)
+      gauss.push_back(static_cast<float>(
+          std::exp(-(dx * dx + dy * dy) / (2.0 * kPeerGaussSigma * kPeerGaussSigma))));
+  cv::parallel_for_(cv::Range(0, luv.rows), [&](const cv::Range& range) {
+    switch (window)
     {
-      for (int x = 0; x < width; ++x)
-      {
-        const cv::Vec3f centre = luv(y, x);
-        // Gather the window: truncated at top/bottom, wrapped or truncated in x.
-        int k = 0;
-        for (std::size_t o = 0; o < offsets.size(); ++o)
-        {
-          const int yy = y + offsets[o].y;
-          int xx = x + offsets[o].x;
-          if (yy < 0 || yy >= height)
-            continue;
-          if (xx < 0 || xx >= width)
-          {
-            if (!wrap)
-              continue;
-            xx = (xx + width) % width;
-          }
-          const cv::Vec3f* c = &luv(yy, xx);
-          const cv::Vec3f diff = *c - centre;
-          dist2[k] = diff.dot(diff);
-          offset_of[k] = static_cast<int>(o);
-          colour_of[k] = c;
-          ++k;
-        }
-        // Sort by distance: the bits of a non-negative float order like the float; the low bits
-        // carry the gather index, which makes keys unique (centre first) and the rank branch-free.
-        for (int i = 0; i < k; ++i)
-        {
-          std::int32_t bits;
-          std::memcpy(&bits, &dist2[i], sizeof bits);
-          key[i] = (bits & ~kKeyIndexMask) | i;
-        }
-        for (int i = 0; i < k; ++i)
-        {
-          int rank = 0;
-          for (int j = 0; j < k; ++j)
-            rank += key[j] < key[i];
-          sorted[rank] = i;
-        }
-        for (int r = 0; r < k; ++r)
-          dist[r] = std::sqrt(dist2[sorted[r]]);
-
-        const PeerGroup peers = findPeerGroup(dist.data(), k, half);
-        cv::Vec3f mean(0.f, 0.f, 0.f);
-        float weight = 0.f;
-        for (int r = peers.first; r < peers.last; ++r)
-        {
-          const int i = sorted[r];
-          const float g = gauss[offset_of[i]];
-          mean += g * *colour_of[i];
-          weight += g;
-        }
-        smoothed(y, x) = weight > 0.f ? mean / weight : centre;
-        radius(y, x) = dist[std::max(peers.last - 1, 0)];
-      }
+      case 3:
+        peerGroupFilterRows<3>(luv, wrap, range.start, range.end, gauss, smoothed, radius);
+        break;
+      case 5:
+        peerGroupFilterRows<5>(luv, wrap, range.start, range.end, gauss, smoothed, radius);
+        break;
+      default:
+        peerGroupFilterRows<7>(luv, wrap, range.start, range.end, gauss, smoothed, radius);
+        break;
     }
   });
 }
@@ -494,7 +638,28 @@ ColorQuantization ColorQuantizer::quantize(const cv::Mat& bgr) const
   const int height = bgr.rows;
   const std::size_t num_pixels = static_cast<std::size_t>(width) * height;
 
-  const cv::Mat3f luv = bgrToLuv(bgr);
+  cv::Mat3f luv = bgrToLuv(bgr);
+  {
+    // Exposure normalisation: scale L*, u*, v* (all proportional to L* for a given chromaticity)
+    // so that the mean lightness is kReferenceLightness; the mean is an exact integer sum.
+    std::int64_t lightness_sum = 0;
+    for (int y = 0; y < height; ++y)
+    {
+      const cv::Vec3f* row = luv.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < width; ++x)
+        lightness_sum += roundToInt(row[x][0] * kMeanFixedOne);
+    }
+    const double mean_lightness = static_cast<double>(lightness_sum) / kMeanFixedOne / static_cast<double>(num_pixels);
+    result.exposure_gain = std::clamp(kReferenceLightness / std::max(mean_lightness, 1e-3),
+                                      kMinExposureGain, kMaxExposureGain);
+    const float g = static_cast<float>(result.exposure_gain);
+    for (int y = 0; y < height; ++y)
+    {
+      float* row = luv.ptr<float>(y);
+      for (int i = 0; i < 3 * width; ++i)
+        row[i] *= g;  // one float multiply per value: identical wherever the pixel is
+    }
+  }
   cv::Mat3f smoothed;
   cv::Mat1f peer_radius;
   if (params_.peer_group_window >= 3)
@@ -513,25 +678,27 @@ ColorQuantization ColorQuantizer::quantize(const cv::Mat& bgr) const
     const float* r = peer_radius.ptr<float>(y);
     for (int x = 0; x < width; ++x)
     {
-      radius_sum += roundToInt(r[x] * kRadiusFixedOne);
+      radius_sum += roundToInt(r[x] * kMeanFixedOne);
       radius_min = std::min(radius_min, r[x]);
     }
   }
-  result.mean_peer_radius = static_cast<double>(radius_sum) / kRadiusFixedOne / static_cast<double>(num_pixels);
+  result.mean_peer_radius = static_cast<double>(radius_sum) / kMeanFixedOne / static_cast<double>(num_pixels);
+  // N0 = beta * T_avg, but at least kMinInitialClusters: a smooth image of a few flat colours has
+  // T_avg ~ 0 and still needs one cluster per colour (the merge step removes the surplus).
   result.initial_clusters = std::clamp(
-      static_cast<int>(std::lround(kClustersPerPeerRadius * result.mean_peer_radius)), kMinClassesLimit,
-      params_.max_classes);
+      std::max(static_cast<int>(std::lround(kClustersPerPeerRadius * result.mean_peer_radius)),
+               kMinInitialClusters),
+      kMinClassesLimit, params_.max_classes);
   result.threshold = params_.threshold > 0.0
                          ? params_.threshold
-                         : std::clamp(kAutoThresholdPerRadius2 * result.mean_peer_radius *
-                                          result.mean_peer_radius,
+                         : std::clamp(std::pow(kAutoThresholdRadii * result.mean_peer_radius, 2.0),
                                       kAutoThresholdMin, kAutoThresholdMax);
 
   // Colour histogram: every pixel falls into a cell; the cells carry exact integer sums.
   std::vector<ColorCell> cells;
   std::vector<int> pixel_cell(num_pixels);
   {
-    CellTable table(std::min<std::size_t>(num_pixels, 1u << 20));
+    CellTable table(std::min<std::size_t>(num_pixels, kExpectedCells));
     const double inv_cell = 1.0 / kColorCellSize;
     const int cell_mask = (1 << kCellBits) - 1;
     for (int y = 0; y < height; ++y)

@@ -198,8 +198,15 @@ public:
       for (int k = 0; k < num_rows; ++k)
       {
         const int h = half[k];
-        remove(rows[k][u - 1 - h], x - 1 - h, dy[k]);
-        add(rows[k][u + h], x + h, dy[k]);
+        const int leaving = rows[k][u - 1 - h];
+        const int entering = rows[k][u + h];
+        if (leaving == entering)
+          shift(entering, h, x);  // same class: only its x moments move
+        else
+        {
+          remove(leaving, x - 1 - h, dy[k]);
+          add(entering, x + h, dy[k]);
+        }
       }
       commit();
     }
@@ -222,6 +229,15 @@ private:
     m.sx -= x;
     m.sy -= y;
     m.q -= x * x + y * y;
+    touch(c);
+  }
+  /// Class c loses the point (x - 1 - h, y) and gains (x + h, y): n and the y sums are unchanged.
+  void shift(int c, int h, int x)
+  {
+    Moments& m = moments_[c];
+    const int width = 2 * h + 1;   // x_in - x_out
+    m.sx += width;
+    m.q += width * (2 * x - 1);    // x_in^2 - x_out^2 = (x_in - x_out)(x_in + x_out)
     touch(c);
   }
   /// Branch-free append of c to the touched list (once per commit).

@@ -70,8 +70,9 @@ JsegSegmenter::JsegSegmenter(const JsegParams& params) : params_(params)
 
 cv::Size JsegSegmenter::workingSize(const cv::Size& image_size) const
 {
-  return cv::Size(std::max(1, static_cast<int>(std::lround(image_size.width * params_.scale))),
-                  std::max(1, static_cast<int>(std::lround(image_size.height * params_.scale))));
+  // Rounded as cv::resize rounds a size given by factors (cvRound).
+  return cv::Size(std::max(1, cvRound(image_size.width * params_.scale)),
+                  std::max(1, cvRound(image_size.height * params_.scale)));
 }
 
 GrowthParams JsegSegmenter::growthParams(const cv::Size& working_size) const
@@ -143,8 +144,11 @@ Segmentation JsegSegmenter::segment(const cv::Mat& image) const
     const cv::Size size = workingSize(bgr.size());
     if (size == bgr.size())
       working = bgr;
+    else if (size == cv::Size(cvRound(bgr.cols * params_.scale), cvRound(bgr.rows * params_.scale)))
+      // By factors, so that OpenCV takes its exact block-average path when 1/scale is an integer.
+      cv::resize(bgr, working, cv::Size(), params_.scale, params_.scale, cv::INTER_AREA);
     else
-      cv::resize(bgr, working, size, 0.0, 0.0, cv::INTER_AREA);
+      cv::resize(bgr, working, size, 0.0, 0.0, cv::INTER_AREA);  // tiny images (clamped to 1 px)
   }
   ColorQuantization quantization;
   {
@@ -158,7 +162,7 @@ Segmentation JsegSegmenter::segment(const cv::Mat& image) const
     if (regions.labels.size() == image.size())
       result.labels = regions.labels;
     else
-      cv::resize(regions.labels, result.labels, image.size(), 0.0, 0.0, cv::INTER_NEAREST);
+      cv::resize(regions.labels, result.labels, image.size(), 0.0, 0.0, cv::INTER_NEAREST_EXACT);
   }
   result.num_regions = regions.num_regions;
   return result;

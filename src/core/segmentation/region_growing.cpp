@@ -26,8 +26,16 @@ class Grid
 {
 public:
   Grid(int width, int height, bool wrap)
-    : width_(width), height_(height), wrap_(wrap && width > 1)
+    : width_(width), height_(height), wrap_(wrap && width > 1), edge_(width * height, 0)
   {
+    // Which image borders each pixel touches, so that random-access neighbour visits need no
+    // division to recover (x, y).
+    for (int y = 0; y < height; ++y)
+    {
+      const std::uint8_t row_edge = (y == 0 ? kTopEdge : 0) | (y + 1 == height ? kBottomEdge : 0);
+      for (int x = 0; x < width; ++x)
+        edge_[y * width + x] = row_edge | (x == 0 ? kLeftEdge : 0) | (x + 1 == width ? kRightEdge : 0);
+    }
   }
 
   int width() const { return width_; }
@@ -69,6 +77,25 @@ public:
     forEachNeighbour(x, y, p, f, [] {});
   }
 
+  /// The same for a pixel given by its index only.
+  template <class F>
+  void forEachNeighbour(int p, F&& f) const
+  {
+    const std::uint8_t e = edge_[p];
+    if (!(e & kLeftEdge))
+      f(p - 1);
+    else if (wrap_)
+      f(p + width_ - 1);
+    if (!(e & kRightEdge))
+      f(p + 1);
+    else if (wrap_)
+      f(p - width_ + 1);
+    if (!(e & kTopEdge))
+      f(p - width_);
+    if (!(e & kBottomEdge))
+      f(p + width_);
+  }
+
   /**
    * Connected components (4-neighbourhood, wrapping) of the pixels with active[p] != 0 that
    * share the same group[p]: one raster pass joining each pixel with its left and upper
@@ -97,9 +124,17 @@ public:
   }
 
 private:
+  enum : std::uint8_t
+  {
+    kLeftEdge = 1,
+    kRightEdge = 2,
+    kTopEdge = 4,
+    kBottomEdge = 8
+  };
   int width_;
   int height_;
   bool wrap_;
+  std::vector<std::uint8_t> edge_;
 };
 
 /// Exact mean and standard deviation of integer samples (sums kept in 64/128 bits).
@@ -125,27 +160,24 @@ struct IntStats
   }
 };
 
-/// Priority-flood entry: ordered by J, then distance in steps from the seeds, then pixel index.
+/// Priority-flood entry, ordered by J, then the distance in steps from the seeds, then pixel index.
 struct FloodEntry
 {
-  std::int32_t j;
-  std::int32_t steps;
+  std::uint64_t key;  ///< J (fixed point, >= 0) in the high 32 bits, steps in the low 32
   std::int32_t pixel;
-  bool operator>(const FloodEntry& o) const
-  {
-    if (j != o.j)
-      return j > o.j;
-    if (steps != o.steps)
-      return steps > o.steps;
-    return pixel > o.pixel;
-  }
+  bool operator>(const FloodEntry& o) const { return key != o.key ? key > o.key : pixel > o.pixel; }
 };
+
+inline FloodEntry floodEntry(std::int32_t j, std::uint32_t steps, int pixel)
+{
+  return { (static_cast<std::uint64_t>(static_cast<std::uint32_t>(j)) << 32) | steps, pixel };
+}
 
 /// One scale of refinement of all current regions; buffers are reused across scales.
 class ScaleRefiner
 {
 public:
-  ScaleRefiner(const Grid& grid) : grid_(grid), uf_(grid.size())
+  explicit ScaleRefiner(const Grid& grid) : grid_(grid), uf_(grid.size())
   {
     const int n = grid.size();
     level_.resize(n);
@@ -203,7 +235,6 @@ public:
     std::vector<std::array<int, kNumLevels>> valleys(num_regions);
     std::vector<int> big(num_regions, 0);
     std::fill(active_.begin(), active_.end(), 0);
-    const int width = grid_.width();
     for (int k = 0; k < kNumLevels; ++k)
     {
       for (int i = bucket_start[k]; i < bucket_start[k + 1]; ++i)
@@ -213,8 +244,7 @@ public:
         uf_.makeSet(p);
         active_[p] = 1;
         big[r] += (1 >= min_valley);
-        const int y = p / width;
-        grid_.forEachNeighbour(p - y * width, y, p, [&](int q) {
+        grid_.forEachNeighbour(p, [&](int q) {
           if (!active_[q] || parent[q] != r)
             return;
           const int a = uf_.find(p);
@@ -362,10 +392,11 @@ private:
   /// Priority flood of the unassigned pixels from the assigned ones, within each parent region.
   void flood(const std::vector<int>& parent, const int* jimage)
   {
-    const int n = grid_.size();
     const int width = grid_.width();
-    std::priority_queue<FloodEntry, std::vector<FloodEntry>, std::greater<FloodEntry>> queue;
-    std::vector<std::int32_t> steps(n, 0);
+    std::vector<FloodEntry> heap_storage;
+    heap_storage.reserve(grid_.size() / 8);
+    std::priority_queue<FloodEntry, std::vector<FloodEntry>, std::greater<FloodEntry>> queue(
+        std::greater<FloodEntry>(), std::move(heap_storage));
     std::fill(active_.begin(), active_.end(), 0);  // here: "queued"
     for (int y = 0; y < grid_.height(); ++y)
       for (int x = 0; x < width; ++x)
@@ -379,7 +410,7 @@ private:
         });
         if (touches)
         {
-          queue.push({jimage[p], 1, p});
+          queue.push(floodEntry(jimage[p], 1, p));
           active_[p] = 1;
         }
       }
@@ -388,22 +419,20 @@ private:
       const FloodEntry e = queue.top();
       queue.pop();
       const int p = e.pixel;
-      const int y = p / width;
-      const int x = p - y * width;
+      const int region = parent[p];
       // Join the neighbouring region whose pixel has the lowest J (ties: first direction).
       int best = -1;
-      grid_.forEachNeighbour(x, y, p, [&](int q) {
-        if (parent[q] == parent[p] && new_label_[q] != kUnassigned &&
-            (best < 0 || jimage[q] < jimage[best]))
+      grid_.forEachNeighbour(p, [&](int q) {
+        if (parent[q] == region && new_label_[q] != kUnassigned && (best < 0 || jimage[q] < jimage[best]))
           best = q;
       });
       new_label_[p] = new_label_[best];
-      steps[p] = e.steps;
-      grid_.forEachNeighbour(x, y, p, [&](int q) {
-        if (parent[q] == parent[p] && new_label_[q] == kUnassigned && !active_[q])
+      const std::uint32_t steps = static_cast<std::uint32_t>(e.key & 0xffffffffu) + 1;
+      grid_.forEachNeighbour(p, [&](int q) {
+        if (parent[q] == region && new_label_[q] == kUnassigned && !active_[q])
         {
           active_[q] = 1;
-          queue.push({jimage[q], e.steps + 1, q});
+          queue.push(floodEntry(jimage[q], steps, q));
         }
       });
     }

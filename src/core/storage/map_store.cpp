@@ -193,6 +193,8 @@ std::string describe(int code, const char* message)
       return concat("it is corrupt (", message, ")");
     case SQLITE_FULL:
       return "the disk is full (or the file size limit was reached)";
+    case SQLITE_CANTOPEN:
+      return concat("it cannot be opened (", message, "): check the permissions of the file and its folder");
     default:
       return message;
   }
@@ -377,6 +379,8 @@ bool hostIsLittleEndian()
 template <class T>
 void putLittleEndian(const T* values, std::size_t n, unsigned char* out)
 {
+  if (n == 0)
+    return;
   std::memcpy(out, values, n * sizeof(T));
   if (!hostIsLittleEndian())
   {
@@ -388,6 +392,8 @@ void putLittleEndian(const T* values, std::size_t n, unsigned char* out)
 template <class T>
 void getLittleEndian(const unsigned char* in, std::size_t n, T* values)
 {
+  if (n == 0)
+    return;
   std::memcpy(values, in, n * sizeof(T));
   if (!hostIsLittleEndian())
   {
@@ -568,18 +574,21 @@ MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& m
     if (read_only_)
       fail(path_, "it does not exist");
     requireFolder(path_, "map database");
+    if (::access(parentFolder(path_).c_str(), W_OK) != 0)
+      fail(path_, concat("it cannot be created: the folder '", parentFolder(path_), "' is not writable"));
   }
+  bool fresh = false;
   try
   {
-    open();
+    open(fresh);
   }
   catch (...)
   {
     statements_.reset();
     sqlite3_close(db_);  // nothing was written to a refused file: no checkpoint, no journal switch
     db_ = nullptr;
-    if (!existed)
-      removeDatabaseFiles(path_);
+    if (!existed && fresh)
+      removeDatabaseFiles(path_);  // a half-made file of our own
     throw;
   }
 }
@@ -596,7 +605,7 @@ MapStore::~MapStore()
   }
 }
 
-void MapStore::open()
+void MapStore::open(bool& fresh)
 {
   const int flags = read_only_ ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
   const int rc = sqlite3_open_v2(path_.c_str(), &db_, flags, nullptr);
@@ -606,7 +615,6 @@ void MapStore::open()
   sqlite3_busy_timeout(db_, kBusyTimeoutMs);
   statements_ = std::make_unique<Statements>(db_, path_);
 
-  bool fresh = false;
   checkHeader(fresh);
   if (read_only_)
   {
@@ -1016,7 +1024,8 @@ void MapStore::loadInto(Pipeline& pipeline) const
   // Everything is read and checked: only now is the pipeline touched.
   try
   {
-    pipeline.restore(stored.snapshot, stored.kept, stored.sims, std::move(stored.features));
+    const int session = stored.sessions.empty() ? 0 : stored.sessions.back().id;
+    pipeline.restore(stored.snapshot, stored.kept, stored.sims, std::move(stored.features), session);
   }
   catch (const std::invalid_argument& e)
   {

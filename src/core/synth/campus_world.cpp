@@ -31,8 +31,8 @@ namespace
 const cv::Point2d kRouteMin(0.0, 0.0);
 const cv::Point2d kRouteMax(80.0, 36.0);
 constexpr double kCornerRadius = 7.0;
-constexpr double kCameraHeight = 1.2;   // m
-constexpr double kSpeed = 1.5;          // m/s
+constexpr double kCameraHeight = 1.2;  // m
+constexpr double kSpeed = 1.5;         // m/s
 constexpr double kRoadHalfWidth = 3.3;
 constexpr double kKerbHalfWidth = 3.45;
 constexpr double kPavementHalfWidth = 5.6;
@@ -85,25 +85,28 @@ struct Facade
   double sill = 0.95;
   int mullion_cols = 2;
   int mullion_rows = 1;
-  bool ground_windows = true;   ///< windows on the ground floor too
-  bool shopfront = false;       ///< large shop windows on the ground floor
-  double entrance_u = -1.0;     ///< centre of a glazed entrance (m), < 0 none
+  bool ground_windows = true;  ///< windows on the ground floor too
+  bool shopfront = false;      ///< large shop windows on the ground floor
+  double entrance_u = -1.0;    ///< centre of a glazed entrance (m), < 0 none
   double entrance_w = 2.4;
   std::string sign;
-  double sign_u = -1.0;         ///< centre of the sign, < 0: above the entrance
+  double sign_u = -1.0;  ///< centre of the sign, < 0: above the entrance
   double sign_z = 3.4;
   double sign_h = 0.45;
   cv::Scalar sign_bg{ 60, 50, 40 };
   cv::Scalar sign_fg{ 240, 240, 240 };
   std::vector<Poster> posters;
-  double pilasters = 0.0;       ///< spacing of light vertical pilasters (m), 0 none
-  std::string grit = "Storm";   ///< photo whose fine detail roughens the surface
+  double pilasters = 0.0;      ///< spacing of light vertical pilasters (m), 0 none
+  std::string grit = "Storm";  ///< photo whose fine detail roughens the surface
 };
 
-bool overlaps(double a0, double a1, double b0, double b1) { return a0 < b1 && b0 < a1; }
+bool overlaps(double a0, double a1, double b0, double b1)
+{
+  return a0 < b1 && b0 < a1;
+}
 
-cv::Mat paintFacade(const Facade& f, double length, double height, double ppm,
-                    const PhotoLibrary& photos, cv::RNG& rng)
+cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, const PhotoLibrary& photos,
+                    cv::RNG& rng)
 {
   using paint::Canvas;
   Canvas c(length, height, ppm, f.colour);
@@ -111,12 +114,19 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm,
   const cv::Mat& sky_photo = photos.get("Storm");
   switch (f.material)
   {
-    case Facade::Material::Brick: paint::brickwork(c, all, f.colour, f.mortar, rng); break;
-    case Facade::Material::Plaster: paint::plaster(c, all, f.colour, rng); break;
-    case Facade::Material::Concrete: paint::concretePanels(c, all, f.colour, 1.5, f.floor_h / 2, rng); break;
-    case Facade::Material::Timber: paint::timberCladding(c, all, photos.get("Wood"), f.colour, rng); break;
-    case Facade::Material::Glass:
-    {
+    case Facade::Material::Brick:
+      paint::brickwork(c, all, f.colour, f.mortar, rng);
+      break;
+    case Facade::Material::Plaster:
+      paint::plaster(c, all, f.colour, rng);
+      break;
+    case Facade::Material::Concrete:
+      paint::concretePanels(c, all, f.colour, 1.5, f.floor_h / 2, rng);
+      break;
+    case Facade::Material::Timber:
+      paint::timberCladding(c, all, photos.get("Wood"), f.colour, rng);
+      break;
+    case Facade::Material::Glass: {
       // A curtain wall: one big reflection, mullions every 1.5 m, dark spandrels per floor.
       c.photo(0.0, 0.0, length, height, photos.get("Aqua"), cv::Rect2d(0.0, 0.0, 0.7, 0.6));
       c.shade(0.0, 0.0, length, height, 0.8);
@@ -156,7 +166,8 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm,
     {
       const double su = f.sign_u >= 0.0 ? f.sign_u : f.entrance_u;
       const double half = 0.45 * f.sign_h * (f.sign.size() + 2);
-      if (overlaps(u0, u1, su - half, su + half) && overlaps(z0, z1, f.sign_z - f.sign_h, f.sign_z + f.sign_h))
+      if (overlaps(u0, u1, su - half, su + half) &&
+          overlaps(z0, z1, f.sign_z - f.sign_h, f.sign_z + f.sign_h))
         return true;
     }
     return false;
@@ -214,8 +225,8 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm,
            cv::Scalar(170, 172, 175));
   }
   for (const Poster& p : f.posters)
-    paint::poster(c, p.u0, p.z0, p.w, p.h, photos.get(p.photo), cv::Rect2d(0.1, 0.05, 0.8, 0.9),
-                  p.caption, cv::Scalar(40, 40, 40));
+    paint::poster(c, p.u0, p.z0, p.w, p.h, photos.get(p.photo), cv::Rect2d(0.1, 0.05, 0.8, 0.9), p.caption,
+                  cv::Scalar(40, 40, 40));
   if (!f.sign.empty())
     paint::sign(c, f.sign_u >= 0.0 ? f.sign_u : f.entrance_u, f.sign_z, f.sign, f.sign_h, f.sign_bg,
                 f.sign_fg);
@@ -278,17 +289,21 @@ private:
     }
     const double ppm = b_.ppm(kGroundPpm);
     cv::RNG rng = b_.rng("ground");
-    const int grass_tex = b_.addTexture(
-        paint::photoTile(photos_.get("GreenMeadow"), cv::Rect2d(0.1, 0.2, 0.6, 0.6), 3.0, ppm,
-                         cv::Scalar(95, 88, 100)),
-        ppm, true, true);
+    const int grass_tex =
+        b_.addTexture(paint::photoTile(photos_.get("GreenMeadow"), cv::Rect2d(0.1, 0.2, 0.6, 0.6), 3.0, ppm,
+                                       cv::Scalar(95, 88, 100)),
+                      ppm, true, true);
     const int asphalt_tex = b_.addTexture(paint::asphalt(4.0, ppm, 78.0, rng), ppm, true, true);
-    const int paint_tex = b_.addTexture(paint::roadPaint(2.0, ppm, cv::Scalar(225, 228, 230), rng), ppm, true, true);
-    const int kerb_tex = b_.addTexture(paint::paving(2.0, 1.0, ppm, cv::Scalar(165, 168, 170), rng), ppm, true, true);
-    const int pave_tex = b_.addTexture(paint::paving(4.0, 0.5, ppm, cv::Scalar(150, 158, 165), rng), ppm, true, true);
+    const int paint_tex =
+        b_.addTexture(paint::roadPaint(2.0, ppm, cv::Scalar(225, 228, 230), rng), ppm, true, true);
+    const int kerb_tex =
+        b_.addTexture(paint::paving(2.0, 1.0, ppm, cv::Scalar(165, 168, 170), rng), ppm, true, true);
+    const int pave_tex =
+        b_.addTexture(paint::paving(4.0, 0.5, ppm, cv::Scalar(150, 158, 165), rng), ppm, true, true);
     const int tunnel_tex = b_.addTexture(paint::asphalt(4.0, ppm, 26.0, rng), ppm, true, true);
     const int park_tex = b_.addTexture(paint::asphalt(4.0, ppm, 92.0, rng), ppm, true, true);
-    const int plaza_tex = b_.addTexture(paint::paving(3.0, 0.6, ppm, cv::Scalar(135, 165, 190), rng), ppm, true, true);
+    const int plaza_tex =
+        b_.addTexture(paint::paving(3.0, 0.6, ppm, cv::Scalar(135, 165, 190), rng), ppm, true, true);
 
     const int grass = b_.addGroundMaterial(grass_tex);  // id 0: everything not painted
     const int asphalt = b_.addGroundMaterial(asphalt_tex);
@@ -298,7 +313,6 @@ private:
     const int tunnel = b_.addGroundMaterial(tunnel_tex);
     const int park = b_.addGroundMaterial(park_tex);
     const int plaza = b_.addGroundMaterial(plaza_tex);
-    tunnel_floor_ = tunnel;
     park_ = park;
     paint_ = paint_m;
 
@@ -308,12 +322,12 @@ private:
     const std::vector<cv::Point2d> centre = r.sample(0.25);
     // Paths from the pavements to the entrances, and the courtyard.
     b_.groundRect(cv::Rect2d(34.0, 5.0, 12.0, 22.0), plaza);
-    b_.groundRect(cv::Rect2d(20.0, 5.0, 4.0, 4.6), plaza);      // library entrance
-    b_.groundRect(cv::Rect2d(53.0, 5.0, 4.0, 5.1), plaza);      // science lab entrance
-    b_.groundRect(cv::Rect2d(15.5, -9.0, 3.0, 4.0), plaza);     // twin hall A entrance
-    b_.groundRect(cv::Rect2d(61.5, 40.0, 3.0, 5.0), plaza);     // twin hall B entrance
-    b_.groundRect(cv::Rect2d(29.5, 40.0, 3.0, 5.0), plaza);     // museum
-    b_.groundRect(cv::Rect2d(-9.0, 16.5, 4.0, 3.0), plaza);     // engineering
+    b_.groundRect(cv::Rect2d(20.0, 5.0, 4.0, 4.6), plaza);   // library entrance
+    b_.groundRect(cv::Rect2d(53.0, 5.0, 4.0, 5.1), plaza);   // science lab entrance
+    b_.groundRect(cv::Rect2d(15.5, -9.0, 3.0, 4.0), plaza);  // twin hall A entrance
+    b_.groundRect(cv::Rect2d(61.5, 40.0, 3.0, 5.0), plaza);  // twin hall B entrance
+    b_.groundRect(cv::Rect2d(29.5, 40.0, 3.0, 5.0), plaza);  // museum
+    b_.groundRect(cv::Rect2d(-9.0, 16.5, 4.0, 3.0), plaza);  // engineering
     b_.groundPolyline(centre, true, 2 * kPavementHalfWidth, pavement);
     b_.groundPolyline(centre, true, 2 * kKerbHalfWidth, kerb);
     b_.groundPolyline(centre, true, 2 * kRoadHalfWidth, asphalt);
@@ -478,7 +492,8 @@ private:
       f.sign_h = 0.9;
       f.sign_bg = cv::Scalar(150, 192, 212);
       f.sign_fg = cv::Scalar(40, 50, 60);
-      f.posters = { { 2.2, 4.6, 1.8, 4.6, "TwoWings", "NATURE" }, { 18.0, 4.6, 1.8, 4.6, "LadyBird", "INSECTS" } };
+      f.posters = { { 2.2, 4.6, 1.8, 4.6, "TwoWings", "NATURE" },
+                    { 18.0, 4.6, 1.8, 4.6, "LadyBird", "INSECTS" } };
       // The museum faces south (towards the north road): CCW box, north side listed third.
       const int south = facade(f, 22.0, 13.0, "museum south");
       Facade side = f;
@@ -572,7 +587,7 @@ private:
     wall.image() = paint::darkConcrete(len, kTunnelHeight, ppm, 30.0, rng);
     for (double u = 2.5; u < len; u += 5.0)
       wall.fill(u - 0.3, 3.6, u + 0.3, 3.75, cv::Scalar(90, 150, 170));  // dim sodium lamps
-    wall.fill(0.0, 0.0, len, 0.25, cv::Scalar(40, 40, 40));               // kerb
+    wall.fill(0.0, 0.0, len, 0.25, cv::Scalar(40, 40, 40));              // kerb
     const int wall_tex = b_.addTexture(wall.image(), ppm, false, false);
     b_.wall({ kTunnelX0, kTunnelY0 }, { kTunnelX0, kTunnelY1 }, 0.0, kTunnelHeight, wall_tex, 0.0, false);
     b_.wall({ kTunnelX1, kTunnelY1 }, { kTunnelX1, kTunnelY0 }, 0.0, kTunnelHeight, wall_tex, 0.0, false);
@@ -622,8 +637,8 @@ private:
       b_.groundRect(cv::Rect2d(x, -21.0, 0.1, 5.2), paint_);
     cv::RNG rng = b_.rng("cars");
     const double ppm = b_.ppm(kFacadePpm);
-    const cv::Scalar colours[] = { { 30, 30, 160 }, { 160, 90, 30 }, { 200, 200, 200 }, { 40, 40, 40 },
-                                   { 40, 120, 40 }, { 30, 150, 200 } };
+    const cv::Scalar colours[] = { { 30, 30, 160 }, { 160, 90, 30 }, { 200, 200, 200 },
+                                   { 40, 40, 40 },  { 40, 120, 40 }, { 30, 150, 200 } };
     for (int bay = 0; bay < 5; ++bay)
     {
       if (rng.uniform(0.0, 1.0) < 0.35)
@@ -671,9 +686,9 @@ private:
       cv::RNG rng = b_.rng("tree " + std::to_string(k));
       const double width = rng.uniform(4.0, 6.0);
       const double height = rng.uniform(6.5, 9.5);
-      kinds.push_back(b_.addTexture(paint::tree(width, height, ppm, photos_.get(foliage[k % 3]),
-                                                photos_.get("Wood"), rng),
-                                    ppm, false, false));
+      kinds.push_back(b_.addTexture(
+          paint::tree(width, height, ppm, photos_.get(foliage[k % 3]), photos_.get("Wood"), rng), ppm, false,
+          false));
       kind_size_.emplace_back(width, height);
     }
     // Lawns and gaps between buildings (x, y, w, h) and how many trees each gets.
@@ -683,12 +698,12 @@ private:
       int count;
     };
     const Zone zones[] = {
-      { { -8.0, -22.0, 12.0, 14.0 }, 4 },  { { 29.5, -21.0, 6.0, 12.0 }, 2 },
-      { { 57.0, -26.0, 15.0, 4.0 }, 3 },   { { -8.0, 45.5, 8.0, 10.0 }, 2 },
-      { { 9.0, 46.5, 10.0, 8.0 }, 2 },     { { 43.0, 46.0, 7.0, 9.0 }, 2 },
-      { { 35.5, 12.0, 9.0, 12.0 }, 3 },    { { 65.0, 11.0, 5.5, 14.0 }, 2 },
-      { { 90.0, -6.0, 8.0, 12.0 }, 2 },    { { 93.0, 10.0, 6.0, 16.0 }, 2 },
-      { { 76.0, 47.0, 10.0, 8.0 }, 2 },    { { -20.0, -12.0, 10.0, 8.0 }, 2 },
+      { { -8.0, -22.0, 12.0, 14.0 }, 4 }, { { 29.5, -21.0, 6.0, 12.0 }, 2 },
+      { { 57.0, -26.0, 15.0, 4.0 }, 3 },  { { -8.0, 45.5, 8.0, 10.0 }, 2 },
+      { { 9.0, 46.5, 10.0, 8.0 }, 2 },    { { 43.0, 46.0, 7.0, 9.0 }, 2 },
+      { { 35.5, 12.0, 9.0, 12.0 }, 3 },   { { 65.0, 11.0, 5.5, 14.0 }, 2 },
+      { { 90.0, -6.0, 8.0, 12.0 }, 2 },   { { 93.0, 10.0, 6.0, 16.0 }, 2 },
+      { { 76.0, 47.0, 10.0, 8.0 }, 2 },   { { -20.0, -12.0, 10.0, 8.0 }, 2 },
       { { -20.0, 40.0, 10.0, 8.0 }, 2 },
     };
     cv::RNG rng = b_.rng("tree placement");
@@ -712,12 +727,12 @@ private:
       cv::Point2d p0, p1;
     };
     const Path paths[] = {
-      { { 8.0, -4.6 }, { 40.0, -4.6 } },    // south pavement
-      { { 33.0, -5.0 }, { 33.0, 5.0 } },    // over the zebra crossing
-      { { 20.0, 4.6 }, { 62.0, 4.6 } },     // inner south pavement
-      { { 10.0, 40.6 }, { 60.0, 40.6 } },   // north pavement
-      { { -4.6, 6.0 }, { -4.6, 30.0 } },    // west pavement
-      { { 84.6, -4.0 }, { 84.6, 5.0 } },    // by the cafe
+      { { 8.0, -4.6 }, { 40.0, -4.6 } },   // south pavement
+      { { 33.0, -5.0 }, { 33.0, 5.0 } },   // over the zebra crossing
+      { { 20.0, 4.6 }, { 62.0, 4.6 } },    // inner south pavement
+      { { 10.0, 40.6 }, { 60.0, 40.6 } },  // north pavement
+      { { -4.6, 6.0 }, { -4.6, 30.0 } },   // west pavement
+      { { 84.6, -4.0 }, { 84.6, 5.0 } },   // by the cafe
     };
     cv::RNG rng = b_.rng("walkers");
     int k = 0;
@@ -725,9 +740,9 @@ private:
     {
       cv::RNG look = b_.rng("walker " + std::to_string(k));
       const double height = look.uniform(1.6, 1.9);
-      const int tex = b_.addTexture(paint::person(0.62, height, ppm, photos_.get(tops[k % 6]),
-                                                  photos_.get(bottoms[k % 3]), look),
-                                    ppm, false, false);
+      const int tex = b_.addTexture(
+          paint::person(0.62, height, ppm, photos_.get(tops[k % 6]), photos_.get(bottoms[k % 3]), look), ppm,
+          false, false);
       const double speed = rng.uniform(1.0, 1.5);
       const double phase = rng.uniform(0.0, 100.0);
       b_.walker(p.p0, p.p1, speed, phase, 0.62, height, tex);
@@ -739,7 +754,6 @@ private:
   World& w_;
   const PhotoLibrary& photos_;
   std::vector<std::pair<double, double>> kind_size_;
-  int tunnel_floor_ = 0;
   int park_ = 0;
   int paint_ = 0;
 };

@@ -25,14 +25,14 @@ namespace
 const cv::Point2d kRouteMin(0.0, 0.0);
 const cv::Point2d kRouteMax(44.0, 16.0);
 constexpr double kCornerRadius = 1.2;
-constexpr double kHalfWidth = 1.2;      // corridor half width (m)
-constexpr double kWallHeight = 2.7;     // floor to ceiling (m)
+constexpr double kHalfWidth = 1.2;   // corridor half width (m)
+constexpr double kWallHeight = 2.7;  // floor to ceiling (m)
 constexpr double kCameraHeight = 1.0;
 constexpr double kSpeed = 1.0;
-constexpr double kTwinU0 = 14.0;        // x range of the identical sections
+constexpr double kTwinU0 = 14.0;  // x range of the identical sections
 constexpr double kTwinU1 = 30.0;
 const cv::Point2d kTwinCentre(22.0, 8.0);
-constexpr double kLintelZ = 2.15;       // underside of the fire-door lintels
+constexpr double kLintelZ = 2.15;  // underside of the fire-door lintels
 
 constexpr double kWallPpm = 100.0;
 constexpr double kFloorPpm = 100.0;
@@ -50,15 +50,15 @@ struct Scheme
 /** Which items a wall may carry. */
 enum class WallKind
 {
-  Inner,   ///< room side: doors, posters, notice boards
-  Outer,   ///< facade side: windows, posters, the odd door
-  Dark     ///< lights off: bare, two closed doors
+  Inner,  ///< room side: doors, posters, notice boards
+  Outer,  ///< facade side: windows, posters, the odd door
+  Dark    ///< lights off: bare, two closed doors
 };
 
-const char* kPosterPhotos[] = { "YellowFlower", "LadyBird", "TwoWings", "Dune", "FreshFlower", "Aqua",
-                                "Garden", "RainDrops" };
-const char* kCaptions[] = { "SEMINAR 14:00", "OPEN DAY", "ROBOTICS TALK", "CHOIR", "EXAM TIMETABLE",
-                            "SAFETY FIRST", "JOBS FAIR", "LIBRARY HOURS", "QUIET PLEASE", "SPRING BALL" };
+const char* kPosterPhotos[] = { "YellowFlower", "LadyBird", "TwoWings", "Dune",
+                                "FreshFlower",  "Aqua",     "Garden",   "RainDrops" };
+const char* kCaptions[] = { "SEMINAR 14:00", "OPEN DAY",  "ROBOTICS TALK", "CHOIR",        "EXAM TIMETABLE",
+                            "SAFETY FIRST",  "JOBS FAIR", "LIBRARY HOURS", "QUIET PLEASE", "SPRING BALL" };
 constexpr int kViewCount = 3;
 
 /**
@@ -74,11 +74,11 @@ cv::Mat outdoorView(const PhotoLibrary& photos, cv::RNG& rng)
   c.photo(0.0, 1.4, 4.0, 3.0, photos.get("Storm"), cv::Rect2d(rng.uniform(0.0, 0.5), 0.0, 0.5, 0.35));
   cv::Mat& img = c.image();
   // Lawn and tree line: photos shrunk and mirror-tiled so that their detail reads as distant.
-  const cv::Mat lawn = paint::photoTile(photos.get("GreenMeadow"), cv::Rect2d(0.0, 0.2, 1.0, 0.6),
-                                        kTreeScale, 100.0, cv::Scalar(100, 105, 110));
-  const cv::Mat leaves = paint::photoTile(photos.get(rng.uniform(0, 2) ? "Blinds" : "RainDrops"),
-                                          cv::Rect2d(0.0, 0.0, 1.0, 1.0), kTreeScale, 100.0,
-                                          cv::Scalar(60, 75, 65));
+  const cv::Mat lawn = paint::photoTile(photos.get("GreenMeadow"), cv::Rect2d(0.0, 0.2, 1.0, 0.6), kTreeScale,
+                                        100.0, cv::Scalar(100, 105, 110));
+  const cv::Mat leaves =
+      paint::photoTile(photos.get(rng.uniform(0, 2) ? "Blinds" : "RainDrops"), cv::Rect2d(0.0, 0.0, 1.0, 1.0),
+                       kTreeScale, 100.0, cv::Scalar(60, 75, 65));
   cv::Mat trees;
   cv::repeat(leaves, kH / leaves.rows + 1, kW / leaves.cols + 1, trees);
   cv::Mat ground;
@@ -129,8 +129,8 @@ cv::Mat paintCorridorWall(double length, const Scheme& s, WallKind kind, int roo
     }
     if ((kind == WallKind::Inner && r < 0.4) || (kind == WallKind::Outer && r < 0.1))
     {
-      const std::string plate = std::to_string(room / 100) + "." + (room % 100 < 10 ? "0" : "") +
-                                std::to_string(room % 100);
+      const std::string plate =
+          std::to_string(room / 100) + "." + (room % 100 < 10 ? "0" : "") + std::to_string(room % 100);
       paint::timberDoor(c, u, 0.95, 2.05, photos.get("Wood"), s.rail * 0.7, plate);
       c.fill(u + 1.15, 1.15, u + 1.23, 1.27, cv::Scalar(235, 235, 235));  // light switch
       c.frame(u + 1.15, 1.15, u + 1.23, 1.27, 0.008, cv::Scalar(150, 150, 150));
@@ -148,7 +148,8 @@ cv::Mat paintCorridorWall(double length, const Scheme& s, WallKind kind, int roo
       look.crop = 0.85;
       if (rng.uniform(0.0, 1.0) < 0.4)
         look.blinds = rng.uniform(0.15, 0.5);
-      paint::window(c, u, 1.05, w, 1.2, look, views[static_cast<std::size_t>(rng.uniform(0, kViewCount))], rng);
+      paint::window(c, u, 1.05, w, 1.2, look, views[static_cast<std::size_t>(rng.uniform(0, kViewCount))],
+                    rng);
       paint::radiator(c, u + 0.1, 0.2, w - 0.2, 0.55);
       used = w;
     }
@@ -226,7 +227,8 @@ private:
     const int lino = b_.addTexture(
         paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(150, 160, 165), cv::Scalar(135, 145, 152), rng), ppm,
         true, true);
-    cv::Mat dark_tiles = paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(34, 36, 37), cv::Scalar(30, 32, 33), rng);
+    cv::Mat dark_tiles =
+        paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(34, 36, 37), cv::Scalar(30, 32, 33), rng);
     const int dark = b_.addTexture(dark_tiles, ppm, true, true);
     const int m_lino = b_.addGroundMaterial(lino);
     const int m_dark = b_.addGroundMaterial(dark);
@@ -260,11 +262,11 @@ private:
     const Scheme cream{ { 200, 226, 236 }, { 140, 170, 150 } };
     const Scheme blue{ { 232, 214, 195 }, { 150, 115, 85 } };
     const Scheme dark{ { 34, 35, 37 }, { 27, 28, 30 }, { 20, 20, 20 }, { 30, 30, 30 } };
-    const double x0 = kRouteMin.x + kHalfWidth;   // room block
+    const double x0 = kRouteMin.x + kHalfWidth;  // room block
     const double x1 = kRouteMax.x - kHalfWidth;
     const double y0 = kRouteMin.y + kHalfWidth;
     const double y1 = kRouteMax.y - kHalfWidth;
-    const double X0 = kRouteMin.x - kHalfWidth;   // outer walls
+    const double X0 = kRouteMin.x - kHalfWidth;  // outer walls
     const double X1 = kRouteMax.x + kHalfWidth;
     const double Y0 = kRouteMin.y - kHalfWidth;
     const double Y1 = kRouteMax.y + kHalfWidth;
@@ -337,7 +339,8 @@ private:
     paint::Canvas c(2 * kHalfWidth, kWallHeight, ppm, s.wall);
     c.fill(0.0, kLintelZ, 2 * kHalfWidth, kLintelZ + 0.08, s.skirting);
     if (!text.empty())
-      paint::sign(c, kHalfWidth, kLintelZ + 0.28, text, 0.1, cv::Scalar(40, 120, 20), cv::Scalar(245, 245, 245));
+      paint::sign(c, kHalfWidth, kLintelZ + 0.28, text, 0.1, cv::Scalar(40, 120, 20),
+                  cv::Scalar(245, 245, 245));
     return b_.addTexture(c.image(), ppm, false, false);
   }
 
@@ -362,9 +365,9 @@ private:
     {
       cv::RNG look = b_.rng("walker " + std::to_string(k));
       const double height = look.uniform(1.6, 1.9);
-      const int tex = b_.addTexture(paint::person(0.55, height, ppm, photos_.get(tops[k % 4]),
-                                                  photos_.get(bottoms[k % 3]), look),
-                                    ppm, false, false);
+      const int tex = b_.addTexture(
+          paint::person(0.55, height, ppm, photos_.get(tops[k % 4]), photos_.get(bottoms[k % 3]), look), ppm,
+          false, false);
       b_.walker(p.p0, p.p1, rng.uniform(0.9, 1.3), rng.uniform(0.0, 80.0), 0.55, height, tex);
       ++k;
     }

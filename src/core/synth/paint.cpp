@@ -18,9 +18,15 @@ const cv::Scalar kBlack(0, 0, 0);
 const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kOpaque(255, 255, 255);  ///< mask value of a sprite's visible texels
 
-int toPx(double metres, double ppm) { return static_cast<int>(std::lround(metres * ppm)); }
+int toPx(double metres, double ppm)
+{
+  return static_cast<int>(std::lround(metres * ppm));
+}
 
-int atLeast1(int n) { return n < 1 ? 1 : n; }
+int atLeast1(int n)
+{
+  return n < 1 ? 1 : n;
+}
 
 cv::Scalar jitter(const cv::Scalar& c, double sigma, cv::RNG& rng)
 {
@@ -59,8 +65,9 @@ cv::Mat smoothNoise(int rows, int cols, int cells_x, int cells_y, bool wrap_y, c
   const double sx = static_cast<double>(cols) / cells_x;
   const double sy = static_cast<double>(rows) / cells_y;
   cv::Mat big;
-  cv::resize(padded, big, cv::Size(static_cast<int>(std::lround(padded.cols * sx)),
-                                   static_cast<int>(std::lround(padded.rows * sy))),
+  cv::resize(padded, big,
+             cv::Size(static_cast<int>(std::lround(padded.cols * sx)),
+                      static_cast<int>(std::lround(padded.rows * sy))),
              0, 0, cv::INTER_CUBIC);
   const int ox = std::min(static_cast<int>(std::lround(kPad * sx)), big.cols - cols);
   const int oy = std::min(static_cast<int>(std::lround(kPad * sy)), big.rows - rows);
@@ -98,8 +105,7 @@ cv::Mat cropResized(const cv::Mat& photo, const cv::Rect2d& crop, cv::Size size)
                    atLeast1(static_cast<int>(crop.height * photo.rows)));
   const cv::Rect clipped = r & cv::Rect(0, 0, photo.cols, photo.rows);
   cv::Mat out;
-  cv::resize(photo(clipped.empty() ? cv::Rect(0, 0, 1, 1) : clipped), out, size, 0, 0,
-             cv::INTER_AREA);
+  cv::resize(photo(clipped.empty() ? cv::Rect(0, 0, 1, 1) : clipped), out, size, 0, 0, cv::INTER_AREA);
   return out;
 }
 
@@ -173,8 +179,7 @@ cv::Rect Canvas::rect(double u0, double z0, double u1, double z1) const
   const int x1 = toPx(std::max(u0, u1), ppm_);
   const int y0 = toPx(height_m_ - std::max(z0, z1), ppm_);
   const int y1 = toPx(height_m_ - std::min(z0, z1), ppm_);
-  return cv::Rect(x0, y0, std::max(x1 - x0, 1), std::max(y1 - y0, 1)) &
-         cv::Rect(0, 0, img_.cols, img_.rows);
+  return cv::Rect(x0, y0, std::max(x1 - x0, 1), std::max(y1 - y0, 1)) & cv::Rect(0, 0, img_.cols, img_.rows);
 }
 
 void Canvas::fill(double u0, double z0, double u1, double z1, const cv::Scalar& colour)
@@ -209,8 +214,8 @@ void Canvas::disc(double u, double z, double radius, const cv::Scalar& colour)
              atLeast1(static_cast<int>(radius * s)), colour, cv::FILLED, cv::LINE_AA, kShift);
 }
 
-void Canvas::photo(double u0, double z0, double u1, double z1, const cv::Mat& photo,
-                   const cv::Rect2d& crop, double alpha)
+void Canvas::photo(double u0, double z0, double u1, double z1, const cv::Mat& photo, const cv::Rect2d& crop,
+                   double alpha)
 {
   const int x0 = toPx(u0, ppm_);
   const int y0 = toPx(height_m_ - z1, ppm_);
@@ -253,8 +258,8 @@ void Canvas::shade(double u0, double z0, double u1, double z1, double factor)
 
 // ---- wall materials ---------------------------------------------------------------------------
 
-void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick,
-               const cv::Scalar& mortar, cv::RNG& rng)
+void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar,
+               cv::RNG& rng)
 {
   constexpr double kBrickW = 0.30;
   constexpr double kCourse = 0.10;
@@ -282,12 +287,11 @@ void plaster(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, cv::RN
   if (r.width < 2 || r.height < 2)
     return;
   cv::Mat roi = c.image()(r);
-  const cv::Mat blotches =
-      smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 1.5)),
-                  atLeast1(static_cast<int>(area.height / 1.5)), false, rng);
+  const cv::Mat blotches = smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 1.5)),
+                                       atLeast1(static_cast<int>(area.height / 1.5)), false, rng);
   // Rain streaks: narrow in u, long in z.
-  const cv::Mat streaks = smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 0.25)),
-                                      3, false, rng);
+  const cv::Mat streaks =
+      smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 0.25)), 3, false, rng);
   cv::Mat combined = blotches * 0.6 + streaks * 0.4;
   cv::Mat tile = roi.clone();
   modulate(tile, combined, 0.09);
@@ -421,15 +425,14 @@ void window(Canvas& c, double u0, double z0, double w, double h, const WindowLoo
   }
   if (look.sill)
   {
-    c.fill(u0 - kSillOverhang, z0 - kSillDepth, u0 + w + kSillOverhang, z0,
-           cv::Scalar(205, 210, 212));
+    c.fill(u0 - kSillOverhang, z0 - kSillDepth, u0 + w + kSillOverhang, z0, cv::Scalar(205, 210, 212));
     c.fill(u0 - kSillOverhang, z0 - kSillDepth - 0.03, u0 + w + kSillOverhang, z0 - kSillDepth,
            cv::Scalar(90, 95, 100));  // the sill's shadow line
   }
 }
 
-void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame,
-               const cv::Mat& sky_photo, cv::RNG& rng)
+void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame, const cv::Mat& sky_photo,
+               cv::RNG& rng)
 {
   constexpr double kFrame = 0.08;
   constexpr double kBarHeight = 1.0;
@@ -443,12 +446,11 @@ void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame
   c.fill(u0 + w / 2 - kFrame / 2, 0.0, u0 + w / 2 + kFrame / 2, h, frame);
   c.fill(u0, 0.0, u0 + w, 0.15, frame);  // kick plates
   c.fill(u0 + 0.12, kBarHeight - 0.03, u0 + w / 2 - 0.12, kBarHeight + 0.03, cv::Scalar(200, 200, 200));
-  c.fill(u0 + w / 2 + 0.12, kBarHeight - 0.03, u0 + w - 0.12, kBarHeight + 0.03,
-         cv::Scalar(200, 200, 200));
+  c.fill(u0 + w / 2 + 0.12, kBarHeight - 0.03, u0 + w - 0.12, kBarHeight + 0.03, cv::Scalar(200, 200, 200));
 }
 
-void timberDoor(Canvas& c, double u0, double w, double h, const cv::Mat& wood,
-                const cv::Scalar& frame, const std::string& plate)
+void timberDoor(Canvas& c, double u0, double w, double h, const cv::Mat& wood, const cv::Scalar& frame,
+                const std::string& plate)
 {
   constexpr double kFrame = 0.06;
   constexpr double kHandleHeight = 1.0;
@@ -484,13 +486,13 @@ void sign(Canvas& c, double u_centre, double z_centre, const std::string& text, 
   const double half_w = 0.5 * width + 0.6 * text_height;
   const double half_h = 0.9 * text_height;
   c.fill(u_centre - half_w, z_centre - half_h, u_centre + half_w, z_centre + half_h, background);
-  c.frame(u_centre - half_w, z_centre - half_h, u_centre + half_w, z_centre + half_h,
-          0.12 * text_height, foreground * 0.8);
+  c.frame(u_centre - half_w, z_centre - half_h, u_centre + half_w, z_centre + half_h, 0.12 * text_height,
+          foreground * 0.8);
   c.text(text, u_centre, z_centre, text_height, foreground, 0.14);
 }
 
-void poster(Canvas& c, double u0, double z0, double w, double h, const cv::Mat& photo,
-            const cv::Rect2d& crop, const std::string& caption, const cv::Scalar& frame_colour)
+void poster(Canvas& c, double u0, double z0, double w, double h, const cv::Mat& photo, const cv::Rect2d& crop,
+            const std::string& caption, const cv::Scalar& frame_colour)
 {
   constexpr double kFrame = 0.04;
   const double band = caption.empty() ? 0.0 : std::min(0.22 * h, 0.3);
@@ -522,8 +524,9 @@ void noticeBoard(Canvas& c, double u0, double z0, double w, double h, cv::RNG& r
     addNoise(cork, n, 14.0);
     cork.copyTo(c.image()(r));
   }
-  const cv::Scalar papers[] = { { 245, 245, 245 }, { 170, 240, 250 }, { 220, 200, 250 },
-                                { 250, 225, 190 }, { 200, 250, 205 } };
+  const cv::Scalar papers[] = {
+    { 245, 245, 245 }, { 170, 240, 250 }, { 220, 200, 250 }, { 250, 225, 190 }, { 200, 250, 205 }
+  };
   const int n_sheets = rng.uniform(6, 11);
   for (int i = 0; i < n_sheets; ++i)
   {
@@ -628,21 +631,22 @@ cv::Mat roadPaint(double size_m, double ppm, const cv::Scalar& colour, cv::RNG& 
   return out;
 }
 
-cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a,
-                   const cv::Scalar& b, cv::RNG& rng)
+cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b,
+                   cv::RNG& rng)
 {
   constexpr double kGrout = 0.006;
   const int tiles = std::max(2, static_cast<int>(std::lround(size_m / tile_m)) / 2 * 2);
-  Canvas c(tiles * tile_m, tiles * tile_m, ppm, cv::Scalar(120, 125, 125));
+  const cv::Scalar grout = (a + b) * (0.5 * 0.82);  // a little darker than the tiles
+  Canvas c(tiles * tile_m, tiles * tile_m, ppm, grout);
   for (int i = 0; i < tiles; ++i)
     for (int j = 0; j < tiles; ++j)
-      c.fill(i * tile_m + kGrout, j * tile_m + kGrout, (i + 1) * tile_m - kGrout,
-             (j + 1) * tile_m - kGrout, jitter((i + j) % 2 ? a : b, 5.0, rng));
+      c.fill(i * tile_m + kGrout, j * tile_m + kGrout, (i + 1) * tile_m - kGrout, (j + 1) * tile_m - kGrout,
+             jitter((i + j) % 2 ? a : b, 5.0, rng));
   cv::Mat out = c.image();
-  // Terrazzo-like speckle and a faint polish variation.
+  // Terrazzo-like speckle (relative to the tile brightness) and a faint polish variation.
   cv::Mat n(out.rows, out.cols, CV_32F);
   rng.fill(n, cv::RNG::NORMAL, 0.0, 1.0);
-  addNoise(out, wrapBlur(n, 0.5), 9.0);
+  addNoise(out, wrapBlur(n, 0.5), 0.06 * (a[1] + b[1]) / 2.0);
   modulate(out, smoothNoise(out.rows, out.cols, 4, 4, true, rng), 0.05);
   return out;
 }
@@ -718,16 +722,15 @@ cv::Mat sky(int width, int height, const cv::Mat& foliage, cv::RNG& rng)
       const float s = 0.5f + 0.5f * shading.at<float>(y, x);
       const cv::Vec3f cloud = s * cloud_top + (1.f - s) * cloud_base;
       const cv::Vec3f p = (1.f - amount) * base + amount * cloud;
-      out.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(p[0]),
-                                          cv::saturate_cast<uchar>(p[1]),
+      out.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(p[0]), cv::saturate_cast<uchar>(p[1]),
                                           cv::saturate_cast<uchar>(p[2]));
     }
   }
   // The distant tree line: a dark foliage band whose height varies with azimuth.
   const double rows_per_deg = height / 90.0;
   cv::Mat trees;
-  cv::resize(foliage, trees, cv::Size(width, atLeast1(static_cast<int>(kTreeLineMaxDeg * rows_per_deg) + 2)), 0, 0,
-             cv::INTER_AREA);
+  cv::resize(foliage, trees, cv::Size(width, atLeast1(static_cast<int>(kTreeLineMaxDeg * rows_per_deg) + 2)),
+             0, 0, cv::INTER_AREA);
   trees.convertTo(trees, -1, 0.45);
   cv::multiply(trees, cv::Scalar(0.8, 1.0, 0.8), trees);
   const cv::Mat profile = smoothNoise(1, width, 40, 2, false, rng);
@@ -800,7 +803,8 @@ cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage
     const double r = rng.uniform(0.16, 0.24) * std::min(width_m, crown_h);
     mask.disc(u, z, r, kOpaque);
     const double height_light = 0.45 + 0.3 * (z - crown_base) / crown_h;  // the top is sunnier
-    cv::circle(shade, px(u, z), static_cast<int>(r * s), cv::Scalar(height_light), cv::FILLED, cv::LINE_AA, 4);
+    cv::circle(shade, px(u, z), static_cast<int>(r * s), cv::Scalar(height_light), cv::FILLED, cv::LINE_AA,
+               4);
     cv::circle(shade, px(u - 0.3 * r, z + 0.3 * r), static_cast<int>(0.6 * r * s),
                cv::Scalar(height_light + 0.25), cv::FILLED, cv::LINE_AA, 4);
   }

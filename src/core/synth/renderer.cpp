@@ -39,11 +39,13 @@ struct PlacedSprite
   const Billboard* billboard;
 };
 
-inline double cross(const cv::Point2d& a, const cv::Point2d& b) { return a.x * b.y - a.y * b.x; }
+inline double cross(const cv::Point2d& a, const cv::Point2d& b)
+{
+  return a.x * b.y - a.y * b.x;
+}
 
 /// Ray-rectangle slab test; returns false when the ray (t > 0) misses.
-bool rayRect(const cv::Point2d& o, const cv::Point2d& d, const cv::Rect2d& r, double& tin,
-             double& tout)
+bool rayRect(const cv::Point2d& o, const cv::Point2d& d, const cv::Rect2d& r, double& tin, double& tout)
 {
   tin = 0.0;
   tout = std::numeric_limits<double>::infinity();
@@ -121,8 +123,8 @@ inline void put(uchar* px, const cv::Vec3f& c)
 PanoramaRenderer::PanoramaRenderer(int width, int height) : width_(width), height_(height)
 {
   if (width < kMinWidth || width % 2 != 0)
-    throw std::invalid_argument("width: must be an even number >= " + std::to_string(kMinWidth) +
-                                " (got " + std::to_string(width) + ")");
+    throw std::invalid_argument("width: must be an even number >= " + std::to_string(kMinWidth) + " (got " +
+                                std::to_string(width) + ")");
   if (height < kMinHeight)
     throw std::invalid_argument("height: must be >= " + std::to_string(kMinHeight) + " (got " +
                                 std::to_string(height) + ")");
@@ -227,8 +229,8 @@ cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double 
   }
 
   cv::Mat columns(W, H, CV_8UC3);  // one row per panorama column, transposed at the end
-  const Texture* sky = world.sky_texture >= 0 ? &world.textures[static_cast<std::size_t>(world.sky_texture)]
-                                              : nullptr;
+  const Texture* sky =
+      world.sky_texture >= 0 ? &world.textures[static_cast<std::size_t>(world.sky_texture)] : nullptr;
   const int sky_level = sky ? sky->levelFor(1.0 / f) : 0;
 
   cv::parallel_for_(cv::Range(0, W), [&](const cv::Range& range) {
@@ -307,8 +309,10 @@ cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double 
           level = tex->levelFor(hit.t / f / std::sqrt(std::max(hit.cos_inc, kMinIncidenceCos)));
         }
         // Rows whose ray height at distance t lies in [z0, z1].
-        const int y_first = std::max(0, static_cast<int>(std::ceil(0.5 * H - f * (z1 - cam_h) / hit.t - 0.5)));
-        const int y_last = std::min(H - 1, static_cast<int>(std::floor(0.5 * H - f * (z0 - cam_h) / hit.t - 0.5)));
+        const int y_first =
+            std::max(0, static_cast<int>(std::ceil(0.5 * H - f * (z1 - cam_h) / hit.t - 0.5)));
+        const int y_last =
+            std::min(H - 1, static_cast<int>(std::floor(0.5 * H - f * (z0 - cam_h) / hit.t - 0.5)));
         const bool alpha = tex->hasAlpha();
         const float haze_keep = hazy ? static_cast<float>(std::exp(-hit.t / world.haze_distance)) : 1.f;
         for (int y = y_first; y <= y_last; ++y)

@@ -67,8 +67,8 @@ const Route::Piece& Route::pieceAt(double& s) const
   s = std::fmod(s, length_);
   if (s < 0.0)
     s += length_;
-  auto it = std::upper_bound(pieces_.begin(), pieces_.end(), s,
-                             [](double v, const Piece& p) { return v < p.s0; });
+  auto it =
+      std::upper_bound(pieces_.begin(), pieces_.end(), s, [](double v, const Piece& p) { return v < p.s0; });
   const Piece& piece = *(it == pieces_.begin() ? it : it - 1);
   s -= piece.s0;
   return piece;
@@ -80,8 +80,7 @@ cv::Point2d Route::point(double s) const
   if (p.curvature == 0.0)
     return p.start + s * cv::Point2d(std::cos(p.heading0), std::sin(p.heading0));
   const double rad = 1.0 / p.curvature;
-  const cv::Point2d centre =
-      p.start + rad * cv::Point2d(-std::sin(p.heading0), std::cos(p.heading0));
+  const cv::Point2d centre = p.start + rad * cv::Point2d(-std::sin(p.heading0), std::cos(p.heading0));
   const double h = p.heading0 + s * p.curvature;
   return centre + rad * cv::Point2d(std::sin(h), -std::cos(h));
 }

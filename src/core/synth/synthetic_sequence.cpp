@@ -26,18 +26,18 @@ constexpr double kReferenceWidth = 2048.0;
 constexpr double kMinDetail = 0.25;
 
 // Trajectory shape.
-constexpr double kTurnRate = 0.8;          ///< rad/s when turning on the spot
-constexpr double kOffsetEase = 8.0;        ///< m over which a lap eases to its lateral offset
-constexpr double kWeaveAmplitude = 0.08;   ///< m
-constexpr double kWeaveWavelength = 23.0;  ///< m
-constexpr double kSpeedWobble = 0.08;      ///< relative
-constexpr double kSpeedWobblePeriod = 17.0;///< s
-constexpr double kHeadingProbe = 0.05;     ///< m, half-baseline of the heading difference
-constexpr double kMaxOffset = 0.7;         ///< m, bound of the seeded lap offsets
+constexpr double kTurnRate = 0.8;            ///< rad/s when turning on the spot
+constexpr double kOffsetEase = 8.0;          ///< m over which a lap eases to its lateral offset
+constexpr double kWeaveAmplitude = 0.08;     ///< m
+constexpr double kWeaveWavelength = 23.0;    ///< m
+constexpr double kSpeedWobble = 0.08;        ///< relative
+constexpr double kSpeedWobblePeriod = 17.0;  ///< s
+constexpr double kHeadingProbe = 0.05;       ///< m, half-baseline of the heading difference
+constexpr double kMaxOffset = 0.7;           ///< m, bound of the seeded lap offsets
 constexpr double kLap1Offset = 0.55;
 constexpr double kLap2Offset = -0.45;
-constexpr double kMinStretch = 0.2;        ///< guards the speed correction on tight bends
-constexpr int kSubSteps = 32;              ///< integration sub-steps per frame
+constexpr double kMinStretch = 0.2;  ///< guards the speed correction on tight bends
+constexpr int kSubSteps = 32;        ///< integration sub-steps per frame
 
 double smoothstep(double x)
 {
@@ -99,29 +99,25 @@ void SynthOptions::validate() const
     throw std::invalid_argument("laps: must be in [1, " + std::to_string(kMaxLaps) + "] (got " +
                                 std::to_string(laps) + ")");
   if (width < kMinWidth || width > kMaxWidth || width % 2 != 0)
-    throw std::invalid_argument("width: must be an even number in [" + std::to_string(kMinWidth) +
-                                ", " + std::to_string(kMaxWidth) + "] (got " + std::to_string(width) +
-                                ")");
+    throw std::invalid_argument("width: must be an even number in [" + std::to_string(kMinWidth) + ", " +
+                                std::to_string(kMaxWidth) + "] (got " + std::to_string(width) + ")");
   if (height < kMinHeight || height > kMaxHeight)
     throw std::invalid_argument("height: must be in [" + std::to_string(kMinHeight) + ", " +
                                 std::to_string(kMaxHeight) + "] (got " + std::to_string(height) + ")");
   if (max_frames < 0)
-    throw std::invalid_argument("max_frames: must be >= 0 (0 = all; got " +
-                                std::to_string(max_frames) + ")");
+    throw std::invalid_argument("max_frames: must be >= 0 (0 = all; got " + std::to_string(max_frames) + ")");
   if (!(rate_hz > 0.0) || rate_hz > kMaxRateHz)
     throw std::invalid_argument("rate_hz: must be in (0, " + std::to_string(kMaxRateHz) + "] (got " +
                                 std::to_string(rate_hz) + ")");
   if (texture_dir.empty())
     throw std::invalid_argument("texture_dir: must not be empty");
   if (!(noise_sigma >= 0.0) || noise_sigma > kMaxNoiseSigma)
-    throw std::invalid_argument("noise_sigma: must be in [0, " + std::to_string(kMaxNoiseSigma) +
-                                "] (got " + std::to_string(noise_sigma) + ")");
+    throw std::invalid_argument("noise_sigma: must be in [0, " + std::to_string(kMaxNoiseSigma) + "] (got " +
+                                std::to_string(noise_sigma) + ")");
 }
 
 SyntheticSequence::SyntheticSequence(const SynthOptions& options)
-  : options_(validated(options)),
-    world_(makeWorld(options_)),
-    renderer_(options_.width, options_.height)
+  : options_(validated(options)), world_(makeWorld(options_)), renderer_(options_.width, options_.height)
 {
   buildTrajectory();
 }
@@ -182,11 +178,11 @@ void SyntheticSequence::buildTrajectory()
   cv::RNG rng = streamFor(options_.seed, kTrajectoryStream);
   const double speed_phase = rng.uniform(0.0, 2.0 * M_PI);
   const double weave_phase = rng.uniform(0.0, 2.0 * M_PI);
-  const std::size_t cap = options_.max_frames > 0 ? static_cast<std::size_t>(options_.max_frames)
-                                                  : static_cast<std::size_t>(-1);
+  const std::size_t cap =
+      options_.max_frames > 0 ? static_cast<std::size_t>(options_.max_frames) : static_cast<std::size_t>(-1);
 
-  double odometer = 0.0;    // distance driven so far (continuous over laps)
-  double carry = 0.0;       // distance into the next lap
+  double odometer = 0.0;  // distance driven so far (continuous over laps)
+  double carry = 0.0;     // distance into the next lap
   double prev_offset = 0.0;
   Pose2D last{};
 

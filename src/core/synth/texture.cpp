@@ -88,8 +88,7 @@ Texture::Texture(const cv::Mat& image, double px_per_metre, bool wrap_u, bool wr
     cv::copyMakeBorder(prev, padded, kPad, kPad, kPad, kPad, border);
     cv::Mat down;
     cv::pyrDown(padded, down);
-    levels_.push_back(down(cv::Rect(kPad / 2, kPad / 2, (prev.cols + 1) / 2, (prev.rows + 1) / 2))
-                          .clone());
+    levels_.push_back(down(cv::Rect(kPad / 2, kPad / 2, (prev.cols + 1) / 2, (prev.rows + 1) / 2)).clone());
   }
   for (const cv::Mat& l : levels_)
   {
@@ -104,11 +103,20 @@ PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction) : dir_(dir)
   int flag = cv::IMREAD_COLOR;
   switch (reduction)
   {
-    case 1: flag = cv::IMREAD_COLOR; break;
-    case 2: flag = cv::IMREAD_REDUCED_COLOR_2; break;
-    case 4: flag = cv::IMREAD_REDUCED_COLOR_4; break;
-    case 8: flag = cv::IMREAD_REDUCED_COLOR_8; break;
-    default: throw std::invalid_argument("PhotoLibrary: reduction must be 1, 2, 4 or 8");
+    case 1:
+      flag = cv::IMREAD_COLOR;
+      break;
+    case 2:
+      flag = cv::IMREAD_REDUCED_COLOR_2;
+      break;
+    case 4:
+      flag = cv::IMREAD_REDUCED_COLOR_4;
+      break;
+    case 8:
+      flag = cv::IMREAD_REDUCED_COLOR_8;
+      break;
+    default:
+      throw std::invalid_argument("PhotoLibrary: reduction must be 1, 2, 4 or 8");
   }
   std::error_code ec;
   if (dir.empty() || !fs::is_directory(dir, ec))
@@ -117,8 +125,7 @@ PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction) : dir_(dir)
                                 "mate-backgrounds or point texture_dir at a folder of photos)");
   std::vector<fs::path> jpegs;
   std::vector<fs::path> pngs;
-  for (fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec),
-       end;
+  for (fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
        !ec && it != end; it.increment(ec))
   {
     if (!it->is_regular_file(ec))

@@ -60,8 +60,7 @@ const std::vector<std::string>& worldNames()
   return names;
 }
 
-World buildWorld(const std::string& name, std::uint64_t seed, double detail,
-                 const PhotoLibrary& photos)
+World buildWorld(const std::string& name, std::uint64_t seed, double detail, const PhotoLibrary& photos)
 {
   if (!(detail > 0.0) || detail > 1.0)
     throw std::invalid_argument("detail: must be in (0, 1] (got " + std::to_string(detail) + ")");
@@ -84,8 +83,7 @@ World buildWorld(const std::string& name, std::uint64_t seed, double detail,
 
 // ---- WorldBuilder -----------------------------------------------------------------------------
 
-WorldBuilder::WorldBuilder(World& world, const PhotoLibrary& photos, std::uint64_t seed,
-                           double detail)
+WorldBuilder::WorldBuilder(World& world, const PhotoLibrary& photos, std::uint64_t seed, double detail)
   : world_(world), photos_(photos), seed_(seed), detail_(detail)
 {
 }
@@ -103,8 +101,8 @@ int WorldBuilder::addTexture(const cv::Mat& image, double px_per_metre, bool wra
   return world_.addTexture(Texture(image, px_per_metre, wrap_u, wrap_v));
 }
 
-void WorldBuilder::wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1,
-                        int texture, double u0, bool sunlit)
+void WorldBuilder::wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1, int texture,
+                        double u0, bool sunlit)
 {
   WallSegment w;
   w.a = a;
@@ -187,8 +185,7 @@ cv::Point WorldBuilder::toCell(const cv::Point2d& p) const
                    static_cast<int>(std::lround((p.y - g.origin.y) / g.cell)));
 }
 
-void WorldBuilder::groundPolyline(const std::vector<cv::Point2d>& pts, bool closed, double width,
-                                  int m)
+void WorldBuilder::groundPolyline(const std::vector<cv::Point2d>& pts, bool closed, double width, int m)
 {
   std::vector<cv::Point> cells;
   cells.reserve(pts.size());
@@ -209,9 +206,9 @@ void WorldBuilder::groundPolygon(const std::vector<cv::Point2d>& pts, int m)
 
 void WorldBuilder::groundRect(const cv::Rect2d& r, int m)
 {
-  groundPolygon({ { r.x, r.y }, { r.x + r.width, r.y }, { r.x + r.width, r.y + r.height },
-                  { r.x, r.y + r.height } },
-                m);
+  groundPolygon(
+      { { r.x, r.y }, { r.x + r.width, r.y }, { r.x + r.width, r.y + r.height }, { r.x, r.y + r.height } },
+      m);
 }
 
 }  // namespace synth

@@ -64,6 +64,9 @@ class TopologicalMap
 public:
   /// C(query, base): similarity of frame `query` to frame `base`.
   using SimilarityFn = std::function<double(FrameIndex query, FrameIndex base)>;
+  /// The places to compare in step 2, best first; called only when step 1 fails. An empty
+  /// function (or an empty result) means every place.
+  using CandidateFn = std::function<std::vector<PlaceId>()>;
 
   explicit TopologicalMap(const MapParams& params);
 
@@ -71,10 +74,10 @@ public:
    * @brief Assigns a frame to a place (steps 1-4 above) and updates representatives.
    * @param record stamp, pose and index of the frame (other fields are filled in)
    * @param low_confidence the frame has too few features: it stays in the current place
-   * @param candidates places to compare in step 2, best first (empty: every place)
+   * @param candidates places to compare in step 2 (see CandidateFn)
    * @param similarity C between two frames the map knows
    */
-  MapDecision addFrame(const FrameRecord& record, bool low_confidence, const std::vector<PlaceId>& candidates,
+  MapDecision addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
                        const SimilarityFn& similarity);
 
   /// Ranks places by C(query, R(place)) without changing anything (for "where am I").
@@ -100,9 +103,10 @@ public:
 
   /// A plain copy for JSON, messages and evaluation.
   MapSnapshot snapshot() const;
-  /// Replaces the whole state (used when loading). `kept` lists per place the kept members.
+  /// Replaces the whole state (used when loading). `kept` lists per place the kept members;
+  /// `session` is the last session recorded (a session may have opened no place).
   void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-               const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims);
+               const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims, int session = 0);
   void clear();
 
   const MapParams& params() const { return params_; }

@@ -5,6 +5,10 @@
  * Matching is three named steps: k = 2 nearest neighbours, the absolute distance threshold (and
  * the optional Lowe ratio), then one-to-one (a train feature keeps only its closest query).
  * FLANN's L2 is the squared distance: thresholds are squared here, once.
+ *
+ * The index is OpenCV's bundled FLANN (cv::flann), seeded before every build so that the same
+ * descriptors always give the same trees and the same matches: Debian's libflann 1.9.2 shuffles
+ * its trees with std::random_device, which makes decisions vary from run to run.
  */
 #pragma once
 
@@ -16,13 +20,10 @@
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/types.h"
 
-namespace flann
+namespace cv::flann
 {
-template <typename T>
-struct L2;
-template <typename Distance>
 class Index;
-}  // namespace flann
+}  // namespace cv::flann
 
 namespace omni_topo_slam
 {
@@ -49,9 +50,9 @@ public:
   void nearest(const cv::Mat& query, std::vector<int>& indices, std::vector<float>& distances) const;
 
 private:
-  cv::Mat data_;  ///< owned copy (FLANN keeps pointers into it)
+  cv::Mat data_;  ///< owned copy (the index keeps pointers into it)
   MatchParams params_;
-  std::unique_ptr<flann::Index<flann::L2<float>>> index_;
+  std::unique_ptr<cv::flann::Index> index_;
 };
 
 }  // namespace omni_topo_slam

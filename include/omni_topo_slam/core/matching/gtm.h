@@ -33,8 +33,9 @@
  *  - Removal loop: O(n) arg-max scan per removal, plus O(K (d_in + K)) to update the vertices
  *    whose K-NN held the removed one (d_in ~ K on average) and their column sums; a vertex that
  *    has used up its 2K candidates queries the grid again.
- *  Total O(n^2 + r n); the O(n^2) distance passes dominate. Measured with bench/bench_gtm.cpp
- *  (30 % outliers, K = 5, one core): see the figures there.
+ *  Total O(n^2 + r n); the O(n^2) distance passes dominate. bench/bench_gtm.cpp (30 % outliers,
+ *  K = 5, one thread, CPU time on a loaded 2-core machine): n = 100: 0.1 ms, 500: 1.6 ms,
+ *  1000: 4.1 ms, 2000: 12.6 ms.
  *
  * Degenerate inputs (documented results, never a crash):
  *  - p.size() != q.size(): std::invalid_argument.
@@ -86,7 +87,7 @@ struct GtmParams
   int k = 5;                                    ///< neighbours per vertex, in [1, kGtmMaxK]
   GtmThreshold threshold = GtmThreshold::Median;
   GtmAdjacency adjacency = GtmAdjacency::Directed;
-  int min_matches = 10;                         ///< groups with fewer correspondences are dropped (>= 0)
+  int min_matches = 10;                         ///< smaller groups are dropped (>= 0)
 };
 
 /**
@@ -104,9 +105,11 @@ struct GtmTrace
   std::vector<int> initial_residuals;     ///< column sum of every correspondence before any removal
   std::vector<int> removal_order;         ///< correspondences removed for their residual, in order
   std::vector<int> removal_residuals;     ///< the column sum each of them had when removed
-  std::vector<int> isolated;              ///< consensus vertices dropped for having no edge, ascending
-  std::vector<int> invalid;               ///< correspondences with a non-finite coordinate, ascending
+  std::vector<int> isolated;              ///< consensus vertices without an edge (dropped)
+  std::vector<int> invalid;               ///< correspondences with a non-finite coordinate
+  // (isolated and invalid are ascending)
 
+  /// @brief Empties every field (eta back to 0).
   void clear();
 };
 

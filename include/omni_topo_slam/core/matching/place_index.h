@@ -10,8 +10,9 @@
  * The index is incremental: a large FLANN index over everything seen up to its last build plus a
  * small "recent" index rebuilt when a representative is added. The recent part is folded into the
  * large one only once it exceeds kGrowthFactor times the large one's size, so each descriptor is
- * re-indexed O(log) times overall. A replaced or removed representative is marked stale and
- * skipped; stale rows are purged at the next full rebuild.
+ * re-indexed O(log) times overall. When a place's representative changes, its old rows keep
+ * voting for the place (they are features of one of its members) until the next full rebuild
+ * indexes the new representative instead: a representative change costs nothing per frame.
  */
 #pragma once
 
@@ -31,10 +32,14 @@ class PlaceIndex
 public:
   explicit PlaceIndex(const MatchParams& params);
 
-  /// Adds a place or replaces its representative's features.
-  void setPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative);
+  /// Adds a new place (indexed at once).
+  void addPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative);
+  /// Records a place's new representative (indexed at the next full rebuild).
+  void updatePlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative);
   void removePlace(PlaceId place);
   void clear();
+  /// Replaces everything by these places with one build (loading a map).
+  void rebuild(const std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>>& places);
 
   /// Places by decreasing normalised votes (at most `max_places`; 0 = all with a vote).
   std::vector<std::pair<PlaceId, double>> rank(const FeatureSet& query, std::size_t max_places) const;
@@ -65,7 +70,7 @@ private:
   MatchParams params_;
   Part large_;
   Part recent_;
-  /// Live representative of each place (blocks pointing elsewhere are stale).
+  /// Current representative of each place (what the next full rebuild indexes).
   std::map<PlaceId, std::shared_ptr<const IndexedFeatures>> live_;
 };
 

@@ -7,13 +7,22 @@
  *  - "resize":   the image is resized by `scale` (INTER_AREA); everything below runs on the copy;
  *  - "quantize": peer group filtering + weighted GLA colour quantisation -> class map
  *                (color_quantizer.h);
- *  - "jimage":   J-images at scales 1..S (jimage.h);
- *  - "grow":     multiscale valley determination and growing (region_growing.h);
+ *  - "jimage":   the J-images growing needs (jimage.h);
+ *  - "grow":     multiscale valley determination and growing (region_growing.h) from the
+ *                starting scale S (from the working image size) down num_scales scales;
  *  - "merge":    class-histogram merging of adjacent regions (region_merge.h);
  *  - "upsample": labels back to full resolution by nearest neighbour.
  * With `wrap` every neighbourhood operation wraps in x, so a region crossing the left/right edge
  * is one region, and a circularly shifted panorama (by a multiple of 1/scale pixels) gets the
  * shifted segmentation.
+ *
+ * Defaults and why (measured on photo mosaics with known regions, see the JSEG report in
+ * bench/bench_jseg.cpp): scale 0.25 (best boundary F at the lowest cost), peer group window 3
+ * (fewer, cleaner classes than 5 and half the cost), automatic quantisation threshold
+ * (5 mean peer radii, squared, within [250, 600]), one scale (the starting scale; refining at finer
+ * scales splits photographic textures into fragments the histogram merge cannot rejoin), valley
+ * sizes scaled by the working image's area over the starting scale's region area (4.8 for a
+ * 2048x618 panorama at any scale), merge threshold 0.4 (the original's).
  */
 #pragma once
 
@@ -49,7 +58,7 @@ struct JsegParams
   int num_scales = 0;
   double merge_threshold = 0.4;      ///< class-histogram distance below which regions merge, [0, 1.5]
   bool wrap = true;                  ///< the x axis wraps (360 degree panorama)
-  int peer_group_window = 5;         ///< peer group filter window: 0 (off), 3, 5 or 7
+  int peer_group_window = 3;         ///< peer group filter window: 0 (off), 3, 5 or 7
 };
 
 /** @brief The result of segmenting one image. */

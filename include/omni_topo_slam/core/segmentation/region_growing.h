@@ -7,12 +7,13 @@
  * S - num_scales + 1 every current region R is refined on its own:
  *  1. Valleys: with mu, sigma = mean and standard deviation of J_s over R, the pixels with
  *     J <= mu + a*sigma form 4-connected candidate components; the ones of at least
- *     minValleySize(s) pixels are valleys. Of a in {-0.6, -0.4, -0.2, 0, 0.2, 0.4} the one giving
+ *     minValleySize(s) * valley_size_factor pixels are valleys. Of a in {-0.6, -0.4, -0.2, 0, 0.2, 0.4} the one giving
  *     the most valleys is kept (ties: the smaller a). Computed for all six a at once by
  *     activating pixels in order of their threshold level in one incremental union-find.
  *  2. With fewer than two valleys R stays as it is. Otherwise the valleys are seeds and:
  *     a. holes are filled: a component of unassigned pixels of R whose neighbours all belong to
- *        one seed, touching neither the top/bottom image border nor another region;
+ *        one seed, touching neither the top/bottom image border nor another region (a seed
+ *        enclosed by another seed stays a seed: small objects survive);
  *     b. growing areas: unassigned pixels with J_s below their mean over R's unassigned pixels
  *        form components; one adjacent to exactly one seed joins it;
  *     c. step b once more with the next smaller scale's J-image J_{s-1} (J_1 at s = 1);
@@ -24,6 +25,7 @@
  * region crossing the panorama seam is one region, and every decision depends only on J values
  * and integer counts, never on the raster position, so a circular shift gives the shifted result
  * (up to label numbering; only exact ties in the flood would break this).
+ * Cost: O(N) passes plus O(N log N) for the flood; all sums are exact integers (64/128 bit).
  */
 #pragma once
 

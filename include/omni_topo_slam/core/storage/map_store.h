@@ -8,7 +8,7 @@
  *
  * One writer: a store opened for writing holds the database exclusively (SQLite
  * locking_mode=EXCLUSIVE) until it is closed; any other open of the same file, for writing or
- * reading, is refused with "locked by another process". A cleanly closed database is a single
+ * reading, in this or another process, is refused as "locked". A cleanly closed database is a single
  * self-contained file (its write-ahead log is folded back and removed on close), so read-only
  * opens of it create no side files and never write.
  */
@@ -130,7 +130,7 @@ public:
 private:
   struct Statements;
 
-  void open();
+  void open(bool& fresh);
   void checkHeader(bool& fresh);
   void checkIdentity(bool& has_schema);
   void createSchema();

@@ -40,22 +40,20 @@ public:
   /** @brief Fills [u0, u1] x [z0, z1]. */
   void fill(double u0, double z0, double u1, double z1, const cv::Scalar& colour);
   /** @brief Draws the outline of [u0, u1] x [z0, z1], `thickness` metres wide, inside it. */
-  void frame(double u0, double z0, double u1, double z1, double thickness,
-             const cv::Scalar& colour);
+  void frame(double u0, double z0, double u1, double z1, double thickness, const cv::Scalar& colour);
   /** @brief A straight line `thickness` metres wide (anti-aliased). */
-  void line(double u0, double z0, double u1, double z1, double thickness,
-            const cv::Scalar& colour);
+  void line(double u0, double z0, double u1, double z1, double thickness, const cv::Scalar& colour);
   /** @brief A filled disc. */
   void disc(double u, double z, double radius, const cv::Scalar& colour);
   /**
    * @brief Pastes the `crop` (fractions of the photo, x, y, w, h in [0, 1]) of a photo resized
    * into [u0, u1] x [z0, z1], blended with weight `alpha`.
    */
-  void photo(double u0, double z0, double u1, double z1, const cv::Mat& photo,
-             const cv::Rect2d& crop, double alpha = 1.0);
+  void photo(double u0, double z0, double u1, double z1, const cv::Mat& photo, const cv::Rect2d& crop,
+             double alpha = 1.0);
   /** @brief Centred text `height` metres tall (capital height), Hershey duplex font. */
-  void text(const std::string& s, double u_centre, double z_centre, double height,
-            const cv::Scalar& colour, double weight = 0.12);
+  void text(const std::string& s, double u_centre, double z_centre, double height, const cv::Scalar& colour,
+            double weight = 0.12);
   /** @brief Multiplies [u0, u1] x [z0, z1] by `factor` (1 = unchanged). */
   void shade(double u0, double z0, double u1, double z1, double factor);
 
@@ -69,16 +67,16 @@ private:
 // ---- wall materials: fill a rectangle of the canvas ----------------------------------------
 
 /** @brief Running-bond brickwork with per-brick tone variation. */
-void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick,
-               const cv::Scalar& mortar, cv::RNG& rng);
+void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar,
+               cv::RNG& rng);
 /** @brief Smooth plaster with weathering blotches and rain streaks. */
 void plaster(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, cv::RNG& rng);
 /** @brief Precast concrete panels with seams and per-panel tone. */
-void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour,
-                    double panel_w, double panel_h, cv::RNG& rng);
+void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, double panel_w,
+                    double panel_h, cv::RNG& rng);
 /** @brief Vertical timber boards from a wood photo, tinted. */
-void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood,
-                    const cv::Scalar& tint, cv::RNG& rng);
+void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood, const cv::Scalar& tint,
+                    cv::RNG& rng);
 /**
  * @brief Adds the fine detail (high-pass luminance) of a photo to the whole canvas, scaled by
  * `strength` (grey levels per unit of detail), so painted surfaces look photographed.
@@ -91,34 +89,34 @@ void photoGrit(Canvas& c, const cv::Mat& photo, double strength);
 struct WindowLook
 {
   cv::Scalar frame{ 235, 235, 235 };
-  int mullion_cols = 2;     ///< panes across
-  int mullion_rows = 1;     ///< panes down
+  int mullion_cols = 2;  ///< panes across
+  int mullion_rows = 1;  ///< panes down
   bool sill = true;
-  double blinds = 0.0;      ///< fraction of the height covered by blinds (0..1)
+  double blinds = 0.0;  ///< fraction of the height covered by blinds (0..1)
   bool curtains = false;
   cv::Scalar curtain{ 60, 60, 160 };
-  bool lit = false;         ///< interior lights on (warm glow)
+  bool lit = false;  ///< interior lights on (warm glow)
   /// Relative size of the photo crop the glass shows; large crops of a landscape photo make a
   /// view out of the window, small ones a blurred reflection.
   double crop = 0.35;
-  bool view = false;        ///< show the photo almost unaltered (a view outside), not a reflection
+  bool view = false;  ///< show the photo almost unaltered (a view outside), not a reflection
 };
 
 /** @brief A window [u0, u0 + w] x [z0, z0 + h]; the glass reflects a crop of `sky_photo`. */
 void window(Canvas& c, double u0, double z0, double w, double h, const WindowLook& look,
             const cv::Mat& sky_photo, cv::RNG& rng);
 /** @brief A glazed double door with a frame and push bars, standing on z = 0. */
-void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame,
-               const cv::Mat& sky_photo, cv::RNG& rng);
+void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame, const cv::Mat& sky_photo,
+               cv::RNG& rng);
 /** @brief A timber door (from a wood photo) with frame, handle and an optional number plate. */
-void timberDoor(Canvas& c, double u0, double w, double h, const cv::Mat& wood,
-                const cv::Scalar& frame, const std::string& plate);
+void timberDoor(Canvas& c, double u0, double w, double h, const cv::Mat& wood, const cv::Scalar& frame,
+                const std::string& plate);
 /** @brief A sign board: a panel with centred text. */
-void sign(Canvas& c, double u_centre, double z_centre, const std::string& text,
-          double text_height, const cv::Scalar& background, const cv::Scalar& foreground);
+void sign(Canvas& c, double u_centre, double z_centre, const std::string& text, double text_height,
+          const cv::Scalar& background, const cv::Scalar& foreground);
 /** @brief A framed poster: a photo crop with an optional caption band below it. */
-void poster(Canvas& c, double u0, double z0, double w, double h, const cv::Mat& photo,
-            const cv::Rect2d& crop, const std::string& caption, const cv::Scalar& frame_colour);
+void poster(Canvas& c, double u0, double z0, double w, double h, const cv::Mat& photo, const cv::Rect2d& crop,
+            const std::string& caption, const cv::Scalar& frame_colour);
 /** @brief A cork notice board with pinned sheets of paper. */
 void noticeBoard(Canvas& c, double u0, double z0, double w, double h, cv::RNG& rng);
 /** @brief A wall radiator with vertical fins. */
@@ -138,8 +136,8 @@ cv::Mat paving(double size_m, double slab_m, double ppm, const cv::Scalar& colou
 /** @brief Road paint (white or yellow), slightly worn. */
 cv::Mat roadPaint(double size_m, double ppm, const cv::Scalar& colour, cv::RNG& rng);
 /** @brief Floor tiles with grout lines and alternating tones. */
-cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a,
-                   const cv::Scalar& b, cv::RNG& rng);
+cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b,
+                   cv::RNG& rng);
 /** @brief Suspended ceiling tiles, `lights` true adds one light panel per repeat. */
 cv::Mat ceilingTiles(double size_u, double size_v, double ppm, bool lights, cv::RNG& rng);
 /** @brief Dark, nearly featureless concrete (the tunnel). */
@@ -154,8 +152,8 @@ cv::Mat sky(int width, int height, const cv::Mat& foliage, cv::RNG& rng);
 // ---- sprites (BGRA, transparent background) ---------------------------------------------------
 
 /** @brief A deciduous tree: trunk and a lumpy crown of foliage from a photo. */
-cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage,
-             const cv::Mat& bark, cv::RNG& rng);
+cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage, const cv::Mat& bark,
+             cv::RNG& rng);
 /** @brief A walking person about 1.75 m tall, clothes textured from photos. */
 cv::Mat person(double width_m, double height_m, double ppm, const cv::Mat& top_photo,
                const cv::Mat& bottom_photo, cv::RNG& rng);

@@ -45,19 +45,19 @@ namespace synth
 /** @brief Illumination of one traversal (lap). Lap 0 uses the defaults. */
 struct Lighting
 {
-  double gain = 1.0;              ///< overall exposure factor
-  double gamma = 1.0;             ///< tone curve exponent (> 1 darkens mid-tones)
-  cv::Vec3d cast{ 1.0, 1.0, 1.0 };///< per-channel B, G, R multipliers (colour cast)
-  double sun_azimuth = 0.9;       ///< map azimuth the sunlight comes from (rad)
-  double sun_strength = 0.3;      ///< how much darker facades facing away from the sun are (0..1)
+  double gain = 1.0;                ///< overall exposure factor
+  double gamma = 1.0;               ///< tone curve exponent (> 1 darkens mid-tones)
+  cv::Vec3d cast{ 1.0, 1.0, 1.0 };  ///< per-channel B, G, R multipliers (colour cast)
+  double sun_azimuth = 0.9;         ///< map azimuth the sunlight comes from (rad)
+  double sun_strength = 0.3;        ///< how much darker facades facing away from the sun are (0..1)
 };
 
 /** @brief Per-render switches. */
 struct RenderFlags
 {
-  bool occluders = true;          ///< draw the moving occluders (walking people)
-  double noise_sigma = 0.0;       ///< Gaussian sensor noise (grey levels), 0 = none
-  std::uint64_t noise_seed = 0;   ///< seeds the noise generator
+  bool occluders = true;         ///< draw the moving occluders (walking people)
+  double noise_sigma = 0.0;      ///< Gaussian sensor noise (grey levels), 0 = none
+  std::uint64_t noise_seed = 0;  ///< seeds the noise generator
 };
 
 /** @brief Casts panoramas of a World (see the camera model in the file comment). */

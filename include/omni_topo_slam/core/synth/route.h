@@ -51,11 +51,11 @@ public:
 private:
   struct Piece
   {
-    double s0 = 0.0;      ///< arc length at the start of the piece
-    double len = 0.0;     ///< arc length of the piece
-    cv::Point2d start;    ///< start point
-    double heading0 = 0;  ///< heading at the start (rad)
-    double curvature = 0; ///< 1/radius, > 0 turning left, 0 for a line
+    double s0 = 0.0;       ///< arc length at the start of the piece
+    double len = 0.0;      ///< arc length of the piece
+    cv::Point2d start;     ///< start point
+    double heading0 = 0;   ///< heading at the start (rad)
+    double curvature = 0;  ///< 1/radius, > 0 turning left, 0 for a line
   };
   const Piece& pieceAt(double& s) const;
 

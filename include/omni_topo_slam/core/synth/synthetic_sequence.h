@@ -11,7 +11,8 @@
  * from the route (left positive, in the forward direction): lap 0: 0 m, lap 1: +0.55 m,
  * lap 2: -0.45 m, later laps seeded in [-0.7, 0.7] m; each lap eases from the previous offset
  * over its first 8 m, and a +-0.08 m weave is added throughout. Lighting: lap 0 nominal,
- * lap 1 darker and warm (evening), lap 2 brighter and cold with a low sun, later laps seeded.
+ * lap 1 darker and warm with a low sun from the other side (evening), lap 2 brighter, cold and
+ * flat (overcast), later laps seeded (gain 0.72..1.25, gamma 0.85..1.2, casts +-12 %).
  * Ground-truth yaw is the direction of travel (the tangent of the offset path).
  *
  * Stamps: frame i is stamped kFirstStamp + i / rate_hz seconds.
@@ -39,16 +40,16 @@ constexpr const char* kDefaultTextureDir = "/usr/share/backgrounds/mate";
 /** @brief What to generate. */
 struct SynthOptions
 {
-  std::string world = "campus";        ///< one of worldNames()
-  std::uint64_t seed = 1;              ///< varies details, walkers, noise, later laps' lighting
-  int laps = 3;                        ///< >= 1
-  int width = 2048;                    ///< panorama width (px), even, 16..16384
-  int height = 618;                    ///< panorama height (px), 8..8192
-  std::int64_t max_frames = 0;         ///< cap on the number of frames, 0 = all
-  double rate_hz = 5.0;                ///< frame rate (Hz), (0, 100]
+  std::string world = "campus";                  ///< one of worldNames()
+  std::uint64_t seed = 1;                        ///< varies details, walkers, noise, later laps' lighting
+  int laps = 3;                                  ///< >= 1
+  int width = 2048;                              ///< panorama width (px), even, 16..16384
+  int height = 618;                              ///< panorama height (px), 8..8192
+  std::int64_t max_frames = 0;                   ///< cap on the number of frames, 0 = all
+  double rate_hz = 5.0;                          ///< frame rate (Hz), (0, 100]
   std::string texture_dir = kDefaultTextureDir;  ///< folder of photographs
-  double noise_sigma = 2.0;            ///< sensor noise (grey levels), [0, 50]
-  bool occluders = true;               ///< walking people
+  double noise_sigma = 2.0;                      ///< sensor noise (grey levels), [0, 50]
+  bool occluders = true;                         ///< walking people
 
   /** @throws std::invalid_argument naming the first bad field and its allowed range. */
   void validate() const;

@@ -87,10 +87,8 @@ public:
   {
     if (alpha_.empty())
       return true;
-    const int x = wrapOrClamp(static_cast<long>(std::floor(u_m * px_per_metre_)), alpha_.cols,
-                              wrap_u_);
-    const int y = wrapOrClamp(static_cast<long>(std::floor(v_m * px_per_metre_)), alpha_.rows,
-                              wrap_v_);
+    const int x = wrapOrClamp(static_cast<long>(std::floor(u_m * px_per_metre_)), alpha_.cols, wrap_u_);
+    const int y = wrapOrClamp(static_cast<long>(std::floor(v_m * px_per_metre_)), alpha_.rows, wrap_v_);
     return alpha_.at<uchar>(y, x) != 0;
   }
 

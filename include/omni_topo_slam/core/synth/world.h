@@ -9,7 +9,7 @@
  * Worlds (see worldNames()):
  *  - `campus`: a ~220 m loop road (rounded 80 x 36 m rectangle) between a central block
  *    (library, laboratory, a courtyard with trees) and an outer ring of buildings, lawns, a car
- *    park and lamp posts. The east side runs through a 22 m dark underpass (the tunnel). Two
+ *    park and lamp posts. The east side runs through a 20 m dark underpass (the tunnel). Two
  *    identical halls of residence stand on opposite sides (perceptual aliasing). People walk on
  *    the pavements and over a zebra crossing. Camera 1.2 m above the ground, 1.5 m/s.
  *  - `corridors`: a ~118 m indoor corridor loop (2.4 m wide, rounded 44 x 16 m rectangle) around
@@ -46,11 +46,11 @@ struct WallSegment
 {
   cv::Point2d a;
   cv::Point2d b;
-  double z0 = 0.0;      ///< bottom (m)
-  double z1 = 3.0;      ///< top (m)
-  int texture = -1;     ///< index into World::textures
-  double u0 = 0.0;      ///< texture u at a (m)
-  bool sunlit = true;   ///< shaded by the sun direction (outdoor facades)
+  double z0 = 0.0;     ///< bottom (m)
+  double z1 = 3.0;     ///< top (m)
+  int texture = -1;    ///< index into World::textures
+  double u0 = 0.0;     ///< texture u at a (m)
+  bool sunlit = true;  ///< shaded by the sun direction (outdoor facades)
 };
 
 /**
@@ -86,11 +86,11 @@ struct CeilingRegion
 /** @brief The ground: a raster of material ids, each material a tiling texture in map metres. */
 struct GroundLayer
 {
-  cv::Mat material;               ///< CV_8U material id per cell; row 0 is the smallest y
-  cv::Point2d origin;             ///< map coordinates of the corner of cell (0, 0)
-  double cell = 0.05;             ///< cell side (m)
-  std::vector<int> textures;      ///< material id -> index into World::textures
-  int outside_material = 0;       ///< material beyond the raster
+  cv::Mat material;           ///< CV_8U material id per cell; row 0 is the smallest y
+  cv::Point2d origin;         ///< map coordinates of the corner of cell (0, 0)
+  double cell = 0.05;         ///< cell side (m)
+  std::vector<int> textures;  ///< material id -> index into World::textures
+  int outside_material = 0;   ///< material beyond the raster
 
   /** @brief Material id of cell (column c, row r); outside_material beyond the raster. */
   int cellMaterial(int c, int r) const
@@ -120,9 +120,9 @@ struct World
 {
   std::string name;
   bool outdoor = true;
-  double camera_height = 1.2;      ///< m above the ground
-  double nominal_speed = 1.5;      ///< m/s the robot drives
-  double max_lateral_offset = 0.7; ///< largest offset from the route the trajectory uses (m)
+  double camera_height = 1.2;       ///< m above the ground
+  double nominal_speed = 1.5;       ///< m/s the robot drives
+  double max_lateral_offset = 0.7;  ///< largest offset from the route the trajectory uses (m)
   Route route;
 
   std::vector<Texture> textures;
@@ -130,9 +130,9 @@ struct World
   std::vector<Billboard> billboards;
   std::vector<CeilingRegion> ceilings;
   GroundLayer ground;
-  int sky_texture = -1;            ///< -1: no sky (indoors); u = azimuth, v = 90 deg - elevation
+  int sky_texture = -1;  ///< -1: no sky (indoors); u = azimuth, v = 90 deg - elevation
   cv::Vec3f haze_colour{ 215.f, 205.f, 195.f };  ///< BGR the far distance fades to
-  double haze_distance = 0.0;      ///< e-folding distance of the haze (m), 0 = none
+  double haze_distance = 0.0;                    ///< e-folding distance of the haze (m), 0 = none
 
   std::vector<std::pair<double, double>> dark_stretches;  ///< route arc-length intervals (m)
   std::vector<AliasPair> alias_pairs;
@@ -158,8 +158,7 @@ const std::vector<std::string>& worldNames();
  * @param photos the photographs to texture with.
  * @throws std::invalid_argument for an unknown name (listing the known ones) or a bad detail.
  */
-World buildWorld(const std::string& name, std::uint64_t seed, double detail,
-                 const PhotoLibrary& photos);
+World buildWorld(const std::string& name, std::uint64_t seed, double detail, const PhotoLibrary& photos);
 
 }  // namespace synth
 }  // namespace omni_topo_slam

@@ -43,8 +43,8 @@ public:
   int addTexture(const cv::Mat& image, double px_per_metre, bool wrap_u, bool wrap_v);
 
   /** @brief Adds the wall a -> b (front: a on the left) over [z0, z1]. */
-  void wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1, int texture,
-            double u0 = 0.0, bool sunlit = true);
+  void wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1, int texture, double u0 = 0.0,
+            bool sunlit = true);
 
   /**
    * @brief Adds the walls of a closed polygon listed counter-clockwise (fronts face outwards;
@@ -56,8 +56,8 @@ public:
   /** @brief A static camera-facing sprite standing at p. */
   void sprite(const cv::Point2d& p, double width, double height, int texture);
   /** @brief A walker pacing p0 <-> p1 at `speed` m/s, `phase` metres along at time 0. */
-  void walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase,
-              double width, double height, int texture);
+  void walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase, double width,
+              double height, int texture);
 
   /**
    * @brief Adds copies of the walls added since `first_wall` rotated by 180 degrees about
