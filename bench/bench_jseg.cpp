@@ -12,8 +12,26 @@
  *  - BM_MosaicQuality/scale:s     not a speed figure: boundary precision/recall (3 px at full
  *                                 resolution and 3 working px) of three 2048x620 photo mosaics
  *                                 with known regions segmented at that scale, as counters.
- * Run: bench_jseg [--benchmark_filter=...]. Figures measured on the 2-core development machine
- * are in the JSEG section of the project report.
+ * Run: bench_jseg [--benchmark_filter=...].
+ *
+ * Measured on the 2-core development machine (AMD EPYC 2.1 GHz VM) while other builds ran (load
+ * average about 3; a reference kernel ran 1.9x slower than on the quieter machine), medians:
+ *   BM_Segment/2048x618/scale:0.25  34.9 ms wall (quantize 12.4, jimage 9.9 [2 scales], grow 9.7,
+ *                                   merge 0.3, resize 2.0, upsample 0.8)         <- the default
+ *   BM_Segment/2048x618/scale:0.5   185 ms;  BM_Segment/2048x618/scale:1.0  932 ms
+ *   BM_Segment/1024x309/scale:0.5   31.2 ms; BM_Segment/1024x309/scale:1.0  127 ms
+ *   BM_JImage/512x155/scale:1..4    5.3 / 5.5 / 6.7 / 6.5 ms (4.8 ms single-threaded, scale 1)
+ *   BM_JImage/2048x618/scale:1..4   67 / 80 / 85 / 93 ms
+ *   BM_Quantize 512x155 13.3 ms, 1024x309 45 ms, 2048x618 305 ms
+ *   BM_Grow 512x155 7.7 ms, 1024x309 33 ms, 2048x618 155 ms; BM_Merge <= 3.3 ms
+ * Quality (BM_MosaicQuality, three 2048x620 mosaics of six photo textures, 6 true regions;
+ * in brackets the 24-cell mosaics of the development sweep, boundary F within 3 working px):
+ *   scale  P/R within 3 px   P/R within 3 working px   regions   (24 cells: F)
+ *   1.0    0.77 / 1.00       0.77 / 1.00                7.0       (0.92)
+ *   0.5    0.82 / 1.00       0.83 / 1.00                7.0       (0.92)
+ *   0.25   0.95 / 0.97       1.00 / 1.00                6.0       (0.95)
+ *   0.125  0.72 / 0.84       1.00 / 1.00                6.0       (0.95)
+ * 0.25 localises boundaries best at full resolution and costs 1/5 of scale 0.5: the default.
  */
 #include <benchmark/benchmark.h>
 

@@ -23,12 +23,14 @@ feature_equalize: true
 segmentation_enabled: true
 # JSEG runs on the frame resized by this [ratio]; range 0.05 .. 1
 segmentation_scale: 0.25
-# colour-quantisation merge threshold (0 = automatic) [LUV distance]; range 0 .. 600
+# colour-quantisation merge threshold (0 = automatic) [squared LUV distance]; range 0 .. 600
 jseg_quantize_threshold: 0
 # most colour classes after quantisation [count]; range 2 .. 64
 jseg_max_classes: 32
-# J-image scales (0 = automatic from image size) [count]; range 0 .. 6
+# J-image scales counted down from the starting scale (0 = automatic = 1) [count]; range 0 .. 6
 jseg_num_scales: 0
+# peer-group filter window (0 = off, else 3, 5 or 7) [px]; range 0 .. 7
+jseg_peer_group_window: 3
 # adjacent regions closer than this are merged [histogram distance]; range 0 .. 1.5
 jseg_merge_threshold: 0.4
 

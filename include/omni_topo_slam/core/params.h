@@ -115,13 +115,16 @@ void visitParams(P& p, Visitor&& visit)
         p.segmentation.enabled);
   visit(ParamInfo{ "segmentation_scale", "ratio", "JSEG runs on the frame resized by this", 0.05, 1.0 },
         p.segmentation.scale);
-  visit(ParamInfo{ "jseg_quantize_threshold", "LUV distance",
+  visit(ParamInfo{ "jseg_quantize_threshold", "squared LUV distance",
                    "colour-quantisation merge threshold (0 = automatic)", 0, 600 },
         p.segmentation.quantize_threshold);
   visit(ParamInfo{ "jseg_max_classes", "count", "most colour classes after quantisation", 2, 64 },
         p.segmentation.max_classes);
-  visit(ParamInfo{ "jseg_num_scales", "count", "J-image scales (0 = automatic from image size)", 0, 6 },
+  visit(ParamInfo{ "jseg_num_scales", "count",
+                   "J-image scales counted down from the starting scale (0 = automatic = 1)", 0, 6 },
         p.segmentation.num_scales);
+  visit(ParamInfo{ "jseg_peer_group_window", "px", "peer-group filter window (0 = off, else 3, 5 or 7)", 0, 7 },
+        p.segmentation.peer_group_window);
   visit(ParamInfo{ "jseg_merge_threshold", "histogram distance",
                    "adjacent regions closer than this are merged", 0.0, 1.5 },
         p.segmentation.merge_threshold);

@@ -30,7 +30,7 @@
  * Speed and order independence: the GLA runs on a weighted colour histogram (cells of
  * kColorCellSize LUV units, each represented by the mean colour of its pixels, carrying the exact
  * integer sums of its pixels' weights and weighted colours) instead of a pixel subsample. It is
- * typically 20-50 times smaller than the image, every pixel contributes, and all sums are integer,
+ * typically 50-100 times smaller than the image, every pixel contributes, and all sums are integer,
  * so the palette does not depend on pixel order: a circularly shifted panorama gets the same
  * palette and a shifted class map. Splitting is deterministic (along the axis of largest
  * variance), ties go to the lower cluster index.
@@ -56,8 +56,9 @@ constexpr double kMaxExposureGain = 2.0;
 constexpr float kPeerImpulseJump = 16.f;
 /// Standard deviation (px) of the spatial Gaussian weighting the peer-group mean.
 constexpr double kPeerGaussSigma = 1.0;
-/// Edge length (LUV units) of the colour histogram cells the GLA is trained on.
-constexpr double kColorCellSize = 2.0;
+/// Edge length (LUV units) of the colour histogram cells the GLA is trained on; a pixel is at
+/// most 3.5 units from its cell's centre, far below the merge radius (>= 15.8 units).
+constexpr double kColorCellSize = 4.0;
 /// Largest allowed quantisation threshold (squared LUV distance), as in the original program.
 constexpr double kMaxQuantizeThreshold = 600.0;
 /// Bounds on the number of colour classes.

@@ -16,13 +16,15 @@
  * is one region, and a circularly shifted panorama (by a multiple of 1/scale pixels) gets the
  * shifted segmentation.
  *
- * Defaults and why (measured on photo mosaics with known regions, see the JSEG report in
- * bench/bench_jseg.cpp): scale 0.25 (best boundary F at the lowest cost), peer group window 3
- * (fewer, cleaner classes than 5 and half the cost), automatic quantisation threshold
- * (5 mean peer radii, squared, within [250, 600]), one scale (the starting scale; refining at finer
- * scales splits photographic textures into fragments the histogram merge cannot rejoin), valley
- * sizes scaled by the working image's area over the starting scale's region area (4.8 for a
- * 2048x618 panorama at any scale), merge threshold 0.4 (the original's).
+ * Defaults and why (measured on photo mosaics with known regions; figures in
+ * bench/bench_jseg.cpp): scale 0.25 (best boundary accuracy at full resolution, 1/5 of the cost
+ * of 0.5); peer group window 3 (fewer, cleaner classes than 5 at half the cost); exposure
+ * normalisation of L*u*v* to a mean L* of 45 (lighting changes); automatic quantisation threshold
+ * ((5 mean peer radii)^2 within [250, 600]); one scale, the starting one (refining at finer
+ * scales splits photographic textures into fragments the histogram merge cannot rejoin; pixel-wise
+ * growth still places the boundaries with the scale-1 J-image); valley sizes scaled by the
+ * working image's area over the starting scale's region area (4.8 for a 2048x618 panorama at any
+ * scale); merge threshold 0.4 (the original's).
  */
 #pragma once
 
@@ -39,8 +41,8 @@ constexpr int kMaxJsegScales = 6;
 /// of the working image (4 for 2048x618, 3 for 1024x309, 2 for 512x155).
 constexpr int kMaxAutoJsegScales = 4;
 constexpr int kJsegRegionSizeScale1 = 64;
-/// Scales used when num_scales is 0: the starting scale only (see the measurements in the report
-/// and bench/bench_jseg.cpp); pixel-wise growth still refines the boundaries at scale 1.
+/// Scales used when num_scales is 0: the starting scale only (measured best on photo mosaics);
+/// pixel-wise growth still refines the boundaries with the scale-1 J-image.
 constexpr int kAutoJsegNumScales = 1;
 /// merge_threshold range; at sqrt(2) and above every adjacent pair merges.
 constexpr double kMaxMergeThreshold = 1.5;
@@ -50,7 +52,9 @@ struct JsegParams
 {
   bool enabled = true;               ///< false: the whole image is one region
   double scale = 0.25;               ///< segmentation runs on a copy resized by this factor, (0, 1]
-  double quantize_threshold = 0.0;   ///< colour merge threshold (0 = automatic, else 0..600)
+  /// Colour-cluster merge threshold on the squared L*u*v* distance of centroids (250 = 15.8 units):
+  /// 0 = automatic, else (0, 600]; higher -> fewer classes.
+  double quantize_threshold = 0.0;
   int max_classes = 32;              ///< upper bound on colour classes after quantisation, [2, 64]
   /// Number of scales, counted down from the starting scale (as the original's -l): 1 = only the
   /// starting scale (coarse), more = refine at finer scales; 0 = automatic; [0, 6], clamped to
@@ -58,7 +62,7 @@ struct JsegParams
   int num_scales = 0;
   double merge_threshold = 0.4;      ///< class-histogram distance below which regions merge, [0, 1.5]
   bool wrap = true;                  ///< the x axis wraps (360 degree panorama)
-  int peer_group_window = 3;         ///< peer group filter window: 0 (off), 3, 5 or 7
+  int peer_group_window = 3;         ///< peer group filter window: 0 (off), 3, 5 or 7 (measured)
 };
 
 /** @brief The result of segmenting one image. */
