@@ -30,6 +30,7 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include "omni_topo_slam/core/eval/ground_truth.h"
+#include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 
 namespace fs = std::filesystem;
@@ -42,8 +43,6 @@ namespace
 {
 constexpr int kExitRuntime = 1;
 constexpr int kExitUsage = 2;
-constexpr std::size_t kProgressEvery = 10;
-constexpr int kProgressBarWidth = 30;
 
 const char* const kImageTopic = "/camera/image_raw";
 const char* const kOdomTopic = "/ground_truth/odom";
@@ -323,19 +322,6 @@ std::string formatDuration(double seconds)
   return buf;
 }
 
-void progress(std::size_t done, std::size_t total, double elapsed)
-{
-  const double frac = total ? static_cast<double>(done) / total : 1.0;
-  const int filled = static_cast<int>(frac * kProgressBarWidth);
-  const double fps = elapsed > 0.0 ? done / elapsed : 0.0;
-  const double eta = fps > 0.0 ? (total - done) / fps : 0.0;
-  std::cerr << "\r[" << std::string(static_cast<std::size_t>(filled), '=')
-            << std::string(static_cast<std::size_t>(kProgressBarWidth - filled), ' ') << "] " << done << "/"
-            << total << " frames  " << std::fixed;
-  std::cerr.precision(1);
-  std::cerr << fps << " fps  ETA " << formatDuration(eta) << "   " << std::flush;
-}
-
 /// Prepares the outputs before any rendering, so a bad path fails in a second, not an hour.
 void checkOutputs(const Args& a)
 {
@@ -415,7 +401,7 @@ int run(const Args& a)
     bag.write(kTfStaticTopic, mount.header.stamp, stat, header);
   }
 
-  const auto render_start = std::chrono::steady_clock::now();
+  omni_topo_slam::ProgressBar progress(gt.size(), true);
   for (std::size_t i = 0; i < gt.size(); ++i)
   {
     const GroundTruthFrame& f = gt[i];
@@ -434,11 +420,9 @@ int run(const Args& a)
       if (!cv::imwrite(path, img))
         throw std::runtime_error("cannot write '" + path + "'");
     }
-    if ((i + 1) % kProgressEvery == 0 || i + 1 == gt.size())
-      progress(i + 1, gt.size(),
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count());
+    progress.update(i + 1, "frames");
   }
-  std::cerr << std::endl;
+  progress.finish();
   bag.close();
   omni_topo_slam::writeGroundTruthCsv(gt, a.gt_csv);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
