@@ -17,6 +17,10 @@ mser_max_variation: 0.25
 max_features: 1500
 # contrast-normalise the grey image before MSER
 feature_equalize: true
+# contrast limit of the equalisation, bounds the gain on dark frames (0 = unlimited) [ratio]; range 0 .. 100
+feature_equalize_clip: 2
+# rows at the bottom of the panorama without features (ground, robot body) [fraction]; range 0 .. 0.9
+feature_mask_bottom: 0.3
 
 # --- Segmentation: JSEG colour-texture regions
 # group features by JSEG colour-texture region
@@ -52,13 +56,15 @@ gtm_k: 5
 # GTM distance threshold: median or mean of pair distances; one of: median, mean
 gtm_threshold: median
 # GTM K-NN graph: directed (GTM paper) or undirected; one of: directed, undirected
-gtm_adjacency: directed
+gtm_adjacency: undirected
+# GTM graphs: one per region of the frame, or one over all matches; one of: region, all
+gtm_grouping: region
 # region groups with fewer matches are dropped [count]; range 0 .. 1e+06
 gtm_min_matches: 10
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
-join_threshold: 0.12
+join_threshold: 0.15
 # recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
 recompute_threshold: 0.05
 # frames with fewer features stay in the current place [count]; range 0 .. 1e+06
@@ -67,6 +73,8 @@ min_features: 40
 max_member_features: 12
 # places verified per frame, ranked by index votes (0 = all) [count]; range 0 .. 1e+06
 max_candidates: 8
+# other places verified even when the current place matches (0 = only when it fails) [count]; range 0 .. 1e+06
+revisit_candidates: 2
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 

@@ -43,6 +43,11 @@ std::string paramToString(GtmAdjacency v)
   return v == GtmAdjacency::Undirected ? "undirected" : "directed";
 }
 
+std::string paramToString(GtmGrouping v)
+{
+  return v == GtmGrouping::All ? "all" : "region";
+}
+
 namespace
 {
 [[noreturn]] void badValue(const std::string& key, const std::string& text, const char* expected)
@@ -123,6 +128,16 @@ void paramFromString(const std::string& key, const std::string& text, GtmAdjacen
     badValue(key, text, "one of: directed, undirected");
 }
 
+void paramFromString(const std::string& key, const std::string& text, GtmGrouping& v)
+{
+  if (text == "region")
+    v = GtmGrouping::Region;
+  else if (text == "all")
+    v = GtmGrouping::All;
+  else
+    badValue(key, text, "one of: region, all");
+}
+
 namespace
 {
 double asNumber(bool) { return NAN; }
@@ -131,6 +146,7 @@ double asNumber(double v) { return v; }
 double asNumber(const std::string&) { return NAN; }
 double asNumber(GtmThreshold) { return NAN; }
 double asNumber(GtmAdjacency) { return NAN; }
+double asNumber(GtmGrouping) { return NAN; }
 
 std::string joined(const std::vector<std::string>& items)
 {

@@ -10,7 +10,10 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <map>
+#include <memory>
+#include <optional>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -43,7 +46,16 @@ the --grid values and prints the metrics of each run (one line per run and world
   --timing            print the per-stage timing table of each run
   --study             instead of mapping: C between frame pairs binned by their distance
                       (same lap and across laps), to see how well C separates places
+  --holdout LIST      seeds kept apart: after the grid, the chosen parameters run on these
+                      (same worlds) and their figures are printed; the choice never sees them
   --quiet             no progress bar
+
+The choice (printed after the grid): each run scores
+  F1(revisit) * min(1, node precision / 0.9) * min(1, edge precision / 0.95)
+              * min(1, nodes per place / 0.7, 1.5 / nodes per place),
+i.e. its revisit F1, discounted where it misses the node, edge and nodes-per-place targets of
+the quality issue. A grid point's score is its worst run (every world must work), ties go to
+the earlier grid point.
 )";
 
 struct Options
@@ -60,6 +72,7 @@ struct Options
   bool timing = false;
   bool study = false;
   bool quiet = false;
+  std::vector<std::uint64_t> holdout;
 };
 
 std::vector<std::string> split(const std::string& text, char sep)
@@ -127,6 +140,11 @@ Options parseArgs(int argc, char** argv)
       o.study = true;
     else if (a == "--quiet")
       o.quiet = true;
+    else if (a == "--holdout")
+    {
+      for (const auto& s : split(value(), ','))
+        o.holdout.push_back(std::stoull(s));
+    }
     else
       throw std::invalid_argument("unknown argument '" + a + "'");
   }
@@ -188,22 +206,54 @@ std::string fmt(double v)
   return os.str();
 }
 
-/// C between frame pairs at known separations: along one lap (how C decays as the robot moves)
-/// and from later laps to the nearest frame of lap 0 (revisits), versus far-apart pairs (what
-/// must stay below tau_join). Prints median / p10 / p90 of C and the median tentative matches.
-void study(const Params& params, const World& w, const std::string& label)
+/// The parameters that change a frame's features (the study re-uses features across runs
+/// that differ only in matching, GTM or map parameters).
+std::string featureKey(const Params& params)
 {
-  Pipeline pipeline(params);
-  std::map<std::size_t, std::shared_ptr<IndexedFeatures>> described;
-  const auto describe = [&](std::size_t i) {
-    auto& d = described[i];
-    if (!d)
+  std::string key;
+  visitParams(params, [&](const ParamInfo& info, const auto& field) {
+    const std::string k = info.key;
+    if (k.rfind("mser_", 0) == 0 || k.rfind("feature", 0) == 0 || k.rfind("jseg_", 0) == 0 ||
+        k.rfind("segmentation", 0) == 0 || k == "max_features")
+      key += k + "=" + paramToString(field) + ";";
+  });
+  return key;
+}
+
+/// Features of a world's frames, extracted on demand and kept for later runs of the study.
+class FeatureCache
+{
+public:
+  std::shared_ptr<const IndexedFeatures> get(const Pipeline& pipeline, const Params& params, const World& w,
+                                             std::size_t frame)
+  {
+    auto& slot = cache_[featureKey(params) + w.name + std::to_string(w.seed)][frame];
+    if (!slot)
     {
       StageTimes t;
-      d = pipeline.extract(w.frames[i], t).features;
+      slot = pipeline.extract(w.frames[frame], t).features;
     }
-    return d;
-  };
+    return slot;
+  }
+
+private:
+  std::map<std::string, std::map<std::size_t, std::shared_ptr<const IndexedFeatures>>> cache_;
+};
+
+/**
+ * C between frame pairs at known separations, to see whether some tau_join separates places:
+ *  - same lap, the frame about 1, 2, 3 and 4 m further on (what must stay >= tau_join inside a
+ *    place: a place spans R = 5 m, so members lie up to ~2.5-4 m from the representative);
+ *  - later laps (relit and offset, reversed) against lap-0 frames about 0, 2 and 3.5 m away
+ *    (revisits, the loop closures);
+ *  - each query against 12 frames more than 15 m away, drawn from a fixed pool: all of them, and
+ *    the largest of the 12 per query ("hardest far"), the aliasing a loop closure must not take.
+ * The summary gives tau = p95 of the hardest far C and the fraction of each near row at or above it.
+ */
+void study(const Params& params, const World& w, const std::string& label, FeatureCache& cache)
+{
+  const Pipeline pipeline(params);
+  const auto describe = [&](std::size_t i) { return cache.get(pipeline, params, w, i); };
   const auto dist = [&](std::size_t a, std::size_t b) {
     return std::hypot(w.truth[a].pose.x - w.truth[b].pose.x, w.truth[a].pose.y - w.truth[b].pose.y);
   };
@@ -211,68 +261,128 @@ void study(const Params& params, const World& w, const std::string& label)
   struct Row
   {
     std::string name;
-    std::vector<double> c, tentative, metres;
+    std::vector<double> c, tentative, metres, sectors;
   };
   std::vector<Row> rows;
-  const auto add = [&](const std::string& name, std::size_t q, std::size_t b) {
+  const auto row = [&](const std::string& name) -> Row& {
     auto it = std::find_if(rows.begin(), rows.end(), [&](const Row& r) { return r.name == name; });
     if (it == rows.end())
     {
-      rows.push_back(Row{ name, {}, {}, {} });
+      rows.push_back(Row{ name, {}, {}, {}, {} });
       it = rows.end() - 1;
     }
+    return *it;
+  };
+  const auto add = [&](const std::string& name, std::size_t q, std::size_t b) {
     const Similarity s = pipeline.compare(*describe(q), *describe(b));
-    it->c.push_back(s.value);
-    it->tentative.push_back(s.tentative);
-    it->metres.push_back(dist(q, b));
+    Row& r = row(name);
+    r.c.push_back(s.value);
+    r.tentative.push_back(s.tentative);
+    r.metres.push_back(dist(q, b));
+    // Azimuth spread of the surviving matches: eighths of the current panorama with >= 3.
+    const FeatureSet& f = describe(q)->features();
+    int count[8] = {};
+    for (const auto& m : s.matches)
+      ++count[std::clamp(static_cast<int>(8.0 * f.keypoints[static_cast<std::size_t>(m.query)].pt.x / f.image_width), 0, 7)];
+    r.sectors.push_back(static_cast<double>(std::count_if(count, count + 8, [](int k) { return k >= 3; })));
+    return s.value;
+  };
+  // lap < 0: the first frame ahead of q in its own lap that is at least d away (within 0.5 m);
+  // lap >= 0: the frame of that lap whose distance to q is nearest to d (within 0.5 m).
+  const auto at = [&](std::size_t q, int lap, double d) -> std::optional<std::size_t> {
+    if (lap < 0)
+    {
+      for (std::size_t i = q + 1; i < n && w.truth[i].lap == w.truth[q].lap; ++i)
+      {
+        if (dist(i, q) >= d)
+          return dist(i, q) <= d + 0.5 ? std::optional<std::size_t>(i) : std::nullopt;
+      }
+      return std::nullopt;
+    }
+    std::optional<std::size_t> best;
+    double err = 0.5;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const double e = std::abs(dist(i, q) - d);
+      if (w.truth[i].lap == lap && e < err)
+      {
+        err = e;
+        best = i;
+      }
+    }
+    return best;
   };
   cv::RNG rng(7);
+  std::vector<std::size_t> pool;
+  for (int i = 0; i < 200; ++i)
+    pool.push_back(static_cast<std::size_t>(rng.uniform(0, static_cast<int>(n))));
   constexpr int kSamples = 60;
   for (int sample = 0; sample < kSamples; ++sample)
   {
     const auto q = static_cast<std::size_t>(rng.uniform(0, static_cast<int>(n)));
-    // Along the same lap.
-    for (int step : { 1, 3, 6, 10, 16, 30 })
+    for (double d : { 1.0, 2.0, 3.0, 4.0 })
     {
-      const std::size_t b = q + static_cast<std::size_t>(step);
-      if (b < n && w.truth[b].lap == w.truth[q].lap)
-        add("same lap +" + std::to_string(step) + " frames", q, b);
+      if (const auto b = at(q, -1, d))
+        add(concat("same lap ~", d, " m"), q, *b);
     }
-    // A later lap against the nearest frame of lap 0.
     if (w.truth[q].lap > 0)
     {
-      std::size_t nearest = 0;
-      double best = 1e18;
-      for (std::size_t i = 0; i < n; ++i)
+      for (double d : { 0.0, 2.0, 3.5 })
       {
-        if (w.truth[i].lap == 0 && dist(i, q) < best)
-        {
-          best = dist(i, q);
-          nearest = i;
-        }
+        if (const auto b = at(q, 0, d))
+          add(concat("lap ", w.truth[q].lap, " vs lap 0 ~", d, " m"), q, *b);
       }
-      add("lap " + std::to_string(w.truth[q].lap) + " vs nearest lap 0", q, nearest);
     }
-    // Far apart (> 20 m): must stay low.
-    for (int tries = 0; tries < 20; ++tries)
+    double hardest = 0.0;
+    int drawn = 0;
+    for (int tries = 0; tries < 200 && drawn < 12; ++tries)
     {
-      const auto b = static_cast<std::size_t>(rng.uniform(0, static_cast<int>(n)));
-      if (dist(q, b) > 20.0)
+      const std::size_t b = pool[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(pool.size())))];
+      if (dist(q, b) > 15.0)
       {
-        add("far apart (> 20 m)", q, b);
-        break;
+        hardest = std::max(hardest, add("far (> 15 m)", q, b));
+        ++drawn;
       }
     }
+    row("hardest far of 12").c.push_back(hardest);
   }
   std::cout << label << "  " << w.name << " seed " << w.seed << "\n";
   for (const auto& r : rows)
-    std::cout << "  " << std::left << std::setw(28) << r.name << std::right << " C median " << fmt(quantile(r.c, 0.5))
+  {
+    std::cout << "  " << std::left << std::setw(24) << r.name << std::right << " C median " << fmt(quantile(r.c, 0.5))
               << "  p10 " << fmt(quantile(r.c, 0.1)) << "  p90 " << fmt(quantile(r.c, 0.9)) << "  max "
-              << fmt(quantile(r.c, 1.0)) << "  tentative " << std::setw(4) << quantile(r.tentative, 0.5) << "  at "
-              << std::setprecision(1) << std::fixed << quantile(r.metres, 0.5) << " m  (" << r.c.size() << ")\n";
+              << fmt(quantile(r.c, 1.0));
+    if (!r.tentative.empty())
+      std::cout << "  tentative " << std::setw(4) << quantile(r.tentative, 0.5) << "  at " << std::setprecision(1)
+                << std::fixed << quantile(r.metres, 0.5) << " m  sectors p10/50/90 " << quantile(r.sectors, 0.1)
+                << "/" << quantile(r.sectors, 0.5) << "/" << quantile(r.sectors, 0.9);
+    std::cout << "  (" << r.c.size() << ")\n";
+  }
+  const double tau = quantile(row("hardest far of 12").c, 0.95);
+  std::cout << "  tau = p95 of hardest far = " << fmt(tau) << "; share of each row with C >= tau:";
+  for (const auto& r : rows)
+  {
+    if (r.name.rfind("far", 0) == 0 || r.name.rfind("hardest", 0) == 0)
+      continue;
+    const auto above = std::count_if(r.c.begin(), r.c.end(), [tau](double c) { return c >= tau && c > 0.0; });
+    std::cout << "  [" << r.name << "] " << fmt(r.c.empty() ? 0.0 : static_cast<double>(above) / r.c.size());
+  }
+  std::cout << std::endl;
 }
 
-void runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing)
+/// The score of one run (see the usage text).
+double score(const MapEvaluation& e)
+{
+  const auto& m = e.overall;
+  const double p = m.revisitPrecision(), r = m.revisitRecall();
+  const double f1 = p + r > 0.0 ? 2.0 * p * r / (p + r) : 0.0;
+  const double npp = m.nodesPerPlace();
+  const auto clip = [](double v) { return std::isfinite(v) ? std::clamp(v, 0.0, 1.0) : 0.0; };
+  return clip(f1) * clip(m.nodePrecision() / 0.9) * clip(m.edgePrecision() / 0.95) *
+         clip(std::min(npp / 0.7, 1.5 / npp));
+}
+
+MapEvaluation runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing)
 {
   Pipeline pipeline(params);
   TimingSummary timing;
@@ -295,9 +405,11 @@ void runOne(const Params& params, const World& w, const std::string& label, bool
             << fmt(e.overall.nodePrecision()) << " nodeR " << fmt(e.overall.nodeRecall()) << " edgeP "
             << fmt(e.overall.edgePrecision()) << " n/pl " << fmt(e.overall.nodesPerPlace()) << " feat "
             << static_cast<int>(quantile(features, 0.5)) << " ms "
-            << std::setprecision(1) << std::fixed << timing.medianTotal() << " |" << laps.str() << std::endl;
+            << std::setprecision(1) << std::fixed << timing.medianTotal() << " |" << laps.str() << "  score "
+            << fmt(score(e)) << std::endl;
   if (print_timing)
     timing.print(std::cout);
+  return e;
 }
 }  // namespace
 
@@ -335,18 +447,32 @@ int main(int argc, char** argv)
     for (auto& run : runs)
       validate(run.first);
 
+    std::vector<double> worst(runs.size(), std::numeric_limits<double>::infinity());
     for (const auto& name : o.worlds)
     {
       for (const auto seed : o.seeds)
       {
         const World w = render(o, name, seed);
-        for (const auto& [params, label] : runs)
+        FeatureCache cache;
+        for (std::size_t r = 0; r < runs.size(); ++r)
         {
           if (o.study)
-            study(params, w, label);
+            study(runs[r].first, w, runs[r].second, cache);
           else
-            runOne(params, w, label, o.quiet, o.timing);
+            worst[r] = std::min(worst[r], score(runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing)));
         }
+      }
+    }
+    if (o.study)
+      return 0;
+    const auto best = static_cast<std::size_t>(std::max_element(worst.begin(), worst.end()) - worst.begin());
+    std::cout << "chosen: " << runs[best].second << " (worst score " << fmt(worst[best]) << ")" << std::endl;
+    for (const auto& name : o.worlds)
+    {
+      for (const auto seed : o.holdout)
+      {
+        const World w = render(o, name, seed);
+        runOne(runs[best].first, w, "held-out: " + runs[best].second, o.quiet, o.timing);
       }
     }
     return 0;

@@ -24,6 +24,14 @@ cv::Mat photoPanorama()
   return pano;
 }
 
+/// The defaults without the ground mask: the test photos are not a robot's view.
+FeatureParams photoParams()
+{
+  FeatureParams params;
+  params.mask_bottom = 0.0;
+  return params;
+}
+
 cv::Mat shiftColumns(const cv::Mat& image, int shift)
 {
   cv::Mat out(image.size(), image.type());
@@ -65,7 +73,7 @@ TEST(Features, PhotoGivesHundredsOfFeaturesWithDescriptors)
 {
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
-  FeatureParams params;
+  FeatureParams params = photoParams();
   params.width = 0;
   const FeatureSet f = FeatureExtractor(params, true).extract(pano);
   EXPECT_GT(f.size(), 300u);
@@ -86,7 +94,7 @@ TEST(Features, CircularShiftGivesShiftedFeatures)
 {
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
-  FeatureParams params;
+  FeatureParams params = photoParams();
   params.width = 0;
   params.max_features = 0;
   const FeatureExtractor extractor(params, true);
@@ -106,7 +114,7 @@ TEST(Features, GlobalGainAndGammaKeepMostFeatures)
 {
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
-  FeatureParams params;
+  FeatureParams params = photoParams();
   params.width = 0;
   params.max_features = 0;
   const FeatureExtractor extractor(params, true);
@@ -118,12 +126,21 @@ TEST(Features, GlobalGainAndGammaKeepMostFeatures)
     lut.at<uchar>(v) = cv::saturate_cast<uchar>(255.0 * std::pow(v / 255.0, 1.3));
   cv::LUT(darker, lut, darker);
   const FeatureSet b = extractor.extract(darker);
-  EXPECT_GT(fractionFound(a, b, 0), 0.6);
+  // Plain histogram equalisation undoes any monotonic tone change (up to quantisation) ...
+  params.equalize_clip = 0.0;
+  const FeatureExtractor plain(params, true);
+  EXPECT_GT(fractionFound(plain.extract(pano), plain.extract(darker), 0), 0.6);
+  // ... the contrast-limited default only partly, but still keeps most features.
+  EXPECT_GT(fractionFound(a, b, 0), 0.5);
+  // Without any equalisation fewer survive than with it.
+  params.equalize = false;
+  const FeatureExtractor none(params, true);
+  EXPECT_LT(fractionFound(none.extract(pano), none.extract(darker), 0), fractionFound(a, b, 0));
 }
 
 TEST(Features, FlatImageHasNoFeaturesAndEmptyInputIsHandled)
 {
-  const FeatureExtractor extractor(FeatureParams{}, true);
+  const FeatureExtractor extractor(photoParams(), true);
   EXPECT_TRUE(extractor.extract(cv::Mat(309, 1024, CV_8UC3, cv::Scalar(40, 40, 40))).empty());
   const FeatureSet none = extractor.extract(cv::Mat());
   EXPECT_TRUE(none.empty());
@@ -134,7 +151,7 @@ TEST(Features, ScaledExtractionReportsInputCoordinates)
 {
   const cv::Mat pano = photoPanorama();
   ASSERT_FALSE(pano.empty());
-  FeatureParams params;
+  FeatureParams params = photoParams();
   params.width = 512;
   const FeatureSet f = FeatureExtractor(params, true).extract(pano);
   ASSERT_GT(f.size(), 50u);
@@ -147,4 +164,25 @@ TEST(Features, ScaledExtractionReportsInputCoordinates)
   }
   EXPECT_GT(max_x, 700.f);  // not in the 512-wide working image's coordinates
   EXPECT_GT(max_y, 200.f);
+}
+
+TEST(Features, BottomMaskLeavesNoFeatureThereAndKeepsTheRest)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params = photoParams();
+  const FeatureSet full = FeatureExtractor(params, true).extract(pano);
+  params.mask_bottom = 0.4;
+  const FeatureSet masked = FeatureExtractor(params, true).extract(pano);
+  const float limit = 0.6f * static_cast<float>(pano.rows);
+  std::size_t above = 0;
+  for (const auto& kp : full.keypoints)
+    above += kp.pt.y < limit - 10.f ? 1 : 0;  // clear of the cut, where regions are truncated
+  ASSERT_GT(above, 30u);
+  ASSERT_LT(above, full.size());  // the photo has features below the cut too
+  for (const auto& kp : masked.keypoints)
+    EXPECT_LT(kp.pt.y, limit);
+  // Above the cut the features are much the same (equalisation now ignores the masked rows).
+  EXPECT_GT(masked.size(), above / 2);
+  EXPECT_LT(masked.size(), full.size());
 }

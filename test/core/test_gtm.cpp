@@ -185,6 +185,7 @@ GtmParams paramsWithK(int k)
   GtmParams params;
   params.k = k;
   params.min_matches = 0;
+  params.adjacency = GtmAdjacency::Directed;  // the hand-worked examples use the GTM paper's graphs
   return params;
 }
 

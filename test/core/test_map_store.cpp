@@ -137,6 +137,8 @@ Params testParams()
   p.features.width = 0;             // small images: features at full resolution
   p.segmentation.enabled = false;   // one region per image (regions are tested on hand-made features)
   p.features.max_features = 150;    // quick matching; still clear places (C of 0.2-0.35 within one)
+  p.features.mask_bottom = 0.0;     // the scenes are photos, not a robot's view with ground below
+  p.features.equalize_clip = 0.0;   // plain equalisation, as the scenes were designed with
   p.map.max_member_features = 3;    // members are evicted (released) within a few frames
   // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
   // so two indexes over the same descriptors answer approximate queries differently; only an

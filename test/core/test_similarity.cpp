@@ -166,6 +166,22 @@ TEST(Similarity, GroupsByRegionOfCurrentImage)
   EXPECT_GT(lenient.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{})).inliers, 10);
 }
 
+TEST(Similarity, AllGroupingRunsOneGraphOverEveryRegion)
+{
+  // The split scene of the previous test: region groups of 10 are below gtm_min_matches = 12,
+  // but one graph over all 20 matches is not, so its inliers survive.
+  Scene s = makeScene(0, 2);
+  for (std::size_t i = 0; i < s.current.size(); ++i)
+    s.current.regions[i] = static_cast<int>(i % 2);
+  GtmParams gtm;
+  gtm.min_matches = 12;
+  gtm.grouping = GtmGrouping::All;
+  SimilarityMeasure measure(MatchParams{}, gtm, true);
+  const Similarity all = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
+  EXPECT_EQ(all.tentative, 20);
+  EXPECT_GT(all.inliers, 10);
+}
+
 TEST(Similarity, EmptyImagesHaveZeroSimilarity)
 {
   Scene s = makeScene(0, 3);

@@ -168,6 +168,53 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   EXPECT_EQ(map.numPlaces(), 4u);
 }
 
+TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
+{
+  // Place 0 = {0}, place 1 = {1} (current). Frame 2 matches place 1 (0.5) and place 0 better
+  // (0.7). The paper's rule stays in place 1; with revisit_candidates = 1 the ranked rival is
+  // verified and frame 2 joins place 0, closing a loop over the edge (0, 1).
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.0);
+  s.set(2, 1, 0.5);
+  s.set(2, 0, 0.7);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto ranked = [] { return std::vector<PlaceId>{ 0 }; };
+  for (int revisit : { 0, 1 })
+  {
+    MapParams p = scriptParams();
+    p.revisit_candidates = revisit;
+    TopologicalMap map(p);
+    map.addFrame(frame(0), false, {}, sim);
+    map.addFrame(frame(1), false, {}, sim);
+    const auto d = map.addFrame(frame(2), false, ranked, sim);
+    EXPECT_FALSE(d.new_place);
+    if (revisit == 0)
+    {
+      EXPECT_EQ(d.place, 1);
+      EXPECT_FALSE(d.loop_closure);
+      EXPECT_EQ(d.num_compared, 1);
+    }
+    else
+    {
+      EXPECT_EQ(d.place, 0);
+      EXPECT_TRUE(d.loop_closure);
+      EXPECT_DOUBLE_EQ(d.similarity, 0.7);
+      EXPECT_EQ(d.num_compared, 2);
+      // Frame 1 opened place 1 from place 0 (one traversal); the loop closure is the second.
+      ASSERT_EQ(map.snapshot().edges.size(), 1u);
+      EXPECT_EQ(map.snapshot().edges.front().traversals, 2);
+    }
+  }
+  // A rival that is only as similar as the current place does not win.
+  s.set(2, 0, 0.5);
+  MapParams p = scriptParams();
+  p.revisit_candidates = 1;
+  TopologicalMap map(p);
+  map.addFrame(frame(0), false, {}, sim);
+  map.addFrame(frame(1), false, {}, sim);
+  EXPECT_EQ(map.addFrame(frame(2), false, ranked, sim).place, 1);
+}
+
 TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
 {
   MapParams p = scriptParams();

@@ -28,7 +28,9 @@ struct FeatureParams
   double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
   double mser_max_variation = 0.25;   ///< MSER maximal relative area variation
   int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
-  bool equalize = true;               ///< contrast-normalise (CLAHE) before MSER (lighting)
+  bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
+  double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
+  double mask_bottom = 0.3;           ///< bottom fraction of the rows without features (ground, robot body)
 };
 
 /** @brief Descriptor matching through the FLANN KD-tree. */
@@ -43,11 +45,12 @@ struct MatchParams
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
 struct MapParams
 {
-  double join_threshold = 0.12;       ///< tau_join: join a place if C(I, R) >= this
+  double join_threshold = 0.15;       ///< tau_join: join a place if C(I, R) >= this
   double recompute_threshold = 0.05;  ///< Th_min: recompute R when Th_min <= C <= N_R
   int min_features = 40;              ///< fewer features: low confidence, stay in current place
   int max_member_features = 12;       ///< members per place whose features are kept for R updates
   int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
+  int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
 
@@ -88,7 +91,7 @@ struct ParamInfo
 
 /**
  * @brief Calls `visit(const ParamInfo&, T& field)` for every parameter, in YAML order.
- * T is bool, int, double, std::string, GtmThreshold or GtmAdjacency. Works on const and non-const Params.
+ * T is bool, int, double, std::string, GtmThreshold, GtmAdjacency or GtmGrouping. Works on const and non-const Params.
  */
 template <class P, class Visitor>
 void visitParams(P& p, Visitor&& visit)
@@ -110,6 +113,12 @@ void visitParams(P& p, Visitor&& visit)
         p.features.max_features);
   visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" },
         p.features.equalize);
+  visit(ParamInfo{ "feature_equalize_clip", "ratio",
+                   "contrast limit of the equalisation, bounds the gain on dark frames (0 = unlimited)", 0.0, 100.0 },
+        p.features.equalize_clip);
+  visit(ParamInfo{ "feature_mask_bottom", "fraction",
+                   "rows at the bottom of the panorama without features (ground, robot body)", 0.0, 0.9 },
+        p.features.mask_bottom);
   // Segmentation (JSEG)
   visit(ParamInfo{ "segmentation_enabled", "bool", "group features by JSEG colour-texture region" },
         p.segmentation.enabled);
@@ -146,6 +155,9 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "gtm_adjacency", "text", "GTM K-NN graph: directed (GTM paper) or undirected",
                    -inf, inf, { "directed", "undirected" } },
         p.gtm.adjacency);
+  visit(ParamInfo{ "gtm_grouping", "text", "GTM graphs: one per region of the frame, or one over all matches",
+                   -inf, inf, { "region", "all" } },
+        p.gtm.grouping);
   visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
         p.gtm.min_matches);
   // Map
@@ -160,6 +172,9 @@ void visitParams(P& p, Visitor&& visit)
         p.map.max_member_features);
   visit(ParamInfo{ "max_candidates", "count", "places verified per frame, ranked by index votes (0 = all)", 0, 1e6 },
         p.map.max_candidates);
+  visit(ParamInfo{ "revisit_candidates", "count",
+                   "other places verified even when the current place matches (0 = only when it fails)", 0, 1e6 },
+        p.map.revisit_candidates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },
@@ -182,6 +197,7 @@ std::string paramToString(double v);
 std::string paramToString(const std::string& v);
 std::string paramToString(GtmThreshold v);
 std::string paramToString(GtmAdjacency v);
+std::string paramToString(GtmGrouping v);
 
 /// Parses a value; @throws std::invalid_argument naming `key` if the text is not of the type.
 void paramFromString(const std::string& key, const std::string& text, bool& v);
@@ -190,6 +206,7 @@ void paramFromString(const std::string& key, const std::string& text, double& v)
 void paramFromString(const std::string& key, const std::string& text, std::string& v);
 void paramFromString(const std::string& key, const std::string& text, GtmThreshold& v);
 void paramFromString(const std::string& key, const std::string& text, GtmAdjacency& v);
+void paramFromString(const std::string& key, const std::string& text, GtmGrouping& v);
 
 /// @throws std::invalid_argument naming the first parameter out of range and its allowed range.
 void validate(const Params& params);

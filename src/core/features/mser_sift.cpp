@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <unordered_map>
 
@@ -74,9 +75,10 @@ std::vector<Blob> deduplicate(std::vector<Blob> blobs)
   // Bucket kept blobs on a grid of kDuplicateCentrePx cells so each test looks at 9 cells.
   const double cell = kDuplicateCentrePx;
   std::unordered_multimap<long long, int> grid;
-  const auto key = [cell](double x, double y) {
-    return (static_cast<long long>(std::floor(x / cell)) << 32) ^
-           static_cast<long long>(static_cast<std::uint32_t>(std::floor(y / cell)));
+  // Cell (gx, gy) -> one key. The shift is done unsigned: a cell left of x = 0 (gx = -1, a blob
+  // near the padded image's edge) would otherwise be a left shift of a negative value (UB).
+  const auto cellKey = [](long long gx, long long gy) {
+    return static_cast<long long>((static_cast<std::uint64_t>(gx) << 32) ^ static_cast<std::uint32_t>(gy));
   };
   std::vector<Blob> kept;
   kept.reserve(blobs.size());
@@ -89,8 +91,7 @@ std::vector<Blob> deduplicate(std::vector<Blob> blobs)
     {
       for (long long gy = cy - 1; gy <= cy + 1 && !duplicate; ++gy)
       {
-        const long long k = (gx << 32) ^ static_cast<long long>(static_cast<std::uint32_t>(gy));
-        const auto range = grid.equal_range(k);
+        const auto range = grid.equal_range(cellKey(gx, gy));
         for (auto it = range.first; it != range.second; ++it)
         {
           const Blob& o = kept[static_cast<std::size_t>(it->second)];
@@ -105,7 +106,7 @@ std::vector<Blob> deduplicate(std::vector<Blob> blobs)
     }
     if (!duplicate)
     {
-      grid.emplace(key(b.centre.x, b.centre.y), static_cast<int>(kept.size()));
+      grid.emplace(cellKey(cx, cy), static_cast<int>(kept.size()));
       kept.push_back(b);
     }
   }
@@ -155,7 +156,14 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
   if (scale < 1.0)
     cv::resize(grey, grey, cv::Size(params_.width, std::max(1, static_cast<int>(std::lround(image.rows * scale)))), 0, 0,
                cv::INTER_AREA);
-  if (params_.equalize)
+  // The masked bottom rows (ground, robot body) are cut off: no feature there, and they take no
+  // part in the equalisation either.
+  const int rows = std::max(1, static_cast<int>(std::lround(grey.rows * (1.0 - params_.mask_bottom))));
+  if (rows < grey.rows)
+    grey = grey.rowRange(0, rows).clone();
+  if (params_.equalize && params_.equalize_clip > 0.0)
+    cv::createCLAHE(params_.equalize_clip, cv::Size(1, 1))->apply(grey, grey);  // one tile: global
+  else if (params_.equalize)
     cv::equalizeHist(grey, grey);
 
   const int width = grey.cols;

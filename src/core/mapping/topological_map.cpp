@@ -56,8 +56,12 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
       decision.base_frame = here.record.representative;
       ++decision.num_compared;
     }
-    // Step 2: otherwise every candidate place.
-    if (best_s < params_.join_threshold)
+    // Step 2: otherwise every candidate place. Beyond the paper: even when the current place
+    // matches, its `revisit_candidates` best-voted rivals are verified too, so a robot that
+    // opened places of its own on a revisit merges back into the older ones as soon as one of
+    // them matches better (otherwise a revisit is seen only when the current place fails).
+    const bool current_matches = best_s >= params_.join_threshold;
+    if (!current_matches || params_.revisit_candidates > 0)
     {
       const auto consider = [&](PlaceId id) {
         if (id == current_)
@@ -74,16 +78,22 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
           decision.base_frame = it->second.record.representative;
         }
       };
-      const std::vector<PlaceId> ranked = candidates ? candidates() : std::vector<PlaceId>{};
+      std::vector<PlaceId> ranked = candidates ? candidates() : std::vector<PlaceId>{};
+      // No ranking means "every place"; the rivals of a matching current place need a ranking.
+      std::size_t limit = ranked.empty() && current_matches ? 0 : std::numeric_limits<std::size_t>::max();
       if (ranked.empty())
       {
         for (const auto& entry : places_)
-          consider(entry.first);
+          ranked.push_back(entry.first);
       }
-      else
+      if (current_matches)
+        limit = std::min(limit, static_cast<std::size_t>(params_.revisit_candidates));
+      for (std::size_t i = 0, verified = 0; i < ranked.size() && verified < limit; ++i)
       {
-        for (PlaceId id : ranked)
-          consider(id);
+        if (ranked[i] == current_)
+          continue;
+        consider(ranked[i]);
+        ++verified;
       }
     }
     if (best != kNoPlace && best_s >= params_.join_threshold)

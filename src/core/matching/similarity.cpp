@@ -70,10 +70,11 @@ Similarity SimilarityMeasure::compare(const IndexedFeatures& current, const Inde
   const std::vector<Correspondence> tentative = base.index().match(cur.descriptors);
   result.tentative = static_cast<int>(tentative.size());
 
-  // Group the matches by the region of the current feature: one graph per region.
+  // Group the matches by the region of the current feature (one graph per region), or not at all.
   std::map<int, std::vector<Correspondence>> groups;
+  const bool by_region = gtm_.grouping == GtmGrouping::Region;
   for (const auto& c : tentative)
-    groups[cur.regions[static_cast<std::size_t>(c.query)]].push_back(c);
+    groups[by_region ? cur.regions[static_cast<std::size_t>(c.query)] : 0].push_back(c);
 
   // GTM on each group, on the panorama's circular geometry.
   const double wrap_cur = wrap_ ? cur.image_width : 0.0;

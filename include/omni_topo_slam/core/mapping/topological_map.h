@@ -10,6 +10,10 @@
  *      ranked few the caller passes), take the best n*.
  *   3. If s_{n*} >= join_threshold, I joins n* and an edge (c, n*) is added: a loop closure.
  *   4. Otherwise I opens a new place m with the edge (c, m).
+ * Beyond the paper (revisit_candidates > 0): step 2 also runs when s_c >= join_threshold, on the
+ * first revisit_candidates places of the caller's ranking, and I joins whichever place has the
+ * largest C (a rival wins only if strictly more similar than c). A traversal that opened places
+ * of its own next to older ones thus merges back as soon as an older place matches better.
  * On joining with C(I,R) = s: if s > N_R the representative cannot change (R's minimum is
  * unchanged and I is closer to R than R's farthest member), so nothing is recomputed; if
  * recompute_threshold <= s <= N_R, C(I, j) is computed for the place's kept members j, R and N_R

@@ -70,9 +70,18 @@ enum class GtmThreshold
 /** @brief Which adjacency matrix the residual compares (algorithms.md sections 6.1 and 6.3). */
 enum class GtmAdjacency
 {
-  Directed,   ///< A(i, j) = 1 iff j is in i's K-NN (recommended default)
+  Directed,   ///< A(i, j) = 1 iff j is in i's K-NN (the GTM paper)
   Undirected  ///< A(i, j) = 1 iff j is in i's K-NN or i is in j's (VICAR / Landform variant);
-              ///< keeps more inliers at high outlier ratios (test_gtm: ~95 % vs ~85 % at 60 %)
+              ///< keeps more inliers at high outlier ratios (test_gtm: ~95 % vs ~85 % at 60 %);
+              ///< the default: on panoramas 3 m apart it keeps twice the true matches
+              ///< (tune_defaults --study)
+};
+
+/** @brief Which correspondences form one GTM graph (algorithms.md section 8). */
+enum class GtmGrouping
+{
+  Region,  ///< one graph per JSEG region of the current image (Romero & Cazorla)
+  All      ///< one graph over all tentative matches of the image pair
 };
 
 /// Largest accepted GtmParams::k (K-NN graphs with more neighbours make no sense for GTM).
@@ -86,7 +95,8 @@ struct GtmParams
   bool enabled = true;                          ///< false: every correspondence survives
   int k = 5;                                    ///< neighbours per vertex, in [1, kGtmMaxK]
   GtmThreshold threshold = GtmThreshold::Median;
-  GtmAdjacency adjacency = GtmAdjacency::Directed;
+  GtmAdjacency adjacency = GtmAdjacency::Undirected;
+  GtmGrouping grouping = GtmGrouping::Region;   ///< used by SimilarityMeasure, not by the filter
   int min_matches = 10;                         ///< smaller groups are dropped (>= 0)
 };
 
