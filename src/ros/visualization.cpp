@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 #include <vector>
 
@@ -21,7 +22,8 @@ constexpr double kGoldenAngle = 2.399963229728653;
 /// Marker sizes (m).
 constexpr double kPlaceDiameter = 0.8;
 constexpr double kCurrentPlaceDiameter = 1.4;
-constexpr double kEdgeWidth = 0.12;
+constexpr double kEdgeWidth = 0.12;  // of an edge driven once (m)
+constexpr int kEdgeWidthClasses = 5;
 constexpr double kTextHeight = 0.6;
 constexpr double kTextLift = 0.9;
 /// Debug image drawing.
@@ -92,6 +94,14 @@ geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place)
   return p;
 }
 
+int edgeWidthClass(int traversals)
+{
+  int width_class = 0;
+  while (width_class < kEdgeWidthClasses - 1 && traversals >= (2 << width_class))
+    ++width_class;
+  return width_class;
+}
+
 visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
                                              const std_msgs::Header& header_in)
 {
@@ -124,20 +134,29 @@ visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& 
     out.markers.push_back(text);
   }
 
-  auto lines = baseMarker(header, "edges", 0, visualization_msgs::Marker::LINE_LIST);
-  lines.scale.x = kEdgeWidth;
-  lines.color = colour(0.8f, 0.8f, 0.8f, 0.8f);
+  // Edges: one line list per width class; the width grows with log2 of the traversal count
+  // (1, 2-3, 4-7, 8-15, 16+ traversals), so the paths driven most stand out.
+  std::map<int, visualization_msgs::Marker> classes;
   for (const auto& edge : map.edges)
   {
     const auto* a = map.findPlace(edge.a);
     const auto* b = map.findPlace(edge.b);
     if (!a || !b)
       continue;
-    lines.points.push_back(placePosition(*a));
-    lines.points.push_back(placePosition(*b));
+    const int width_class = edgeWidthClass(edge.traversals);
+    auto it = classes.find(width_class);
+    if (it == classes.end())
+    {
+      auto lines = baseMarker(header, "edges", width_class, visualization_msgs::Marker::LINE_LIST);
+      lines.scale.x = kEdgeWidth * (1.0 + width_class);
+      lines.color = colour(0.8f, 0.8f, 0.8f, 0.8f);
+      it = classes.emplace(width_class, lines).first;
+    }
+    it->second.points.push_back(placePosition(*a));
+    it->second.points.push_back(placePosition(*b));
   }
-  if (!lines.points.empty())
-    out.markers.push_back(lines);
+  for (auto& entry : classes)
+    out.markers.push_back(std::move(entry.second));
   return out;
 }
 

@@ -463,6 +463,39 @@ TEST(Markers, OneSpherePerPlaceEdgesLabelsAndTheCurrentPlaceHighlighted)
   ASSERT_EQ(lines->points.size(), 2u);
   EXPECT_DOUBLE_EQ(lines->points[0].x, 1.0);
   EXPECT_DOUBLE_EQ(lines->points[1].x, spheres[1].pose.position.x);
+  EXPECT_EQ(lines->id, edgeWidthClass(3));  // the edge was driven 3 times
+}
+
+TEST(Markers, EdgeWidthGrowsWithTraversals)
+{
+  EXPECT_EQ(edgeWidthClass(1), 0);
+  EXPECT_EQ(edgeWidthClass(2), 1);
+  EXPECT_EQ(edgeWidthClass(3), 1);
+  EXPECT_EQ(edgeWidthClass(4), 2);
+  EXPECT_EQ(edgeWidthClass(15), 3);
+  EXPECT_EQ(edgeWidthClass(16), 4);
+  EXPECT_EQ(edgeWidthClass(1000), 4);
+  // Two edges driven 1 and 9 times: two line lists, the busier one wider.
+  MapSnapshot map = twoPlaceMap();
+  PlaceRecord third;
+  third.id = 2;
+  third.representative = 9;
+  third.members = { 9 };
+  map.nodes.push_back(third);
+  map.edges = { { 0, 1, 1 }, { 1, 2, 9 } };
+  std::vector<visualization_msgs::Marker> lines;
+  for (const auto& m : mapToMarkers(map, 1, std_msgs::Header()).markers)
+  {
+    if (m.ns == "edges")
+      lines.push_back(m);
+  }
+  ASSERT_EQ(lines.size(), 2u);
+  const auto& once = lines[0].id == 0 ? lines[0] : lines[1];
+  const auto& busy = lines[0].id == 0 ? lines[1] : lines[0];
+  EXPECT_EQ(busy.id, 3);
+  EXPECT_EQ(once.points.size(), 2u);
+  EXPECT_EQ(busy.points.size(), 2u);
+  EXPECT_GT(busy.scale.x, 2.0 * once.scale.x);
 }
 
 TEST(Markers, SpiralLayoutIsStableAndKeepsPlacesApart)

@@ -277,7 +277,7 @@ TEST_F(TopoSlamNode, MarkersShowEveryPlaceAndEdge)
     if (m.ns == "places")
       spheres.insert(m.id);
     if (m.ns == "edges")
-      edge_points = m.points.size();
+      edge_points += m.points.size();
   }
   EXPECT_EQ(spheres.size(), r.map.places.size());
   EXPECT_EQ(edge_points, 2 * r.map.edges.size());

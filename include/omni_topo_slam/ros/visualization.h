@@ -25,10 +25,13 @@ constexpr const char* kDefaultMarkerFrame = "map";
  */
 geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place);
 
+/// Width class of an edge marker: floor(log2(traversals)), at most 4 (16+ traversals).
+int edgeWidthClass(int traversals);
+
 /**
  * @brief rviz markers for the map: a DELETEALL first (a reset or a load leaves no stale marker),
- * a sphere per place (namespace "places", marker id = place id), one line list of all edges
- * ("edges"), a text per place with its id and label ("labels"), the current place larger and
+ * a sphere per place (namespace "places", marker id = place id), the edges as line lists
+ * ("edges", one per width class, marker id = edgeWidthClass, wider for more traversals), a text per place with its id and label ("labels"), the current place larger and
  * in another colour.
  * @param header stamp and frame for every marker (empty frame_id: kDefaultMarkerFrame)
  */
