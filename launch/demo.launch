@@ -22,5 +22,7 @@
     <arg name="output" value="$(arg output)"/>
   </include>
 
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find omni_topo_slam)/rviz/topo_slam.rviz"/>
+  <include if="$(arg rviz)" file="$(find omni_topo_slam)/launch/rviz.launch">
+    <arg name="fixed_frame" value="$(eval arg('map_frame') or 'map')"/>
+  </include>
 </launch>
