@@ -223,13 +223,18 @@ private:
   std::vector<omni_topo_slam::PlaceEvent> events_;
 };
 
-/// Calls a service, failing the test (false) if the call itself fails.
+/// Calls a service, failing the test (false) if the call itself fails. A call whose connection
+/// fails is tried once more after a second: on a loaded 2-core machine a connection to the
+/// node's service port has been seen to fail once in a while although the node was serving.
 template <class Srv>
 bool call(const std::string& name, Srv& srv)
 {
+  if (ros::service::call(name, srv))
+    return true;
+  ros::Duration(1.0).sleep();
   if (!ros::service::call(name, srv))
   {
-    ADD_FAILURE() << "service call " << name << " failed";
+    ADD_FAILURE() << "service call " << name << " failed twice";
     return false;
   }
   return true;
