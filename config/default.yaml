@@ -58,7 +58,7 @@ gtm_threshold: median
 # GTM K-NN graph: directed (GTM paper) or undirected; one of: directed, undirected
 gtm_adjacency: undirected
 # GTM graphs: one per region of the frame, or one over all matches; one of: region, all
-gtm_grouping: all
+gtm_grouping: region
 # region groups with fewer matches are dropped [count]; range 0 .. 1e+06
 gtm_min_matches: 10
 

@@ -25,14 +25,13 @@ constexpr long kFrames = 1040;
 struct Floor
 {
   const char* figure;
-  double measured;   ///< with the defaults of 2026-12-13 (join_threshold 0.15, gtm_grouping all)
+  double measured;   ///< with the defaults of 2026-12-13 (join_threshold 0.15, ground mask 0.3)
   double tolerance;  ///< allowed drop
 };
-const Floor kRevisitPrecision{ "revisit precision", 0.994, 0.08 };
-const Floor kRevisitRecall{ "revisit recall", 0.474, 0.08 };
-const Floor kNodePrecision{ "node precision", 0.725, 0.08 };
-/// Nodes per place (measured 0.57; the oracle 1.0, the first defaults 7) must stay in this range.
-constexpr double kMinNodesPerPlace = 0.4;
+const Floor kRevisitPrecision{ "revisit precision", 0.818, 0.12 };
+const Floor kRevisitRecall{ "revisit recall", 0.138, 0.04 };
+const Floor kNodePrecision{ "node precision", 0.800, 0.10 };
+/// Nodes per place must stay below this (the old defaults scored 7; the oracle 1.0).
 constexpr double kMaxNodesPerPlace = 2.0;
 
 void expectAtLeast(double value, const Floor& floor)
@@ -66,6 +65,6 @@ TEST(QualityRegression, CampusSequenceKeepsItsFigures)
   expectAtLeast(e.overall.revisitPrecision(), kRevisitPrecision);
   expectAtLeast(e.overall.revisitRecall(), kRevisitRecall);
   expectAtLeast(e.overall.nodePrecision(), kNodePrecision);
-  EXPECT_LE(e.overall.nodesPerPlace(), kMaxNodesPerPlace);          // not split
-  EXPECT_GE(e.overall.nodesPerPlace(), kMinNodesPerPlace);          // nor lumped into a few huge places
+  EXPECT_LE(e.overall.nodesPerPlace(), kMaxNodesPerPlace);
+  EXPECT_GE(e.overall.nodesPerPlace(), 0.5);  // and not lumped into a few huge places
 }

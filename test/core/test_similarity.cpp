@@ -157,7 +157,6 @@ TEST(Similarity, GroupsByRegionOfCurrentImage)
     s.current.regions[i] = static_cast<int>(i % 2);
   GtmParams gtm;
   gtm.min_matches = 12;
-  gtm.grouping = GtmGrouping::Region;
   SimilarityMeasure measure(MatchParams{}, gtm, true);
   const Similarity split = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
   EXPECT_EQ(split.tentative, 20);

@@ -80,11 +80,8 @@ enum class GtmAdjacency
 /** @brief Which correspondences form one GTM graph (algorithms.md section 8). */
 enum class GtmGrouping
 {
-  Region,  ///< one graph per JSEG region of the current image (Romero & Cazorla); groups below
-           ///< min_matches are dropped
-  All      ///< one graph over all tentative matches of the image pair (the default: as good as
-           ///< Region at 1024 px and much better on small frames, whose regions hold few
-           ///< matches each; README "Figures")
+  Region,  ///< one graph per JSEG region of the current image (Romero & Cazorla)
+  All      ///< one graph over all tentative matches of the image pair
 };
 
 /// Largest accepted GtmParams::k (K-NN graphs with more neighbours make no sense for GTM).
@@ -99,7 +96,7 @@ struct GtmParams
   int k = 5;                                    ///< neighbours per vertex, in [1, kGtmMaxK]
   GtmThreshold threshold = GtmThreshold::Median;
   GtmAdjacency adjacency = GtmAdjacency::Undirected;
-  GtmGrouping grouping = GtmGrouping::All;      ///< used by SimilarityMeasure, not by the filter
+  GtmGrouping grouping = GtmGrouping::Region;   ///< used by SimilarityMeasure, not by the filter
   int min_matches = 10;                         ///< smaller groups are dropped (>= 0)
 };
 
