@@ -14,15 +14,14 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-Wall -Wextra)
 option(OMNI_TOPO_WERROR "Treat warnings as errors (CI)" OFF)
 option(OMNI_TOPO_SANITIZE "Build the core and its tests with ASan + UBSan" OFF)
+option(OMNI_TOPO_CORE_ONLY "Plain CMake without catkin: only the core and its unit tests" OFF)
+option(OMNI_TOPO_FUZZ "With OMNI_TOPO_CORE_ONLY and clang: the libFuzzer targets of fuzz/" OFF)
 if(OMNI_TOPO_WERROR)
   add_compile_options(-Werror)
 endif()
 
-find_package(catkin REQUIRED COMPONENTS
-  roscpp rosbag nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
-  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs
-  message_generation)
-# FLANN comes as OpenCV's bundled cv::flann (seedable, unlike Debian's libflann 1.9.2).
+# The core's dependencies. FLANN comes as OpenCV's bundled cv::flann (seedable, unlike Debian's
+# libflann 1.9.2).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -30,6 +29,17 @@ pkg_check_modules(SQLITE3 REQUIRED sqlite3)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+
+# The sanitizer and fuzz builds (scripts/sanitize, scripts/fuzz) stop here: core only.
+if(OMNI_TOPO_CORE_ONLY)
+  include(cmake/core_only.cmake)
+  return()
+endif()
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp rosbag nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
+  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs
+  message_generation)
 
 add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
                   RankedPlace.msg)
@@ -45,20 +55,9 @@ catkin_package(
 
 # ---------------------------------------------------------------------------------------------
 # The ROS-free core: std, OpenCV (with its FLANN), Eigen, SQLite, yaml-cpp, nlohmann-json. No catkin.
-# Every .cpp under src/core/ belongs to it.
+# Every .cpp under src/core/ belongs to it (defined in cmake/core_library.cmake).
 # ---------------------------------------------------------------------------------------------
-file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
-add_library(omni_topo_slam_core ${CORE_SOURCES})
-target_include_directories(omni_topo_slam_core PUBLIC include ${SQLITE3_INCLUDE_DIRS})
-target_link_libraries(omni_topo_slam_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen
-                      ${SQLITE3_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
-target_compile_definitions(omni_topo_slam_core PRIVATE
-  OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(OMNI_TOPO_SANITIZE)
-  target_compile_options(omni_topo_slam_core PUBLIC -fsanitize=address,undefined
-                         -fno-omit-frame-pointer)
-  target_link_options(omni_topo_slam_core PUBLIC -fsanitize=address,undefined)
-endif()
+include(cmake/core_library.cmake)
 
 # ---------------------------------------------------------------------------------------------
 # The ROS layer: conversions, parameter loading, the node/nodelet class.

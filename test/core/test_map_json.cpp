@@ -223,6 +223,17 @@ TEST(MapJson, RefusesTruncatedJson)
   expectRefused(text.substr(0, text.size() / 2), "not valid JSON");
 }
 
+// Found by fuzz/fuzz_map_json: the parser's out_of_range for a number beyond a double escaped as
+// an exception that is not a std::runtime_error.
+TEST(MapJson, RefusesNumbersBeyondADouble)
+{
+  expectRefused(R"({"format": "omni_topo_slam/map", "version": 1, "nodes": [], "edges": [],
+                   "frames": [{"frame": 0, "stamp": 0.76315e8947368421, "node": 0}]})",
+                "out of range");
+  expectRefused(R"({"format": "omni_topo_slam/map", "version": 1e999, "nodes": [], "edges": [], "frames": []})",
+                "out of range");
+}
+
 TEST(MapJson, RefusesWrongFormatAndVersion)
 {
   std::string wrong_version = kMinimal;

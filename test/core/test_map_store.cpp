@@ -796,6 +796,22 @@ TEST_F(MapStoreTest, RefusalsLeaveFileAndPipelineUntouched)
   }
 }
 
+// Found while writing fuzz/fuzz_map_store: features stored for a 70000 x 70000 image overflowed
+// cv::Size::area() (an int) while the loader compared the rows' sizes: undefined behaviour, and a
+// map no pipeline could have made. Such a size is now refused as inconsistent.
+TEST_F(MapStoreTest, RefusesFeaturesOfImagesLargerThanAPipelineTakes)
+{
+  TempFolder folder;
+  const std::string path = folder / "huge.db";
+  saveMapFile(built(), path);
+  ASSERT_GE(std::stoi(rawSql(path, "SELECT count(*) FROM features")[0][0]), 2);  // two rows are compared
+  rawSql(path, "UPDATE features SET width = 70000, height = 70000");
+  Pipeline pipeline(testParams());
+  const std::string error = errorOf([&] { loadMapFile(path, true, pipeline); });
+  EXPECT_NE(error.find("come from a 70000x70000 image (each side must be 1 to 16384 px)"), std::string::npos) << error;
+  EXPECT_EQ(pipeline.map().numFrames(), 0u);
+}
+
 TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
 {
   TempFolder folder;

@@ -424,6 +424,10 @@ MapSnapshot mapFromJson(const std::string& text)
   {
     throw formatError(std::string("not valid JSON (") + e.what() + ")");
   }
+  catch (const Json::exception& e)  // out_of_range: a number beyond a double, e.g. 1e999
+  {
+    throw formatError(std::string("a number is out of range (") + e.what() + ")");
+  }
   if (!root.is_object())
     throw formatError("the top level must be an object, got " + describe(root));
 

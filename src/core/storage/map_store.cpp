@@ -82,6 +82,9 @@ constexpr int kDescriptorBytesUint8 = 1;
 constexpr int kDescriptorBytesFloat32 = 4;
 /// Values per stored keypoint (x, y, size).
 constexpr int kKeypointValues = 3;
+/// The largest image side a Pipeline accepts (Pipeline::checkImage): features stored for a larger
+/// image cannot come from this pipeline, and their size would overflow an int area.
+constexpr std::int64_t kMaxImageSide = 16384;
 /// Columns of a frame row that only commitFrame knows (base_frame .. num_inliers).
 constexpr int kFrameCountColumns = 6;
 
@@ -1157,22 +1160,28 @@ StoredMap MapStore::read(const MatchParams& match_params) const
                                    ", which no place keeps"));
         continue;
       }
+      // The image size is checked before it is narrowed to int or multiplied (Size::area).
+      const std::int64_t width = q.integer(1);
+      const std::int64_t height = q.integer(2);
+      if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide)
+        inconsistent(path_, concat("the features of frame ", frame, " come from a ", width, "x", height,
+                                   " image (each side must be 1 to ", kMaxImageSide, " px)"));
       FeatureSet set;
-      set.image_width = static_cast<int>(q.integer(1));
-      set.image_height = static_cast<int>(q.integer(2));
+      set.image_width = static_cast<int>(width);
+      set.image_height = static_cast<int>(height);
       const std::int64_t count = q.integer(3);
       const int descriptor_bytes = static_cast<int>(q.integer(6));
       const auto [kp, kp_size] = q.blob(4);
       const auto [rg, rg_size] = q.blob(5);
       const auto [ds, ds_size] = q.blob(7);
       const auto n = static_cast<std::size_t>(std::max<std::int64_t>(count, 0));
-      if (count < 0 || set.image_width <= 0 || set.image_height <= 0 ||
+      if (count < 0 ||
           (descriptor_bytes != kDescriptorBytesUint8 && descriptor_bytes != kDescriptorBytesFloat32) ||
           kp_size != n * kKeypointValues * sizeof(float) || rg_size != n * sizeof(std::int32_t) ||
           ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes))
         inconsistent(path_, concat("the features of frame ", frame, " have the wrong size"));
       const cv::Size size(set.image_width, set.image_height);
-      if (image_size.area() > 0 && size != image_size)
+      if (!image_size.empty() && size != image_size)
         inconsistent(path_, concat("the features of frame ", frame, " come from a ", size.width, "x", size.height,
                                    " image, others from ", image_size.width, "x", image_size.height));
       image_size = size;

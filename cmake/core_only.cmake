@@ -1,0 +1,33 @@
+# The plain-CMake mode of CMakeLists.txt (-DOMNI_TOPO_CORE_ONLY=ON): no catkin, no ROS; only the
+# core library and its unit tests (test/core/test_*.cpp, one ctest each), and with
+# -DOMNI_TOPO_FUZZ=ON (clang only) the libFuzzer targets of fuzz/. scripts/sanitize and
+# scripts/fuzz configure it with OMNI_TOPO_SANITIZE=ON in build folders of their own.
+include(${CMAKE_CURRENT_LIST_DIR}/core_library.cmake)
+
+if(OMNI_TOPO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "OMNI_TOPO_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation of the core, which the fuzz targets link with libFuzzer.
+  target_compile_options(omni_topo_slam_core PUBLIC -fsanitize=fuzzer-no-link)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/fuzz ${CMAKE_BINARY_DIR}/fuzz)
+else()
+  find_package(GTest REQUIRED)
+  enable_testing()
+  set(OMNI_TOPO_TEST_XML_DIR ${CMAKE_BINARY_DIR}/test_results)
+  # Tests left out of this build (scripts/sanitize names those that take minutes under the
+  # sanitizers); the catkin build still runs every one.
+  set(OMNI_TOPO_SKIP_TESTS "" CACHE STRING "test/core tests not built here (names, ;-separated)")
+  file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/test_*.cpp)
+  foreach(test_src ${CORE_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    if(test_name IN_LIST OMNI_TOPO_SKIP_TESTS)
+      continue()
+    endif()
+    add_executable(${test_name} ${test_src})
+    target_link_libraries(${test_name} omni_topo_slam_core GTest::gtest_main)
+    target_compile_definitions(${test_name} PRIVATE OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    add_test(NAME ${test_name}
+             COMMAND ${test_name} --gtest_output=xml:${OMNI_TOPO_TEST_XML_DIR}/${test_name}.xml)
+  endforeach()
+endif()

@@ -1,0 +1,185 @@
+/**
+ * @file make_fuzz_seeds.cpp
+ * @brief Writes the seed corpora of the fuzz targets from valid inputs (scripts/fuzz runs it;
+ * nothing it writes is committed).
+ *
+ * Usage: make_fuzz_seeds OUT_DIR  ->  OUT_DIR/{fuzz_image,fuzz_map_json,fuzz_map_store}/seed_*
+ *   fuzz_image      small photographic strips (Debian's mate-backgrounds, or drawn shapes without
+ *                   it) in every accepted pixel type and parameter set, and a few rejected images
+ *   fuzz_map_json   the JSON of a map built from such strips, of an empty map and the minimal form
+ *   fuzz_map_store  the database of that map and of an empty map, rewritten with 512-byte pages
+ *                   (mutations then reach the rows rather than only the page structure)
+ */
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <sqlite3.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "fuzz_common.h"
+#include "omni_topo_slam/core/pipeline.h"
+#include "omni_topo_slam/core/storage/map_json.h"
+#include "omni_topo_slam/core/storage/map_store.h"
+
+using namespace omni_topo_slam;
+namespace fs = std::filesystem;
+
+namespace
+{
+const char* const kPhotos[] = { "/usr/share/backgrounds/mate/nature/Dune.jpg",
+                                "/usr/share/backgrounds/mate/nature/Garden.jpg",
+                                "/usr/share/backgrounds/mate/nature/LadyBird.jpg" };
+
+/// A width x height BGR strip of photo k (or of drawn shapes if the photo is missing).
+cv::Mat strip(int k, int width, int height, int offset = 0)
+{
+  const cv::Mat photo = cv::imread(kPhotos[k % 3], cv::IMREAD_COLOR);
+  if (photo.empty())
+  {
+    cv::Mat image(height, width + offset, CV_8UC3, cv::Scalar(60 + 40 * k, 120, 180 - 40 * k));
+    cv::RNG rng(static_cast<std::uint64_t>(k) + 1);
+    for (int i = 0; i < 30; ++i)
+      cv::circle(image, { rng.uniform(0, image.cols), rng.uniform(0, height) }, rng.uniform(3, height / 4),
+                 cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)), -1);
+    return image.colRange(offset, offset + width).clone();
+  }
+  cv::Mat resized;
+  const int big = width + 40;
+  cv::resize(photo, resized, cv::Size(big, std::max(height, big * photo.rows / photo.cols)), 0, 0, cv::INTER_AREA);
+  return resized(cv::Rect(offset, (resized.rows - height) / 2, width, height)).clone();
+}
+
+void writeFile(const fs::path& path, const std::string& bytes)
+{
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out)
+    throw std::runtime_error("cannot write " + path.string());
+}
+
+/// Rewrites a closed database with 512-byte pages (VACUUM), so it is a few kB instead of tens.
+void shrinkPages(const fs::path& path)
+{
+  sqlite3* db = nullptr;
+  if (sqlite3_open(path.c_str(), &db) != SQLITE_OK)
+    throw std::runtime_error("cannot open " + path.string());
+  char* message = nullptr;
+  const int rc = sqlite3_exec(db, "PRAGMA journal_mode=DELETE; PRAGMA page_size=512; VACUUM;", nullptr, nullptr, &message);
+  const std::string error = message ? message : "";
+  sqlite3_free(message);
+  sqlite3_close(db);
+  if (rc != SQLITE_OK)
+    throw std::runtime_error("cannot shrink " + path.string() + ": " + error);
+}
+
+void imageSeeds(const fs::path& dir)
+{
+  int n = 0;
+  const auto seed = [&](const cv::Mat& image, unsigned flags, int shift) {
+    writeFile(dir / ("seed_" + std::to_string(n++)), fuzz::bytesFromImage(image, flags, shift));
+  };
+  const cv::Mat bgr = strip(0, 96, 64);
+  cv::Mat grey, bgra, grey16;
+  cv::cvtColor(strip(1, 80, 72), grey, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(strip(2, 64, 64), bgra, cv::COLOR_BGR2BGRA);
+  grey.convertTo(grey16, CV_16U, 257.0);
+  for (unsigned flags = 0; flags < 16; flags += 5)
+    seed(bgr, flags, 7 * static_cast<int>(flags));
+  seed(grey, 0, 3);
+  seed(grey, 2, 40);
+  seed(bgra, 0, 0);
+  seed(grey16, 0, 0);
+  seed(strip(1, 160, 96), 0, 80);
+  // Rejected: empty, too small, too wide (tiny bit, see fuzz_common.h).
+  writeFile(dir / ("seed_" + std::to_string(n++)), std::string("\0\0\x09\0", 4));
+  writeFile(dir / ("seed_" + std::to_string(n++)), std::string("\x20\x20\x09\0\x80\x40", 6));
+  writeFile(dir / ("seed_" + std::to_string(n++)), std::string("\xff\x40\x08\0\x10", 5));
+}
+
+/// A small map of 7 frames of 3 scenes (a revisit, poses, a label), with few features per frame.
+Pipeline smallMap()
+{
+  Params params = fuzz::smallImageParams(0);
+  params.features.max_features = 40;
+  params.map.min_features = 10;
+  params.map.max_member_features = 2;
+  Pipeline pipeline(params);
+  const int scenes[] = { 0, 0, 1, 1, 2, 0, 0 };
+  for (int i = 0; i < 7; ++i)
+  {
+    const cv::Mat image = strip(scenes[i], 128, 64, 3 * i);
+    const Pose2D pose{ 1.5 * i, 0.25 * i, 0.1 * i };
+    const FrameResult r = pipeline.process(FrameInput{ image, 100.0 + 0.2 * i, i, pose });
+    if (!r.accepted)
+      throw std::runtime_error("seed frame rejected: " + r.error);
+  }
+  pipeline.setLabel(pipeline.snapshot().nodes.front().id, "kitchen");
+  return pipeline;
+}
+
+void mapSeeds(const fs::path& json_dir, const fs::path& db_dir)
+{
+  const Pipeline map = smallMap();
+  const Pipeline empty(fuzz::smallImageParams(0));
+  writeFile(json_dir / "seed_map", mapToJson(map.snapshot()));
+  writeFile(json_dir / "seed_empty", mapToJson(empty.snapshot()));
+  writeFile(json_dir / "seed_minimal",
+            R"({"format": "omni_topo_slam/map", "version": 1,
+ "nodes":  [{"id": 0, "representative": 7, "members": [0, 1, 2, 7], "min_similarity": 0.31}],
+ "edges":  [],
+ "frames": [{"frame": 0, "stamp": 1290000000.2, "node": 0}, {"frame": 1, "stamp": 1290000000.4, "node": 0},
+            {"frame": 2, "stamp": 1290000000.6, "node": 0}, {"frame": 7, "stamp": 1290000001.6, "node": 0}]})");
+
+  for (const auto& [name, pipeline] : { std::pair<const char*, const Pipeline*>{ "seed_map", &map },
+                                        std::pair<const char*, const Pipeline*>{ "seed_empty", &empty } })
+  {
+    const fs::path db = db_dir / (std::string(name) + ".db");
+    saveMapFile(*pipeline, db.string());
+    shrinkPages(db);
+    fs::rename(db, db_dir / name);  // no extension: libFuzzer names its own finds by hash
+  }
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  if (argc != 2)
+  {
+    std::cerr << "usage: make_fuzz_seeds OUT_DIR\n";
+    return 2;
+  }
+  fuzz::initialise();
+  const fs::path out = argv[1];
+  try
+  {
+    for (const char* target : { "fuzz_image", "fuzz_map_json", "fuzz_map_store" })
+    {
+      fs::remove_all(out / target);
+      fs::create_directories(out / target);
+    }
+    imageSeeds(out / "fuzz_image");
+    mapSeeds(out / "fuzz_map_json", out / "fuzz_map_store");
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "make_fuzz_seeds: " << e.what() << "\n";
+    return 1;
+  }
+  for (const char* target : { "fuzz_image", "fuzz_map_json", "fuzz_map_store" })
+  {
+    std::size_t files = 0, bytes = 0;
+    for (const auto& entry : fs::directory_iterator(out / target))
+    {
+      ++files;
+      bytes += entry.file_size();
+    }
+    std::cout << "make_fuzz_seeds: " << target << ": " << files << " seeds, " << bytes << " bytes\n";
+  }
+  return 0;
+}
