@@ -148,36 +148,26 @@ TEST(Similarity, GtmRemovesGeometricOutliers)
   EXPECT_LE(kept_outliers, 2);
 }
 
-TEST(Similarity, GroupsByRegionOfCurrentImage)
+TEST(Similarity, GroupsByRegionOfCurrentImageOrAll)
 {
   // The same scene with the current image split in two regions of 10 shared features each:
-  // with gtm_min_matches = 12 both groups are too small, so nothing survives.
+  // with gtm_min_matches = 12 both region groups are too small, so nothing survives; with 5 they
+  // pass; one graph over all 20 matches passes 12.
   Scene s = makeScene(0, 2);
   for (std::size_t i = 0; i < s.current.size(); ++i)
     s.current.regions[i] = static_cast<int>(i % 2);
-  GtmParams gtm;
-  gtm.min_matches = 12;
-  SimilarityMeasure measure(MatchParams{}, gtm, true);
-  const Similarity split = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
+  const auto compare = [&s](GtmGrouping grouping, int min_matches) {
+    GtmParams gtm;
+    gtm.grouping = grouping;
+    gtm.min_matches = min_matches;
+    const SimilarityMeasure measure(MatchParams{}, gtm, true);
+    return measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
+  };
+  const Similarity split = compare(GtmGrouping::Region, 12);
   EXPECT_EQ(split.tentative, 20);
   EXPECT_EQ(split.inliers, 0);
-  gtm.min_matches = 5;
-  SimilarityMeasure lenient(MatchParams{}, gtm, true);
-  EXPECT_GT(lenient.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{})).inliers, 10);
-}
-
-TEST(Similarity, AllGroupingRunsOneGraphOverEveryRegion)
-{
-  // The split scene of the previous test: region groups of 10 are below gtm_min_matches = 12,
-  // but one graph over all 20 matches is not, so its inliers survive.
-  Scene s = makeScene(0, 2);
-  for (std::size_t i = 0; i < s.current.size(); ++i)
-    s.current.regions[i] = static_cast<int>(i % 2);
-  GtmParams gtm;
-  gtm.min_matches = 12;
-  gtm.grouping = GtmGrouping::All;
-  SimilarityMeasure measure(MatchParams{}, gtm, true);
-  const Similarity all = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
+  EXPECT_GT(compare(GtmGrouping::Region, 5).inliers, 10);
+  const Similarity all = compare(GtmGrouping::All, 12);
   EXPECT_EQ(all.tentative, 20);
   EXPECT_GT(all.inliers, 10);
 }
