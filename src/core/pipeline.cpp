@@ -22,6 +22,14 @@ const Params& validated(const Params& params)
   return params;
 }
 
+/// The segmentation's parameters under the pipeline's one circular-geometry switch (panorama_wrap).
+JsegParams segmentationParams(const Params& params)
+{
+  JsegParams p = params.segmentation;
+  p.wrap = params.map.wrap;
+  return p;
+}
+
 /// Region label of every feature, read from the label map (x wraps, y clamps).
 void assignRegions(FeatureSet& features, const cv::Mat1i& labels)
 {
@@ -37,7 +45,7 @@ void assignRegions(FeatureSet& features, const cv::Mat1i& labels)
 
 Pipeline::Pipeline(const Params& params)
   : params_(validated(params))
-  , segmenter_(params.segmentation)
+  , segmenter_(segmentationParams(params))
   , extractor_(params.features, params.map.wrap)
   , similarity_(params.matching, params.gtm, params.map.wrap)
   , map_(params.map)

@@ -129,3 +129,25 @@ TEST(Pipeline, IndexedCandidatesGiveTheSameDecisionsAsExhaustiveComparison)
     ++i;
   }
 }
+
+TEST(Pipeline, PanoramaWrapSwitchesTheSegmentationSeamToo)
+{
+  // A band of one photo texture in a frame of another, turned half a revolution so that the band
+  // crosses the seam: with the circular geometry its two halves are one region, without it two.
+  cv::Mat scene = strip(0);
+  strip(1).colRange(362, 662).copyTo(scene.colRange(362, 662));
+  const cv::Mat image = rotated(scene, 512);
+  const auto labelsWith = [&](bool wrap) {
+    Params p;
+    p.map.wrap = wrap;
+    StageTimes t;
+    return Pipeline(p).extract(image, t).labels;
+  };
+  const cv::Mat1i wrapped = labelsWith(true);
+  const cv::Mat1i cut = labelsWith(false);
+  ASSERT_FALSE(wrapped.empty());
+  ASSERT_FALSE(cut.empty());
+  const int y = wrapped.rows / 2;
+  EXPECT_EQ(wrapped(y, 0), wrapped(y, wrapped.cols - 1));
+  EXPECT_NE(cut(y, 0), cut(y, cut.cols - 1));
+}
