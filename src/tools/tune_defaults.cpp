@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "omni_topo_slam/core/eval/map_plot.h"
 #include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
@@ -48,6 +49,13 @@ the --grid values and prints the metrics of each run (one line per run and world
                       (same lap and across laps), to see how well C separates places
   --holdout LIST      seeds kept apart: after the grid, the chosen parameters run on these
                       (same worlds) and their figures are printed; the choice never sees them
+  --ablation          instead of the grid: the ablation rows, each adding one part of the
+                      method to the previous one (features only, + JSEG regions, + GTM as the
+                      paper has it, + circular geometry, + this package's changes = the defaults
+                      of --config), then the defaults without JSEG, without GTM and without the
+                      circular geometry; prints a Markdown table and, with --pr-prefix, draws
+                      each world's precision-recall curves to PREFIX<world>_<seed>.png
+  --pr-prefix PREFIX  where --ablation writes its precision-recall PNGs
   --quiet             no progress bar
 
 The choice (printed after the grid): each run scores
@@ -72,6 +80,8 @@ struct Options
   bool timing = false;
   bool study = false;
   bool quiet = false;
+  bool ablation = false;
+  std::string pr_prefix;
   std::vector<std::uint64_t> holdout;
 };
 
@@ -140,6 +150,10 @@ Options parseArgs(int argc, char** argv)
       o.study = true;
     else if (a == "--quiet")
       o.quiet = true;
+    else if (a == "--ablation")
+      o.ablation = true;
+    else if (a == "--pr-prefix")
+      o.pr_prefix = value();
     else if (a == "--holdout")
     {
       for (const auto& s : split(value(), ','))
@@ -382,7 +396,15 @@ double score(const MapEvaluation& e)
          clip(std::min(npp / 0.7, 1.5 / npp));
 }
 
-MapEvaluation runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing)
+/** @brief What one run of the pipeline over a world gives. */
+struct RunResult
+{
+  MapEvaluation evaluation;
+  PrCurve sweep;              ///< the map's similarity sweep (recall at 100 % precision)
+  double median_ms = 0.0;     ///< median total time per frame
+};
+
+RunResult runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing)
 {
   Pipeline pipeline(params);
   TimingSummary timing;
@@ -396,20 +418,108 @@ MapEvaluation runOne(const Params& params, const World& w, const std::string& la
     bar.update(i + 1, concat(pipeline.map().numPlaces(), " places"));
   }
   bar.finish();
-  const MapEvaluation e = evaluateMap(pipeline.snapshot(), w.truth);
+  const MapSnapshot snapshot = pipeline.snapshot();
+  RunResult result{ evaluateMap(snapshot, w.truth), sweepMapSimilarity(snapshot, w.truth), timing.medianTotal() };
+  result.sweep.name = label;
+  const MapEvaluation& e = result.evaluation;
   std::ostringstream laps;
   for (const auto& lap : e.per_lap)
     laps << " L" << lap.lap << " P" << fmt(lap.revisitPrecision()) << " R" << fmt(lap.revisitRecall());
   std::cout << std::left << std::setw(34) << label << std::setw(10) << w.name << " seed " << std::setw(4) << w.seed
             << " revP " << fmt(e.overall.revisitPrecision()) << " revR " << fmt(e.overall.revisitRecall()) << " nodeP "
             << fmt(e.overall.nodePrecision()) << " nodeR " << fmt(e.overall.nodeRecall()) << " edgeP "
-            << fmt(e.overall.edgePrecision()) << " n/pl " << fmt(e.overall.nodesPerPlace()) << " feat "
-            << static_cast<int>(quantile(features, 0.5)) << " ms "
-            << std::setprecision(1) << std::fixed << timing.medianTotal() << " |" << laps.str() << "  score "
+            << fmt(e.overall.edgePrecision()) << " n/pl " << fmt(e.overall.nodesPerPlace()) << " R@P1 "
+            << fmt(result.sweep.recall_at_full_precision) << " feat " << static_cast<int>(quantile(features, 0.5))
+            << " ms " << std::setprecision(1) << std::fixed << result.median_ms << " |" << laps.str() << "  score "
             << fmt(score(e)) << std::endl;
   if (print_timing)
     timing.print(std::cout);
-  return e;
+  return result;
+}
+
+/// A row of the ablation: its name and the parameters that switch off the part it adds.
+using Overrides = std::vector<std::pair<std::string, std::string>>;
+const std::vector<std::pair<std::string, Overrides>>& ablationSteps()
+{
+  static const std::vector<std::pair<std::string, Overrides>> steps = {
+    { "features only (MSER+SIFT, kd-tree)", {} },
+    { "+ JSEG regions", { { "segmentation_enabled", "false" } } },
+    { "+ GTM (paper: directed graphs)", { { "gtm_enabled", "false" } } },
+    { "+ circular geometry", { { "panorama_wrap", "false" } } },
+    { "+ ground mask, CLAHE, undirected GTM, revisit candidates (defaults)",
+      { { "gtm_adjacency", "directed" },
+        { "feature_mask_bottom", "0" },
+        { "feature_equalize_clip", "0" },
+        { "revisit_candidates", "0" } } },
+  };
+  return steps;
+}
+
+Params without(const Params& base, const Overrides& overrides)
+{
+  Params p = base;
+  for (const auto& [key, value] : overrides)
+    setParam(p, key, value);
+  validate(p);
+  return p;
+}
+
+/**
+ * @brief The cumulative ablation: each row adds one part of the method to the row before it, the
+ * last being the base parameters (the defaults). The earlier rows switch off, on top of the base,
+ * what the paper did not have (undirected GTM graphs, the ground mask, contrast-limited
+ * equalisation, revisit candidates), then the circular geometry, then GTM, then JSEG.
+ */
+std::vector<std::pair<std::string, Params>> cumulativeRows(const Params& base)
+{
+  const auto& steps = ablationSteps();
+  std::vector<std::pair<std::string, Params>> rows;
+  for (std::size_t i = 0; i < steps.size(); ++i)
+  {
+    Overrides off;  // row i switches off what every later row adds
+    for (std::size_t j = i + 1; j < steps.size(); ++j)
+      off.insert(off.end(), steps[j].second.begin(), steps[j].second.end());
+    rows.emplace_back(steps[i].first, without(base, off));
+  }
+  return rows;
+}
+
+/// The defaults without one part each (JSEG, GTM, the circular geometry): that part's effect
+/// with everything else in place.
+std::vector<std::pair<std::string, Params>> leaveOneOutRows(const Params& base)
+{
+  const auto& steps = ablationSteps();
+  std::vector<std::pair<std::string, Params>> rows;
+  for (std::size_t j = 1; j + 1 < steps.size(); ++j)
+    rows.emplace_back("defaults without " + steps[j].first.substr(2), without(base, steps[j].second));
+  return rows;
+}
+
+void printAblationTable(std::ostream& os, const std::vector<std::string>& rows, const World& w,
+                        const std::vector<RunResult>& results)
+{
+  os << "\n" << w.name << " seed " << w.seed << ", " << w.frames.size() << " frames, " << w.frames.front().cols << "x"
+     << w.frames.front().rows << "\n\n";
+  os << "| configuration | revisit P | revisit R | F1 | R@100%P | node P | node R | edge P | nodes/place |";
+  const auto& laps = results.front().evaluation.per_lap;
+  for (const auto& lap : laps)
+    os << " lap " << lap.lap << " P / R |";
+  os << " ms |\n|---|---|---|---|---|---|---|---|---|";
+  for (std::size_t l = 0; l < laps.size(); ++l)
+    os << "---|";
+  os << "---|\n";
+  for (std::size_t r = 0; r < rows.size(); ++r)
+  {
+    const auto& e = results[r].evaluation;
+    os << "| " << rows[r] << " | " << fmt(e.overall.revisitPrecision()) << " | " << fmt(e.overall.revisitRecall()) << " | "
+       << fmt(e.overall.revisitF1()) << " | " << fmt(results[r].sweep.recall_at_full_precision) << " | "
+       << fmt(e.overall.nodePrecision()) << " | " << fmt(e.overall.nodeRecall()) << " | "
+       << fmt(e.overall.edgePrecision()) << " | " << fmt(e.overall.nodesPerPlace()) << " |";
+    for (const auto& lap : e.per_lap)
+      os << " " << fmt(lap.revisitPrecision()) << " / " << fmt(lap.revisitRecall()) << " |";
+    os << " " << std::setprecision(0) << std::fixed << results[r].median_ms << " |\n";
+  }
+  os << std::flush;
 }
 }  // namespace
 
@@ -427,6 +537,38 @@ int main(int argc, char** argv)
       if (level >= LogLevel::Warn)
         std::cerr << m << "\n";
     });
+
+    if (o.ablation)
+    {
+      const auto cumulative = cumulativeRows(base);
+      auto rows = cumulative;
+      for (auto& row : leaveOneOutRows(base))
+        rows.push_back(std::move(row));
+      std::vector<std::string> names;
+      for (const auto& row : rows)
+        names.push_back(row.first);
+      for (const auto& name : o.worlds)
+      {
+        for (const auto seed : o.seeds)
+        {
+          const World w = render(o, name, seed);
+          std::vector<RunResult> results;
+          for (const auto& [label, params] : rows)
+            results.push_back(runOne(params, w, label, o.quiet, o.timing));
+          printAblationTable(std::cout, names, w, results);
+          if (!o.pr_prefix.empty())
+          {
+            std::vector<PrCurve> curves;  // the cumulative rows: how each part moves the curve
+            for (std::size_t r = 0; r < cumulative.size(); ++r)
+              curves.push_back(results[r].sweep);
+            PrPlotOptions plot;
+            plot.title = concat("revisit precision-recall, ", name, " seed ", seed, " (", o.width, "x", o.height, ")");
+            writePng(drawPrecisionRecall(curves, plot), concat(o.pr_prefix, name, "_", seed, ".png"));
+          }
+        }
+      }
+      return 0;
+    }
 
     // The grid: every combination of the listed values.
     std::vector<std::pair<Params, std::string>> runs = { { base, "base" } };
@@ -459,7 +601,7 @@ int main(int argc, char** argv)
           if (o.study)
             study(runs[r].first, w, runs[r].second, cache);
           else
-            worst[r] = std::min(worst[r], score(runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing)));
+            worst[r] = std::min(worst[r], score(runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation));
         }
       }
     }

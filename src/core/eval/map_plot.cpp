@@ -425,7 +425,8 @@ cv::Mat drawPrecisionRecall(const std::vector<PrCurve>& curves, const PrPlotOpti
   constexpr int kTicks = 10;
   constexpr int kPointDot = 3;
   constexpr std::size_t kMaxDottedPoints = 150;
-  static const cv::Scalar kCurveColours[] = { { 200, 90, 20 }, { 20, 120, 230 }, { 40, 160, 40 }, { 160, 40, 160 } };
+  static const cv::Scalar kCurveColours[] = { { 200, 90, 20 }, { 20, 120, 230 }, { 40, 160, 40 }, { 160, 40, 160 },
+                                              { 30, 30, 200 }, { 60, 60, 60 } };
 
   const int s = options.size;
   const int legend_height = static_cast<int>(curves.size()) * 2 * kLineHeight + kLineHeight;
