@@ -512,6 +512,49 @@ TEST_F(TopoSlamNode, PausedFramesAreCountedButNotProcessed)
   EXPECT_EQ(placeOfFrame(map.response.map, kFrames + 1), events.find(kFrames + 1)->place);
 }
 
+TEST_F(TopoSlamNode, DiagnosticsReportTheFramesDroppedWhenTheInputIsTooFast)
+{
+  // 40 frames at 100 Hz, as a bag played far too fast: the node (tens of ms per frame, a queue of
+  // a few frames) must drop some, count every one, and never both drop and process a frame.
+  constexpr int kBurst = 40;
+  const PlayedBag& r = run();
+  ros::NodeHandle nh;
+  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 100);
+  EventLog events(nh, service("place"));
+  std::map<std::string, long> counters;
+  ros::Subscriber diagnostics_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 10, [&counters](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+        for (const auto& s : m->status)
+          if (s.name.find("topological SLAM") != std::string::npos)
+            for (const auto& kv : s.values)
+              if (kv.key.rfind("frames ", 0) == 0)
+                counters[kv.key] = std::stol(kv.value);
+      });
+  ASSERT_TRUE(spinUntil([&] { return image_pub.getNumSubscribers() > 0 && events.publishers() > 0 && !counters.empty(); },
+                        std::chrono::seconds(15)));
+  const auto before = counters;
+  for (int i = 0; i < kBurst; ++i)
+  {
+    image_pub.publish(r.images[20 + i]);
+    ros::WallDuration(0.01).sleep();
+  }
+  const auto handled = [&] {
+    return counters["frames processed"] - before.at("frames processed") + counters["frames dropped (queue full)"] -
+           before.at("frames dropped (queue full)");
+  };
+  ASSERT_TRUE(spinUntil([&] { return handled() == kBurst; }, std::chrono::seconds(60))) << "handled " << handled();
+  const long received = counters["frames received"] - before.at("frames received");
+  const long processed = counters["frames processed"] - before.at("frames processed");
+  const long dropped = counters["frames dropped (queue full)"] - before.at("frames dropped (queue full)");
+  EXPECT_EQ(received, kBurst);
+  EXPECT_GT(dropped, 0);
+  EXPECT_GT(processed, 0);
+  spinUntil([&] { return static_cast<long>(events.events().size()) == processed; }, std::chrono::seconds(5));
+  ASSERT_EQ(static_cast<long>(events.events().size()), processed);
+  // The events carry the same running count.
+  EXPECT_EQ(events.events().back().dropped_frames, counters["frames dropped (queue full)"]);
+}
+
 TEST_F(TopoSlamNode, ResetClearsTheMap)
 {
   std_srvs::Trigger reset;
