@@ -25,12 +25,12 @@ constexpr long kFrames = 1040;
 struct Floor
 {
   const char* figure;
-  double measured;   ///< with the defaults of 2026-12-13 (join_threshold 0.15, ground mask 0.3)
+  double measured;   ///< with the defaults of 2026-12-13 (join_threshold 0.12, ground mask 0.3)
   double tolerance;  ///< allowed drop
 };
-const Floor kRevisitPrecision{ "revisit precision", 0.818, 0.12 };
-const Floor kRevisitRecall{ "revisit recall", 0.138, 0.04 };
-const Floor kNodePrecision{ "node precision", 0.800, 0.10 };
+const Floor kRevisitPrecision{ "revisit precision", 0.951, 0.10 };
+const Floor kRevisitRecall{ "revisit recall", 0.237, 0.06 };
+const Floor kNodePrecision{ "node precision", 0.833, 0.10 };
 /// Nodes per place must stay below this (the old defaults scored 7; the oracle 1.0).
 constexpr double kMaxNodesPerPlace = 2.0;
 
