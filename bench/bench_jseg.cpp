@@ -49,12 +49,13 @@
 #include "omni_topo_slam/core/segmentation/jseg.h"
 #include "omni_topo_slam/core/segmentation/region_growing.h"
 #include "omni_topo_slam/core/segmentation/region_merge.h"
+#include "../test/support/photo_mosaics.h"
 
 namespace omni_topo_slam
 {
 namespace
 {
-const std::string kPhotoDir = "/usr/share/backgrounds/mate/";
+using test_support::kPhotoDir;
 
 /// The 2048x618 panorama (empty if the photo package is missing).
 const cv::Mat& panorama()
@@ -221,117 +222,16 @@ void mergeBench(benchmark::State& state, cv::Size working_size)
 // Quality versus scale (the same mosaics as test/core/test_jseg.cpp, at 2048x620)
 // ---------------------------------------------------------------------------------------------
 
-struct TextureSpec
-{
-  const char* file;
-  double factor;
-  int x;
-  int y;
-};
-const std::vector<TextureSpec> kTextures = {
-  { "nature/GreenMeadow.jpg", 0.16, 0, 5 }, { "nature/Wood.jpg", 0.2, 0, 150 },
-  { "abstract/Elephants.jpg", 0.1, 0, 0 },  { "nature/Storm.jpg", 0.3, 30, 20 },
-  { "nature/Dune.jpg", 0.3, 0, 180 },       { "nature/FreshFlower.jpg", 0.35, 350, 0 },
-};
+using test_support::boundaries;
+using test_support::fractionNear;
+using test_support::Mosaic;
 
-struct Mosaic
-{
-  cv::Mat image;
-  cv::Mat1i truth;
-};
-
-/// Three Voronoi mosaics of the six textures at 2048x620 (cell k gets texture order[k]).
+/// The three six-cell mosaics of test/core/test_jseg.cpp at magnification 4 (2048x620); empty
+/// if a photo is missing.
 const std::vector<Mosaic>& mosaics()
 {
-  static const std::vector<Mosaic> all = [] {
-    const double m = 4.0;
-    const cv::Size size(2048, 620);
-    std::vector<cv::Mat> tex;
-    for (const TextureSpec& t : kTextures)
-    {
-      cv::Mat photo = cv::imread(kPhotoDir + t.file, cv::IMREAD_COLOR);
-      if (photo.empty())
-        return std::vector<Mosaic>();
-      cv::resize(photo, photo, cv::Size(), t.factor * m, t.factor * m, cv::INTER_AREA);
-      tex.push_back(photo);
-    }
-    const std::vector<std::vector<cv::Point2d>> layouts = {
-      { { 0.12, 0.3 }, { 0.45, 0.25 }, { 0.8, 0.3 }, { 0.25, 0.78 }, { 0.6, 0.75 }, { 0.92, 0.8 } },
-      { { 0.08, 0.7 }, { 0.3, 0.3 }, { 0.5, 0.8 }, { 0.7, 0.3 }, { 0.9, 0.6 }, { 0.55, 0.2 } },
-      { { 0.1, 0.2 }, { 0.3, 0.75 }, { 0.45, 0.3 }, { 0.65, 0.7 }, { 0.8, 0.25 }, { 0.95, 0.75 } },
-    };
-    const std::vector<std::vector<int>> orders = { { 0, 1, 2, 3, 4, 5 }, { 3, 5, 0, 4, 1, 2 },
-                                                   { 4, 2, 5, 1, 0, 3 } };
-    std::vector<Mosaic> out;
-    for (std::size_t l = 0; l < layouts.size(); ++l)
-    {
-      Mosaic mo;
-      mo.truth.create(size);
-      for (int y = 0; y < size.height; ++y)
-        for (int x = 0; x < size.width; ++x)
-        {
-          int best = 0;
-          double best_d = 1e300;
-          for (std::size_t k = 0; k < layouts[l].size(); ++k)
-          {
-            const double dx = x - layouts[l][k].x * size.width, dy = y - layouts[l][k].y * size.height;
-            if (dx * dx + dy * dy < best_d)
-            {
-              best_d = dx * dx + dy * dy;
-              best = static_cast<int>(k);
-            }
-          }
-          mo.truth(y, x) = best;
-        }
-      mo.image.create(size, CV_8UC3);
-      for (std::size_t k = 0; k < layouts[l].size(); ++k)
-      {
-        const cv::Mat1b mask = mo.truth == static_cast<int>(k);
-        const cv::Rect box = cv::boundingRect(mask);
-        const TextureSpec& spec = kTextures[orders[l][k]];
-        const cv::Mat& photo = tex[orders[l][k]];
-        const int ox = std::min(static_cast<int>(spec.x * m), photo.cols - 1);
-        const int oy = std::min(static_cast<int>(spec.y * m), photo.rows - 1);
-        cv::Mat t = photo(cv::Rect(ox, oy, photo.cols - ox, photo.rows - oy));
-        while (t.cols < box.width || t.rows < box.height)
-          cv::copyMakeBorder(t, t, 0, std::min(t.rows - 1, std::max(0, box.height - t.rows)), 0,
-                             std::min(t.cols - 1, std::max(0, box.width - t.cols)), cv::BORDER_REFLECT_101);
-        t(cv::Rect(0, 0, box.width, box.height)).copyTo(mo.image(box), mask(box));
-      }
-      out.push_back(mo);
-    }
-    return out;
-  }();
+  static const std::vector<Mosaic> all = test_support::sixCellMosaics(4.0, test_support::loadTextures(4.0));
   return all;
-}
-
-cv::Mat1b boundaries(const cv::Mat1i& labels)
-{
-  cv::Mat1b mask = cv::Mat1b::zeros(labels.size());
-  for (int y = 0; y < labels.rows; ++y)
-    for (int x = 0; x < labels.cols; ++x)
-      if (labels(y, (x + 1) % labels.cols) != labels(y, x) ||
-          (y + 1 < labels.rows && labels(y + 1, x) != labels(y, x)))
-        mask(y, x) = 255;
-  return mask;
-}
-
-double fractionNear(const cv::Mat1b& a, const cv::Mat1b& b, double tolerance)
-{
-  const int pad = static_cast<int>(std::ceil(tolerance)) + 1;
-  cv::Mat1b padded;
-  cv::copyMakeBorder(b, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
-  cv::Mat1f distance;
-  cv::distanceTransform(padded == 0, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  long total = 0, near = 0;
-  for (int y = 0; y < a.rows; ++y)
-    for (int x = 0; x < a.cols; ++x)
-      if (a(y, x))
-      {
-        ++total;
-        near += distance(y, x + pad) <= tolerance;
-      }
-  return total > 0 ? static_cast<double>(near) / total : 1.0;
 }
 
 void qualityBench(benchmark::State& state, double scale)
