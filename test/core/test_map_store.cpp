@@ -812,6 +812,36 @@ TEST_F(MapStoreTest, RefusesFeaturesOfImagesLargerThanAPipelineTakes)
   EXPECT_EQ(pipeline.map().numFrames(), 0u);
 }
 
+// Ids, sessions and counts are 64-bit integers in the file but 32-bit in the map. Narrowed
+// without a check, a foreign or damaged file whose values lie 2^32 away from valid ones would wrap
+// round to them and load as a plausible map; every such value is refused, naming the column.
+TEST_F(MapStoreTest, RefusesStoredIntegersBeyondTheirTypesRange)
+{
+  const std::string shift = "4294967296";  // 2^32: wraps round to the same 32-bit value
+  const std::vector<std::pair<std::string, std::string>> damages = {
+    { "UPDATE places SET id = id + " + shift + "; UPDATE frames SET place = place + " + shift +
+          "; UPDATE edges SET a = a + " + shift + ", b = b + " + shift + "; UPDATE kept SET place = place + " + shift +
+          "; UPDATE sims SET place = place + " + shift,
+      "places.id = 4294967296 is out of range" },
+    { "UPDATE places SET session = session + " + shift, "places.session = 4294967296 is out of range" },
+    { "UPDATE sessions SET id = id - " + shift, "sessions.id = -4294967296 is out of range" },
+    { "UPDATE edges SET traversals = traversals + " + shift, "edges.traversals = 429496729" },
+    { "UPDATE features SET descriptor_bytes = descriptor_bytes + " + shift, "have the wrong size" },
+  };
+  TempFolder folder;
+  for (std::size_t k = 0; k < damages.size(); ++k)
+  {
+    SCOPED_TRACE(damages[k].first);
+    const std::string path = folder / concat("wide_", k, ".db");
+    saveMapFile(built(), path);
+    rawSql(path, damages[k].first);
+    Pipeline pipeline(testParams());
+    const std::string error = errorOf([&] { loadMapFile(path, true, pipeline); });
+    EXPECT_NE(error.find(damages[k].second), std::string::npos) << error;
+    EXPECT_EQ(pipeline.map().numFrames(), 0u);
+  }
+}
+
 TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
 {
   TempFolder folder;

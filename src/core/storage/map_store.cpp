@@ -56,6 +56,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <unordered_map>
@@ -216,6 +217,21 @@ std::string describe(int code, const char* message)
 [[noreturn]] void inconsistent(const std::string& path, const std::string& what)
 {
   throw std::runtime_error(concat("map database '", path, "' is inconsistent: ", what));
+}
+
+/**
+ * @brief A stored 64-bit integer as the narrower type the map holds it in (a place id, a
+ * session, a count): a value outside that type's range comes from a foreign or damaged file and
+ * is refused, naming what it is, instead of being wrapped round to some other, valid-looking id.
+ */
+template <class T>
+T narrowed(const std::string& path, std::int64_t value, const char* what)
+{
+  if (value < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+      value > static_cast<std::int64_t>(std::numeric_limits<T>::max()))
+    inconsistent(path, concat(what, " = ", value, " is out of range (", std::numeric_limits<T>::min(), " to ",
+                              std::numeric_limits<T>::max(), ")"));
+  return static_cast<T>(value);
 }
 
 void execSql(sqlite3* db, const std::string& path, const std::string& sql)
@@ -1046,7 +1062,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
   {
     Query q = statements_->use(kSelectSessions);
     while (q.step())
-      out.sessions.push_back(SessionRecord{ static_cast<int>(q.integer(0)),
+      out.sessions.push_back(SessionRecord{ narrowed<int>(path_, q.integer(0), "sessions.id"),
                                             q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)) });
   }
 
@@ -1056,11 +1072,11 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     while (q.step())
     {
       PlaceRecord p;
-      p.id = static_cast<PlaceId>(q.integer(0));
+      p.id = narrowed<PlaceId>(path_, q.integer(0), "places.id");
       p.representative = q.integer(1);
       p.min_similarity = q.real(2);
       p.label = q.text(3);
-      p.session = static_cast<int>(q.integer(4));
+      p.session = narrowed<int>(path_, q.integer(4), "places.session");
       p.pose = q.pose(5);
       places.emplace(p.id, std::move(p));
     }
@@ -1073,7 +1089,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       FrameRecord f;
       f.frame = q.integer(0);
       f.stamp = q.real(1);
-      f.node = static_cast<PlaceId>(q.integer(2));
+      f.node = narrowed<PlaceId>(path_, q.integer(2), "frames.place");
       f.pose = q.pose(3);
       f.similarity = q.real(7);
       f.new_place = q.integer(8) != 0;
@@ -1091,8 +1107,8 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectEdges);
     while (q.step())
     {
-      EdgeRecord e{ static_cast<PlaceId>(q.integer(0)), static_cast<PlaceId>(q.integer(1)),
-                    static_cast<int>(q.integer(2)) };
+      EdgeRecord e{ narrowed<PlaceId>(path_, q.integer(0), "edges.a"), narrowed<PlaceId>(path_, q.integer(1), "edges.b"),
+                    narrowed<int>(path_, q.integer(2), "edges.traversals") };
       if (!places.count(e.a) || !places.count(e.b) || e.traversals < 1)
         inconsistent(path_, concat("edge (", e.a, ", ", e.b, ") joins a missing place or has no traversal"));
       out.snapshot.edges.push_back(e);
@@ -1114,7 +1130,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectKept);
     while (q.step())
     {
-      const auto id = static_cast<PlaceId>(q.integer(0));
+      const auto id = narrowed<PlaceId>(path_, q.integer(0), "kept.place");
       const FrameIndex f = q.integer(1);
       if (!places.count(id) || !isMember(id, f))
         inconsistent(path_, concat("kept frame ", f, " is not a member of place ", id));
@@ -1134,7 +1150,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectSims);
     while (q.step())
     {
-      const auto id = static_cast<PlaceId>(q.integer(0));
+      const auto id = narrowed<PlaceId>(path_, q.integer(0), "sims.place");
       const FrameIndex a = q.integer(1);
       const FrameIndex b = q.integer(2);
       const auto it = out.kept.find(id);
@@ -1170,7 +1186,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       set.image_width = static_cast<int>(width);
       set.image_height = static_cast<int>(height);
       const std::int64_t count = q.integer(3);
-      const int descriptor_bytes = static_cast<int>(q.integer(6));
+      const std::int64_t descriptor_bytes = q.integer(6);
       const auto [kp, kp_size] = q.blob(4);
       const auto [rg, rg_size] = q.blob(5);
       const auto [ds, ds_size] = q.blob(7);
@@ -1178,7 +1194,8 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       if (count < 0 ||
           (descriptor_bytes != kDescriptorBytesUint8 && descriptor_bytes != kDescriptorBytesFloat32) ||
           kp_size != n * kKeypointValues * sizeof(float) || rg_size != n * sizeof(std::int32_t) ||
-          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes))
+          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes) ||
+          n > static_cast<std::size_t>(std::numeric_limits<int>::max()))
         inconsistent(path_, concat("the features of frame ", frame, " have the wrong size"));
       const cv::Size size(set.image_width, set.image_height);
       if (!image_size.empty() && size != image_size)
