@@ -95,3 +95,5 @@ tf_timeout: 0.1
 database: ""
 # localise on the database without writing it
 read_only: false
+# size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09
+database_max_mb: 0

@@ -16,3 +16,6 @@ float64[] stage_ms              # milliseconds spent in stage_names[i]
 float64 total_ms                # milliseconds for the whole frame
 int64 rejected_frames           # frames rejected as malformed since the node started
 int64 dropped_frames            # frames dropped because the processing queue was full
+int64 unsaved_frames            # frames mapped in memory but not in ~database because writing it fails
+                                # (this frame among them when > 0; see /diagnostics); 0 when every
+                                # frame is stored or there is no database

@@ -11,6 +11,9 @@ int main(int argc, char** argv)
   ros::init(argc, argv, "topo_slam_node");
   // SIGTERM (roslaunch's second try, docker stop) shuts down as cleanly as SIGINT.
   std::signal(SIGTERM, [](int) { ros::requestShutdown(); });
+  // A file size limit (ulimit -f) is then a failed write the node reports, like a full disk,
+  // instead of a signal that kills it.
+  std::signal(SIGXFSZ, SIG_IGN);
   try
   {
     omni_topo_slam_ros::TopoSlamRos node(ros::NodeHandle(), ros::NodeHandle("~"));

@@ -284,7 +284,8 @@ omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMapMsg& 
 // ---------------------------------------------------------------------------------------------
 
 omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result, const std_msgs::Header& header,
-                                      std::int64_t rejected_frames, std::int64_t dropped_frames)
+                                      std::int64_t rejected_frames, std::int64_t dropped_frames,
+                                      std::int64_t unsaved_frames)
 {
   omni_topo_slam::PlaceEvent msg;
   msg.header = header;
@@ -309,6 +310,7 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
   msg.total_ms = result.times.total();
   msg.rejected_frames = rejected_frames;
   msg.dropped_frames = dropped_frames;
+  msg.unsaved_frames = unsaved_frames;
   return msg;
 }
 

@@ -169,6 +169,24 @@ TopoSlamRos::~TopoSlamRos()
   std::lock_guard<std::mutex> lock(map_mutex_);
   if (!store_)
     return;
+  if (store_behind_ && !store_->readOnly())
+  {
+    // A last try: the disk may have room again.
+    try
+    {
+      store_->catchUp(*pipeline_);
+      ROS_INFO("%s: stored the %ld frames the database '%s' lacked", pnh_.getNamespace().c_str(),
+               static_cast<long>(unsaved_frames_), store_->path().c_str());
+    }
+    catch (const std::exception& e)
+    {
+      const std::string message = concat("the database '", store_->path(), "' lacks the last ", unsaved_frames_,
+                                         " frames (since frame ", first_unsaved_, "): ", e.what());
+      ROS_ERROR("%s: %s", pnh_.getNamespace().c_str(), message.c_str());
+      if (ros::isShuttingDown())
+        std::cerr << pnh_.getNamespace() << ": " << message << std::endl;
+    }
+  }
   try
   {
     store_->close();
@@ -197,6 +215,7 @@ void TopoSlamRos::openDatabase()
     if (!exists && read_only)
       throw std::runtime_error("read_only is set but the database does not exist");
     store_ = std::make_unique<omni_topo_slam::MapStore>(path, read_only, params_.matching);
+    limitDatabase();
     if (exists)
     {
       // A restarted node continues the same map in a new session.
@@ -394,6 +413,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   const bool want_debug = debug_pub_.getNumSubscribers() > 0;
   omni_topo_slam::FrameResult result;
   omni_topo_slam::FrameDetails details;
+  std::int64_t unsaved_frames = 0;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (frame.generation != generation_)
@@ -411,6 +431,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
     if (result.accepted)
     {
       persistFrame(result);
+      unsaved_frames = unsaved_frames_;
       ++map_version_;
       if (want_debug)
         details = pipeline_->lastDetails();
@@ -425,7 +446,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   // After ros::shutdown() (a signal) the frame is committed; its publishers are gone.
   if (!ros::ok())
     return;
-  place_pub_.publish(eventToMsg(result, frame.header, rejected_, dropped_));
+  place_pub_.publish(eventToMsg(result, frame.header, rejected_, dropped_, unsaved_frames));
 
   const auto& d = result.decision;
   const bool place_changed = d.new_place || d.loop_closure || !d.representative_changes.empty();
@@ -454,24 +475,42 @@ void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result)
 {
   if (!store_ || store_->readOnly())
     return;
+  const FrameIndex frame = result.record.frame;
   try
   {
-    if (store_needs_rewrite_)
-      store_->writeAll(*pipeline_);
+    if (store_behind_)
+      store_->catchUp(*pipeline_);
     else
       store_->commitFrame(result, *pipeline_);
-    store_needs_rewrite_ = false;
-    store_error_.clear();
   }
   catch (const std::exception& e)
   {
-    // The database misses this frame now: the next successful write rewrites everything.
-    store_needs_rewrite_ = true;
+    // The failed transaction left the database as it was; the map goes on in memory.
+    if (unsaved_frames_ == 0)
+      first_unsaved_ = frame;
+    ++unsaved_frames_;
+    store_behind_ = true;
     store_error_ = e.what();
     warnThrottled(true, "database write",
-                  concat("cannot write frame ", result.record.frame, " to '", store_->path(), "': ", e.what(),
-                         " (the whole map is rewritten at the next frame)"));
+                  concat("frame ", frame, " is not stored: ", e.what(), ". Mapping continues in memory (",
+                         unsaved_frames_, " frames not stored, since frame ", first_unsaved_,
+                         "); every frame retries the database; ~save_map to another path saves the whole map"));
+    return;
   }
+  if (unsaved_frames_ > 0)
+    ROS_INFO("%s: the database '%s' takes writes again: stored the %ld frames since frame %ld",
+             pnh_.getNamespace().c_str(), store_->path().c_str(), static_cast<long>(unsaved_frames_ + 1),
+             static_cast<long>(first_unsaved_));
+  store_behind_ = false;
+  unsaved_frames_ = 0;
+  store_error_.clear();
+}
+
+void TopoSlamRos::limitDatabase()
+{
+  if (!store_ || store_->readOnly() || params_.runtime.database_max_mb <= 0.0)
+    return;
+  store_->setSizeLimit(static_cast<std::int64_t>(params_.runtime.database_max_mb * 1e6));
 }
 
 std::string TopoSlamRos::persistAll()
@@ -481,13 +520,14 @@ std::string TopoSlamRos::persistAll()
   try
   {
     store_->writeAll(*pipeline_);
-    store_needs_rewrite_ = false;
+    store_behind_ = false;
+    unsaved_frames_ = 0;
     store_error_.clear();
     return "";
   }
   catch (const std::exception& e)
   {
-    store_needs_rewrite_ = true;
+    store_behind_ = true;
     store_error_ = e.what();
     return concat("cannot write '", store_->path(), "': ", e.what());
   }
@@ -685,18 +725,20 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
     detached = concat("; database '", store_->path(), "' is no longer written");
   // The old database must not receive frames of another map.
   store_ = std::move(store);
-  store_needs_rewrite_ = false;
+  store_behind_ = false;
+  unsaved_frames_ = 0;
   store_error_.clear();
   if (store_)
   {
     try
     {
+      limitDatabase();
       store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
     }
     catch (const std::exception& e)
     {
-      ROS_WARN("%s: cannot record the session start in '%s': %s", pnh_.getNamespace().c_str(), req.path.c_str(),
-               e.what());
+      ROS_WARN("%s: cannot set up '%s' for writing (size bound, session start): %s", pnh_.getNamespace().c_str(),
+               req.path.c_str(), e.what());
     }
   }
   ++generation_;
@@ -731,8 +773,9 @@ bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_sla
     }
     catch (const std::exception& e)
     {
-      // The database lacks the label now: rewrite everything at the next frame.
-      store_needs_rewrite_ = true;
+      // The database lacks the label now: the next frame catches up.
+      store_behind_ = true;
+      store_error_ = e.what();
       error = concat("cannot write '", store_->path(), "': ", e.what());
     }
   }
@@ -817,18 +860,21 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   std::size_t places = 0;
   std::size_t frames = 0;
   std::string store_error;
+  std::int64_t unsaved_frames = 0;
   std::string database = "none (memory only)";
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     places = pipeline_->map().numPlaces();
     frames = pipeline_->map().numFrames();
     store_error = store_error_;
+    unsaved_frames = unsaved_frames_;
     if (store_)
       database = store_->path() + (store_->readOnly() ? " (read-only)" : "");
   }
 
   if (!store_error.empty())
-    status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "database write failing: %s", store_error.c_str());
+    status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "database write failing (%ld frames not stored): %s",
+                    static_cast<long>(unsaved_frames), store_error.c_str());
   else if (silent_s >= kNoImageTimeout)
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no image on %s for %.0f s", image_topic_.c_str(),
                     silent_s);
@@ -849,6 +895,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   status.add("places", places);
   status.add("frames in map", frames);
   status.add("database", database);
+  status.add("frames not stored (database write failing)", unsaved_frames);
   status.add("paused", paused_ ? "true" : "false");
 }
 

@@ -842,6 +842,88 @@ TEST_F(MapStoreTest, RefusesStoredIntegersBeyondTheirTypesRange)
   }
 }
 
+// A full disk mid-run, for real: SQLite's page bound fails writes with SQLITE_FULL, as a full
+// file system does. The node's policy (commitFrame, catchUp once a write failed) keeps the
+// database a consistent copy of the map's first frames; a save elsewhere holds everything, and so
+// does the database once it takes writes again.
+TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
+{
+  TempFolder folder;
+  const std::string full_size_db = folder / "whole.db";
+  saveMapFile(built(), full_size_db);
+  const auto whole_size = static_cast<std::int64_t>(fs::file_size(full_size_db));
+
+  const std::string db = folder / "full.db";
+  Pipeline p(testParams());
+  std::vector<Step> steps = kStoredSteps;
+  steps.insert(steps.end(), kNextSteps.begin(), kNextSteps.end());
+  std::size_t first_failure = steps.size();
+  std::string error;
+  {
+    MapStore store(db, false, testParams().matching);
+    store.setSizeLimit(whole_size / 2);  // fills up about half way
+    bool behind = false;
+    for (std::size_t i = 0; i < steps.size(); ++i)
+    {
+      const FrameResult r = p.process(frameInput(steps[i], static_cast<FrameIndex>(i)));
+      ASSERT_TRUE(r.accepted) << r.error;
+      try
+      {
+        if (behind)
+          store.catchUp(p);
+        else
+          store.commitFrame(r, p);
+      }
+      catch (const std::runtime_error& e)
+      {
+        if (!behind)
+        {
+          first_failure = i;
+          error = e.what();
+        }
+        behind = true;
+      }
+    }
+    ASSERT_TRUE(behind) << "the bound of " << whole_size / 2 << " bytes was never reached";
+    ASSERT_GT(first_failure, 0u);
+    EXPECT_NE(error.find("the disk is full"), std::string::npos) << error;
+    EXPECT_NE(error.find(db), std::string::npos) << error;
+    EXPECT_EQ(p.map().numFrames(), steps.size());  // the map went on in memory
+
+    // What the database holds: exactly the frames before the fault, consistent (it loads).
+    Pipeline stored(testParams());
+    store.loadInto(stored);
+    ASSERT_EQ(stored.map().numFrames(), first_failure);
+    for (std::size_t i = 0; i < first_failure; ++i)
+      EXPECT_EQ(stored.map().frames()[i].frame, p.map().frames()[i].frame);
+
+    // A save to another place holds the whole map.
+    saveMapFile(p, folder / "elsewhere.db");
+    Pipeline saved(testParams());
+    loadMapFile(folder / "elsewhere.db", true, saved);
+    expectSameMapState(p, saved);
+
+    // Room again: one catch-up stores everything.
+    store.setSizeLimit(0);
+    store.catchUp(p);
+  }
+  EXPECT_EQ(rawSql(db, "PRAGMA integrity_check"), (std::vector<std::vector<std::string>>{ { "ok" } }));
+  Pipeline caught_up(testParams());
+  loadMapFile(db, true, caught_up);
+  expectSameMapState(p, caught_up);
+
+  // A map reset since the fault: the stored frames are no prefix of it, so it replaces them.
+  {
+    MapStore store(db, false, testParams().matching);
+    p.reset();
+    p.process(frameInput({ 2, 0 }, 100));
+    store.catchUp(p);
+  }
+  Pipeline after_reset(testParams());
+  loadMapFile(db, true, after_reset);
+  expectSameMapState(p, after_reset);
+}
+
 TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
 {
   TempFolder folder;

@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
+#include <rosgraph_msgs/Log.h>
+#include <sqlite3.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/Image.h>
 
@@ -103,9 +105,9 @@ bool connect(const ros::Publisher& pub, const EventLog& events)
 }
 
 /// Publishes images[order[0]], images[order[1]], ... into the node, the k-th numbered first_index + k
-/// by the node, and waits for each event; false on a timeout.
+/// by the node, and waits for each event (left in `received` if given); false on a timeout.
 bool play(NodeProcess& node, const std::vector<sensor_msgs::Image>& images, const std::vector<int>& order,
-          FrameIndex first_index)
+          FrameIndex first_index, std::vector<omni_topo_slam::PlaceEvent>* received = nullptr)
 {
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 10);
@@ -118,6 +120,8 @@ bool play(NodeProcess& node, const std::vector<sensor_msgs::Image>& images, cons
     if (!events.waitFor(first_index + static_cast<FrameIndex>(k), 60.0))
       return false;
   }
+  if (received)
+    *received = events.events();
   return true;
 }
 
@@ -135,6 +139,84 @@ bool play(NodeProcess& node, const std::vector<sensor_msgs::Image>& images, int 
 {
   return play(node, images, range(first, last), first_index);
 }
+
+/// Rows of an SQL query on a database opened read-only ("NULL" for NULL values); a failure adds a
+/// test failure and returns what was read.
+std::vector<std::vector<std::string>> readSql(const std::string& db, const std::string& sql)
+{
+  std::vector<std::vector<std::string>> rows;
+  sqlite3* handle = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+  {
+    ADD_FAILURE() << "cannot open " << db << ": " << (handle ? sqlite3_errmsg(handle) : "");
+    sqlite3_close(handle);
+    return rows;
+  }
+  char* error = nullptr;
+  const int rc = sqlite3_exec(
+      handle, sql.c_str(),
+      [](void* out, int n, char** values, char**) {
+        auto& r = *static_cast<std::vector<std::vector<std::string>>*>(out);
+        r.emplace_back();
+        for (int i = 0; i < n; ++i)
+          r.back().push_back(values[i] ? values[i] : "NULL");
+        return 0;
+      },
+      &rows, &error);
+  EXPECT_EQ(rc, SQLITE_OK) << sql << ": " << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(handle);
+  return rows;
+}
+
+/// Frame -> place of every frame row of a database.
+std::map<FrameIndex, int> storedAssignment(const std::string& db)
+{
+  std::map<FrameIndex, int> out;
+  for (const auto& row : readSql(db, "SELECT frame, place FROM frames ORDER BY position"))
+    out[std::stoll(row.at(0))] = std::stoi(row.at(1));
+  return out;
+}
+
+bool integrityOk(const std::string& db)
+{
+  return readSql(db, "PRAGMA integrity_check") == std::vector<std::vector<std::string>>{ { "ok" } };
+}
+
+/** @brief Collects what a node logs to /rosout. */
+class RosoutLog
+{
+public:
+  explicit RosoutLog(ros::NodeHandle& nh) : sub_(nh.subscribe("/rosout", 1000, &RosoutLog::callback, this)) {}
+  /// Waits (spinning) for a message from `node` at `level` containing every one of `words`.
+  bool waitFor(const std::string& node, std::uint8_t level, const std::vector<std::string>& words, double timeout_s)
+  {
+    const auto found = [&] {
+      for (const auto& m : messages_)
+      {
+        if (m.name != node || m.level != level)
+          continue;
+        if (std::all_of(words.begin(), words.end(), [&](const std::string& w) { return m.msg.find(w) != std::string::npos; }))
+          return true;
+      }
+      return false;
+    };
+    return spinUntil(found, std::chrono::duration<double>(timeout_s));
+  }
+  std::string all() const
+  {
+    std::string text;
+    for (const auto& m : messages_)
+      text += m.name + ": " + m.msg + "\n";
+    return text;
+  }
+
+private:
+  void callback(const rosgraph_msgs::Log::ConstPtr& msg) { messages_.push_back(*msg); }
+
+  ros::Subscriber sub_;
+  std::vector<rosgraph_msgs::Log> messages_;
+};
 
 omni_topo_slam::TopologicalMapMsg getMap(NodeProcess& node)
 {
@@ -423,6 +505,80 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
   // revisit precision at this size. The floors leave a margin under the measurement.
   EXPECT_GE(joined, 50);
   EXPECT_GE(correct, 0.75 * joined);
+}
+
+TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHoldsIt)
+{
+  TempDir dir("persistence_full");
+  const std::vector<sensor_msgs::Image> images =
+      makeBag(dir, "corridors.bag", { "--world", "corridors", "--laps", "2", "--frames", std::to_string(kFrames) });
+  ASSERT_EQ(images.size(), static_cast<std::size_t>(kFrames));
+  const std::string db = dir.file("map.db");
+  const std::string elsewhere = dir.file("elsewhere.db");
+  const std::string name = "persist_full";
+
+  // ~database_max_mb bounds the file the way a full disk does (SQLITE_FULL). The 40 frames need
+  // about 32 pages of 4 KB: a bound of 19 pages fills up part way (measured: at frame 21).
+  std::vector<omni_topo_slam::PlaceEvent> events;
+  omni_topo_slam::TopologicalMapMsg map;
+  ros::NodeHandle nh;
+  RosoutLog rosout(nh);
+  {
+    NodeProcess node(name, { "database:=" + db, "database_max_mb:=0.08" }, dir.file("full.log"));
+    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("full.log"));
+    ASSERT_TRUE(play(node, images, range(0, kFrames), 0, &events)) << readText(dir.file("full.log"));
+    ASSERT_EQ(events.size(), static_cast<std::size_t>(kFrames));
+    map = getMap(node);
+    EXPECT_EQ(map.frames_processed, kFrames);  // every frame mapped in memory
+
+    // The events say from which frame on the database lacks frames, and how many.
+    const auto fault = std::find_if(events.begin(), events.end(), [](const auto& e) { return e.unsaved_frames > 0; });
+    ASSERT_NE(fault, events.end()) << "the database never filled up: lower database_max_mb";
+    const FrameIndex first_unsaved = fault->frame;
+    ASSERT_GT(first_unsaved, 0) << "the database filled up at once: raise database_max_mb";
+    std::cout << "the database filled up at frame " << first_unsaved << " of " << kFrames << std::endl;
+    for (const auto& e : events)
+      EXPECT_EQ(e.unsaved_frames, e.frame < first_unsaved ? 0 : e.frame - first_unsaved + 1) << "frame " << e.frame;
+
+    // A clear error naming the database, the frame and the cause.
+    EXPECT_TRUE(rosout.waitFor("/" + name, rosgraph_msgs::Log::ERROR,
+                               { db, "frame " + std::to_string(first_unsaved) + " is not stored", "disk is full" }, 10.0))
+        << rosout.all();
+
+    // A save to another path holds the whole map in memory.
+    omni_topo_slam::SaveMap save;
+    save.request.path = elsewhere;
+    ASSERT_TRUE(call(node.service("save_map"), save));
+    EXPECT_TRUE(save.response.success) << save.response.message;
+    node.process().signal(SIGTERM);
+    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("full.log"));
+
+    // The database: intact, with exactly the frames before the fault, in their places.
+    EXPECT_TRUE(integrityOk(db));
+    std::map<FrameIndex, int> before_fault;
+    for (const auto& e : events)
+      if (e.frame < first_unsaved)
+        before_fault[e.frame] = e.place;
+    EXPECT_EQ(storedAssignment(db), before_fault);
+  }
+  EXPECT_TRUE(integrityOk(elsewhere));
+  EXPECT_EQ(storedAssignment(elsewhere), assignment(map));
+
+  // Both files load as maps: a node continues the database (no bound now) where it stopped.
+  const std::size_t stored_frames = storedAssignment(db).size();
+  {
+    NodeProcess node("persist_full_resume", { "database:=" + db }, dir.file("resume.log"));
+    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
+    EXPECT_EQ(framesOf(getMap(node)).size(), stored_frames);
+    omni_topo_slam::LoadMap load;
+    load.request.path = elsewhere;
+    load.request.read_only = true;
+    ASSERT_TRUE(call(node.service("load_map"), load));
+    EXPECT_TRUE(load.response.success) << load.response.message;
+    expectSameMap(getMap(node), map);
+    node.process().signal(SIGINT);
+    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("resume.log"));
+  }
 }
 
 TEST(Persistence, AForeignDatabaseStopsTheNodeAndIsNotTouched)

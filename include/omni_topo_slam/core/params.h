@@ -65,6 +65,7 @@ struct RuntimeParams
   double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
   std::string database = "";          ///< SQLite map file ("" = memory only)
   bool read_only = false;             ///< localise on the database without writing it
+  double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
 };
 
 /** @brief All parameters. */
@@ -188,6 +189,9 @@ void visitParams(P& p, Visitor&& visit)
         p.runtime.tf_timeout);
   visit(ParamInfo{ "database", "text", "SQLite map file (empty = memory only)" }, p.runtime.database);
   visit(ParamInfo{ "read_only", "bool", "localise on the database without writing it" }, p.runtime.read_only);
+  visit(ParamInfo{ "database_max_mb", "MB",
+                   "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },
+        p.runtime.database_max_mb);
 }
 
 /// Text form of a value (as in YAML).

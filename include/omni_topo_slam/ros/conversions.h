@@ -106,9 +106,11 @@ omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMapMsg& 
  * @param header the image's header
  * @param rejected_frames frames rejected as malformed so far
  * @param dropped_frames frames dropped from the full queue so far
+ * @param unsaved_frames frames not in the database because writing it fails (0 if all are stored)
  */
 omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result, const std_msgs::Header& header,
-                                      std::int64_t rejected_frames, std::int64_t dropped_frames);
+                                      std::int64_t rejected_frames, std::int64_t dropped_frames,
+                                      std::int64_t unsaved_frames = 0);
 
 /**
  * @brief A ranked query -> QueryPlace response: success, ranked places, and the best place if it

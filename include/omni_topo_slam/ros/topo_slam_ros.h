@@ -23,6 +23,14 @@
  * tf buffer is cleared, and the frames are processed with their indices still counting up.
  * Repeated warnings are throttled per kind of problem (LogThrottle), so a stream of one bad
  * encoding does not hide a truncated image.
+ *
+ * A database that cannot be written (a full disk, ~database_max_mb reached, a file size limit, an
+ * I/O error) stops nothing: the frame stays in the map in memory, a throttled error names the
+ * database, the frame and the cause, PlaceEvent.unsaved_frames counts the frames the database
+ * lacks, and /diagnostics turns ERROR. Every later frame retries with MapStore::catchUp, which
+ * stores everything missed at once, and so does the shutdown. A transaction that fails leaves the
+ * database as it was, so what it held before the fault stays intact; ~save_map to another path
+ * writes the whole map in memory.
  */
 #pragma once
 
@@ -97,8 +105,10 @@ private:
   void workerLoop();
   void processFrame(QueuedFrame frame);
   std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
-  /// commitFrame (or a whole rewrite after a failed write); caller holds map_mutex_.
+  /// commitFrame (catchUp after a failed write); caller holds map_mutex_.
   void persistFrame(const omni_topo_slam::FrameResult& result);
+  /// Applies ~database_max_mb to store_; caller holds map_mutex_ (or is the constructor).
+  void limitDatabase();
   /// writeAll after a change made by a service; caller holds map_mutex_. Returns an error text.
   std::string persistAll();
   /// The next frame index must follow the map's last frame; caller holds map_mutex_.
@@ -136,7 +146,9 @@ private:
   mutable std::mutex map_mutex_;
   std::unique_ptr<omni_topo_slam::Pipeline> pipeline_;
   std::unique_ptr<omni_topo_slam::MapStore> store_;  ///< null: memory only
-  bool store_needs_rewrite_ = false;                 ///< a write failed: rewrite everything next
+  bool store_behind_ = false;                        ///< a write failed: the database lacks changes
+  std::int64_t unsaved_frames_ = 0;                  ///< frames processed since the last good write
+  FrameIndex first_unsaved_ = -1;                    ///< the first of them
   std::string store_error_;                          ///< the last write error ("" if none)
   std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
 

@@ -160,6 +160,8 @@ constexpr const char* kUpsertSession =
     "ON CONFLICT(id) DO UPDATE SET started_stamp = excluded.started_stamp";
 constexpr const char* kDeleteLaterSessions = "DELETE FROM sessions WHERE id > ?";
 constexpr const char* kHasFrames = "SELECT EXISTS(SELECT 1 FROM frames)";
+constexpr const char* kLastFrame = "SELECT position, frame FROM frames ORDER BY position DESC LIMIT 1";
+constexpr const char* kSelectFeatureFrames = "SELECT frame FROM features";
 constexpr const char* kSelectSessions = "SELECT id, started_stamp FROM sessions ORDER BY id";
 constexpr const char* kSelectPlaces =
     "SELECT id, representative, min_similarity, label, session, has_pose, x, y, yaw FROM places ORDER BY id";
@@ -196,7 +198,7 @@ std::string describe(int code, const char* message)
     case SQLITE_CORRUPT:
       return concat("it is corrupt (", message, ")");
     case SQLITE_FULL:
-      return "the disk is full (or the file size limit was reached)";
+      return "the disk is full (or a size limit was reached)";
     case SQLITE_CANTOPEN:
       return concat("it cannot be opened (", message, "): check the permissions of the file and its folder");
     default:
@@ -982,11 +984,85 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
   tx.commit();
 }
 
+void MapStore::catchUp(const Pipeline& pipeline)
+{
+  requireWritable("catchUp");
+  const TopologicalMap& map = pipeline.map();
+  Transaction tx(db_, path_, true);
+  std::int64_t stored = 0;
+  FrameIndex last_stored = -1;
+  {
+    Query q = statements_->use(kLastFrame);
+    if (q.step())
+    {
+      stored = q.integer(0) + 1;
+      last_stored = q.integer(1);
+    }
+  }
+  // Frames are only ever appended between two whole writes: the stored ones must be the map's
+  // first ones. Otherwise (a reset or a load whose rewrite failed) nothing stored is reusable.
+  const bool prefix = stored <= static_cast<std::int64_t>(map.frames().size()) &&
+                      (stored == 0 || map.frames()[static_cast<std::size_t>(stored - 1)].frame == last_stored);
+  if (!prefix)
+  {
+    replaceContent(pipeline);
+    tx.commit();
+    return;
+  }
+  for (std::size_t i = static_cast<std::size_t>(stored); i < map.frames().size(); ++i)
+    writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
+  for (int s = 0; s <= map.session(); ++s)
+    ensureSession(s, std::nullopt);
+  std::vector<FrameIndex> released;
+  {
+    Query q = statements_->use(kSelectFeatureFrames);
+    while (q.step())
+    {
+      if (pipeline.features().count(q.integer(0)) == 0)
+        released.push_back(q.integer(0));
+    }
+  }
+  for (FrameIndex f : released)
+  {
+    Query q = statements_->use(kDeleteFeatures);
+    q.bind(f).run();
+  }
+  for (const auto& entry : map.places())
+    writePlace(pipeline, entry.first);
+  for (const auto& [edge, traversals] : map.edges())
+    writeEdge(edge.first, edge.second, traversals);
+  tx.commit();
+}
+
+void MapStore::setSizeLimit(std::int64_t bytes)
+{
+  requireWritable("setSizeLimit");
+  if (bytes < 0)
+    throw std::invalid_argument(concat("MapStore::setSizeLimit: ", bytes, " bytes"));
+  const auto pragma = [this](const char* sql) {
+    Query q = statements_->use(sql);
+    return q.step() ? q.integer(0) : 0;
+  };
+  if (default_max_pages_ == 0)
+    default_max_pages_ = pragma("PRAGMA max_page_count");  // SQLite's own bound: "0 bytes" restores it
+  const std::int64_t page_size = pragma("PRAGMA page_size");
+  if (page_size <= 0 || default_max_pages_ <= 0)
+    fail(path_, "cannot read its page size and count");
+  const std::int64_t pages = bytes == 0 ? default_max_pages_ : std::max<std::int64_t>(1, bytes / page_size);
+  exec(concat("PRAGMA max_page_count = ", pages));
+}
+
 void MapStore::writeAll(const Pipeline& pipeline)
 {
   requireWritable("writeAll");
-  const TopologicalMap& map = pipeline.map();
   Transaction tx(db_, path_, true);
+  replaceContent(pipeline);
+  tx.commit();
+}
+
+void MapStore::replaceContent(const Pipeline& pipeline)
+{
+  const TopologicalMap& map = pipeline.map();
   exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
        "DELETE FROM features");
   if (map.numFrames() == 0 && map.numPlaces() == 0)
@@ -1008,7 +1084,6 @@ void MapStore::writeAll(const Pipeline& pipeline)
     writePlace(pipeline, entry.first);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
-  tx.commit();
 }
 
 void MapStore::startSession(int session, double stamp)

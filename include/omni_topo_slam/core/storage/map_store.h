@@ -100,6 +100,25 @@ public:
   void commitFrame(const FrameResult& result, const Pipeline& pipeline);
 
   /**
+   * @brief Brings the database up to the pipeline's map after writes failed (a full disk, a
+   * file size limit, an I/O error), in one transaction: the frames missing at the end, every
+   * place (with its kept members, similarities and any features not stored yet), every edge and
+   * the sessions; features no place keeps any more are removed. Frames written here have NULL
+   * per-frame counts, like those of writeAll. If the stored frames are not the first frames of the
+   * pipeline's map (the map was reset or replaced since), the content is replaced (writeAll).
+   * Costs O(places + kept members), not O(frames): meant for the first write after a failure.
+   * @throws std::runtime_error if the database cannot be written (it keeps its previous content)
+   */
+  void catchUp(const Pipeline& pipeline);
+
+  /**
+   * @brief Bounds the database file to about `bytes` (SQLite max_page_count; 0 = no bound
+   * but SQLite's own). Writes that would grow it further fail as "the disk is full", exactly like
+   * a full disk. A bound below the current size stops any growth. Not stored in the file.
+   */
+  void setSizeLimit(std::int64_t bytes);
+
+  /**
    * @brief Replaces the whole content by the pipeline's map (one transaction). Per-frame counts
    * (regions, features, matches) are not known to the pipeline and are stored as NULL. Session
    * rows up to the map's current session are kept (missing ones added without a stamp); an
@@ -141,6 +160,8 @@ private:
   void writeEdge(PlaceId a, PlaceId b, int traversals);
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
+  /// writeAll's content, inside the caller's transaction.
+  void replaceContent(const Pipeline& pipeline);
   StoredMap read(const MatchParams& match_params) const;
 
   std::string path_;
@@ -148,6 +169,7 @@ private:
   MatchParams match_params_;
   sqlite3* db_ = nullptr;
   std::unique_ptr<Statements> statements_;
+  std::int64_t default_max_pages_ = 0;  ///< SQLite's max_page_count before setSizeLimit (0: not read yet)
 };
 
 /**
