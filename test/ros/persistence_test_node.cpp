@@ -507,6 +507,68 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
   EXPECT_GE(correct, 0.75 * joined);
 }
 
+TEST(Persistence, ASigtermMidStreamClosesTheDatabaseCleanlyWithEveryPublishedFrame)
+{
+  TempDir dir("persistence_term");
+  const std::vector<sensor_msgs::Image> images =
+      makeBag(dir, "corridors.bag", { "--world", "corridors", "--frames", "60" });
+  const int n = static_cast<int>(images.size());
+  ASSERT_EQ(n, 60);
+  const std::string db = dir.file("map.db");
+
+  // As the kill test: every frame published without waiting, SIGTERM once half the events came.
+  std::vector<omni_topo_slam::PlaceEvent> received;
+  {
+    NodeProcess node("persist_term", { "database:=" + db, "queue_size:=100" }, dir.file("term.log"));
+    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("term.log"));
+    ros::NodeHandle nh;
+    ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, n);
+    EventLog events(nh, node.service("place"));
+    ASSERT_TRUE(connect(pub, events));
+    const auto half_arrived = [&] { return static_cast<int>(events.events().size()) >= n / 2; };
+    for (int i = 0; i < n && !half_arrived(); ++i)
+    {
+      pub.publish(images[i]);
+      spinUntil(half_arrived, std::chrono::milliseconds(10));
+    }
+    ASSERT_TRUE(spinUntil(half_arrived, std::chrono::seconds(120)));
+    node.process().signal(SIGTERM);
+    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("term.log"));
+    spinUntil([] { return false; }, std::chrono::milliseconds(500));
+    received = events.events();
+  }
+  ASSERT_LT(static_cast<int>(received.size()), n) << "the node had processed every frame before SIGTERM";
+
+  // A clean close: one self-contained file (the log folded back), intact, holding every frame whose
+  // event was published, in its place, and no gap (later frames were discarded, not skipped).
+  EXPECT_FALSE(fs::exists(db + "-wal"));
+  EXPECT_TRUE(integrityOk(db));
+  const std::map<FrameIndex, int> stored = storedAssignment(db);
+  for (const auto& event : received)
+  {
+    ASSERT_TRUE(stored.count(event.frame)) << "frame " << event.frame << " was published but not stored";
+    EXPECT_EQ(stored.at(event.frame), event.place) << "frame " << event.frame;
+  }
+  FrameIndex expected = 0;
+  for (const auto& entry : stored)
+    ASSERT_EQ(entry.first, expected++) << "the database misses a frame";
+  const int kept = static_cast<int>(stored.size());
+  ASSERT_LT(kept, n);
+
+  // A restart continues the map with the frames that were not processed.
+  {
+    NodeProcess node("persist_term_resume", { "database:=" + db }, dir.file("resume.log"));
+    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
+    EXPECT_EQ(getMap(node).frames_processed, kept);
+    ASSERT_TRUE(play(node, images, kept, n, kept)) << readText(dir.file("resume.log"));
+    EXPECT_EQ(getMap(node).frames_processed, n);
+    node.process().signal(SIGTERM);
+    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("resume.log"));
+  }
+  EXPECT_TRUE(integrityOk(db));
+  EXPECT_EQ(static_cast<int>(storedAssignment(db).size()), n);
+}
+
 TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHoldsIt)
 {
   TempDir dir("persistence_full");
