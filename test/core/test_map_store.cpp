@@ -812,6 +812,118 @@ TEST_F(MapStoreTest, RefusesFeaturesOfImagesLargerThanAPipelineTakes)
   EXPECT_EQ(pipeline.map().numFrames(), 0u);
 }
 
+// Ids, sessions and counts are 64-bit integers in the file but 32-bit in the map. Narrowed
+// without a check, a foreign or damaged file whose values lie 2^32 away from valid ones would wrap
+// round to them and load as a plausible map; every such value is refused, naming the column.
+TEST_F(MapStoreTest, RefusesStoredIntegersBeyondTheirTypesRange)
+{
+  const std::string shift = "4294967296";  // 2^32: wraps round to the same 32-bit value
+  const std::vector<std::pair<std::string, std::string>> damages = {
+    { "UPDATE places SET id = id + " + shift + "; UPDATE frames SET place = place + " + shift +
+          "; UPDATE edges SET a = a + " + shift + ", b = b + " + shift + "; UPDATE kept SET place = place + " + shift +
+          "; UPDATE sims SET place = place + " + shift,
+      "places.id = 4294967296 is out of range" },
+    { "UPDATE places SET session = session + " + shift, "places.session = 4294967296 is out of range" },
+    { "UPDATE sessions SET id = id - " + shift, "sessions.id = -4294967296 is out of range" },
+    { "UPDATE edges SET traversals = traversals + " + shift, "edges.traversals = 429496729" },
+    { "UPDATE features SET descriptor_bytes = descriptor_bytes + " + shift, "have the wrong size" },
+  };
+  TempFolder folder;
+  for (std::size_t k = 0; k < damages.size(); ++k)
+  {
+    SCOPED_TRACE(damages[k].first);
+    const std::string path = folder / concat("wide_", k, ".db");
+    saveMapFile(built(), path);
+    rawSql(path, damages[k].first);
+    Pipeline pipeline(testParams());
+    const std::string error = errorOf([&] { loadMapFile(path, true, pipeline); });
+    EXPECT_NE(error.find(damages[k].second), std::string::npos) << error;
+    EXPECT_EQ(pipeline.map().numFrames(), 0u);
+  }
+}
+
+// A full disk mid-run, for real: SQLite's page bound fails writes with SQLITE_FULL, as a full
+// file system does. The node's policy (commitFrame, catchUp once a write failed) keeps the
+// database a consistent copy of the map's first frames; a save elsewhere holds everything, and so
+// does the database once it takes writes again.
+TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
+{
+  TempFolder folder;
+  const std::string full_size_db = folder / "whole.db";
+  saveMapFile(built(), full_size_db);
+  const auto whole_size = static_cast<std::int64_t>(fs::file_size(full_size_db));
+
+  const std::string db = folder / "full.db";
+  Pipeline p(testParams());
+  std::vector<Step> steps = kStoredSteps;
+  steps.insert(steps.end(), kNextSteps.begin(), kNextSteps.end());
+  std::size_t first_failure = steps.size();
+  std::string error;
+  {
+    MapStore store(db, false, testParams().matching);
+    store.setSizeLimit(whole_size / 2);  // fills up about half way
+    bool behind = false;
+    for (std::size_t i = 0; i < steps.size(); ++i)
+    {
+      const FrameResult r = p.process(frameInput(steps[i], static_cast<FrameIndex>(i)));
+      ASSERT_TRUE(r.accepted) << r.error;
+      try
+      {
+        if (behind)
+          store.catchUp(p);
+        else
+          store.commitFrame(r, p);
+      }
+      catch (const std::runtime_error& e)
+      {
+        if (!behind)
+        {
+          first_failure = i;
+          error = e.what();
+        }
+        behind = true;
+      }
+    }
+    ASSERT_TRUE(behind) << "the bound of " << whole_size / 2 << " bytes was never reached";
+    ASSERT_GT(first_failure, 0u);
+    EXPECT_NE(error.find("the disk is full"), std::string::npos) << error;
+    EXPECT_NE(error.find(db), std::string::npos) << error;
+    EXPECT_EQ(p.map().numFrames(), steps.size());  // the map went on in memory
+
+    // What the database holds: exactly the frames before the fault, consistent (it loads).
+    Pipeline stored(testParams());
+    store.loadInto(stored);
+    ASSERT_EQ(stored.map().numFrames(), first_failure);
+    for (std::size_t i = 0; i < first_failure; ++i)
+      EXPECT_EQ(stored.map().frames()[i].frame, p.map().frames()[i].frame);
+
+    // A save to another place holds the whole map.
+    saveMapFile(p, folder / "elsewhere.db");
+    Pipeline saved(testParams());
+    loadMapFile(folder / "elsewhere.db", true, saved);
+    expectSameMapState(p, saved);
+
+    // Room again: one catch-up stores everything.
+    store.setSizeLimit(0);
+    store.catchUp(p);
+  }
+  EXPECT_EQ(rawSql(db, "PRAGMA integrity_check"), (std::vector<std::vector<std::string>>{ { "ok" } }));
+  Pipeline caught_up(testParams());
+  loadMapFile(db, true, caught_up);
+  expectSameMapState(p, caught_up);
+
+  // A map reset since the fault: the stored frames are no prefix of it, so it replaces them.
+  {
+    MapStore store(db, false, testParams().matching);
+    p.reset();
+    p.process(frameInput({ 2, 0 }, 100));
+    store.catchUp(p);
+  }
+  Pipeline after_reset(testParams());
+  loadMapFile(db, true, after_reset);
+  expectSameMapState(p, after_reset);
+}
+
 TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
 {
   TempFolder folder;

@@ -56,6 +56,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <unordered_map>
@@ -159,6 +160,8 @@ constexpr const char* kUpsertSession =
     "ON CONFLICT(id) DO UPDATE SET started_stamp = excluded.started_stamp";
 constexpr const char* kDeleteLaterSessions = "DELETE FROM sessions WHERE id > ?";
 constexpr const char* kHasFrames = "SELECT EXISTS(SELECT 1 FROM frames)";
+constexpr const char* kLastFrame = "SELECT position, frame FROM frames ORDER BY position DESC LIMIT 1";
+constexpr const char* kSelectFeatureFrames = "SELECT frame FROM features";
 constexpr const char* kSelectSessions = "SELECT id, started_stamp FROM sessions ORDER BY id";
 constexpr const char* kSelectPlaces =
     "SELECT id, representative, min_similarity, label, session, has_pose, x, y, yaw FROM places ORDER BY id";
@@ -195,7 +198,7 @@ std::string describe(int code, const char* message)
     case SQLITE_CORRUPT:
       return concat("it is corrupt (", message, ")");
     case SQLITE_FULL:
-      return "the disk is full (or the file size limit was reached)";
+      return "the disk is full (or a size limit was reached)";
     case SQLITE_CANTOPEN:
       return concat("it cannot be opened (", message, "): check the permissions of the file and its folder");
     default:
@@ -216,6 +219,21 @@ std::string describe(int code, const char* message)
 [[noreturn]] void inconsistent(const std::string& path, const std::string& what)
 {
   throw std::runtime_error(concat("map database '", path, "' is inconsistent: ", what));
+}
+
+/**
+ * @brief A stored 64-bit integer as the narrower type the map holds it in (a place id, a
+ * session, a count): a value outside that type's range comes from a foreign or damaged file and
+ * is refused, naming what it is, instead of being wrapped round to some other, valid-looking id.
+ */
+template <class T>
+T narrowed(const std::string& path, std::int64_t value, const char* what)
+{
+  if (value < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+      value > static_cast<std::int64_t>(std::numeric_limits<T>::max()))
+    inconsistent(path, concat(what, " = ", value, " is out of range (", std::numeric_limits<T>::min(), " to ",
+                              std::numeric_limits<T>::max(), ")"));
+  return static_cast<T>(value);
 }
 
 void execSql(sqlite3* db, const std::string& path, const std::string& sql)
@@ -966,11 +984,85 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
   tx.commit();
 }
 
+void MapStore::catchUp(const Pipeline& pipeline)
+{
+  requireWritable("catchUp");
+  const TopologicalMap& map = pipeline.map();
+  Transaction tx(db_, path_, true);
+  std::int64_t stored = 0;
+  FrameIndex last_stored = -1;
+  {
+    Query q = statements_->use(kLastFrame);
+    if (q.step())
+    {
+      stored = q.integer(0) + 1;
+      last_stored = q.integer(1);
+    }
+  }
+  // Frames are only ever appended between two whole writes: the stored ones must be the map's
+  // first ones. Otherwise (a reset or a load whose rewrite failed) nothing stored is reusable.
+  const bool prefix = stored <= static_cast<std::int64_t>(map.frames().size()) &&
+                      (stored == 0 || map.frames()[static_cast<std::size_t>(stored - 1)].frame == last_stored);
+  if (!prefix)
+  {
+    replaceContent(pipeline);
+    tx.commit();
+    return;
+  }
+  for (std::size_t i = static_cast<std::size_t>(stored); i < map.frames().size(); ++i)
+    writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
+  for (int s = 0; s <= map.session(); ++s)
+    ensureSession(s, std::nullopt);
+  std::vector<FrameIndex> released;
+  {
+    Query q = statements_->use(kSelectFeatureFrames);
+    while (q.step())
+    {
+      if (pipeline.features().count(q.integer(0)) == 0)
+        released.push_back(q.integer(0));
+    }
+  }
+  for (FrameIndex f : released)
+  {
+    Query q = statements_->use(kDeleteFeatures);
+    q.bind(f).run();
+  }
+  for (const auto& entry : map.places())
+    writePlace(pipeline, entry.first);
+  for (const auto& [edge, traversals] : map.edges())
+    writeEdge(edge.first, edge.second, traversals);
+  tx.commit();
+}
+
+void MapStore::setSizeLimit(std::int64_t bytes)
+{
+  requireWritable("setSizeLimit");
+  if (bytes < 0)
+    throw std::invalid_argument(concat("MapStore::setSizeLimit: ", bytes, " bytes"));
+  const auto pragma = [this](const char* sql) {
+    Query q = statements_->use(sql);
+    return q.step() ? q.integer(0) : 0;
+  };
+  if (default_max_pages_ == 0)
+    default_max_pages_ = pragma("PRAGMA max_page_count");  // SQLite's own bound: "0 bytes" restores it
+  const std::int64_t page_size = pragma("PRAGMA page_size");
+  if (page_size <= 0 || default_max_pages_ <= 0)
+    fail(path_, "cannot read its page size and count");
+  const std::int64_t pages = bytes == 0 ? default_max_pages_ : std::max<std::int64_t>(1, bytes / page_size);
+  exec(concat("PRAGMA max_page_count = ", pages));
+}
+
 void MapStore::writeAll(const Pipeline& pipeline)
 {
   requireWritable("writeAll");
-  const TopologicalMap& map = pipeline.map();
   Transaction tx(db_, path_, true);
+  replaceContent(pipeline);
+  tx.commit();
+}
+
+void MapStore::replaceContent(const Pipeline& pipeline)
+{
+  const TopologicalMap& map = pipeline.map();
   exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
        "DELETE FROM features");
   if (map.numFrames() == 0 && map.numPlaces() == 0)
@@ -992,7 +1084,6 @@ void MapStore::writeAll(const Pipeline& pipeline)
     writePlace(pipeline, entry.first);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
-  tx.commit();
 }
 
 void MapStore::startSession(int session, double stamp)
@@ -1046,7 +1137,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
   {
     Query q = statements_->use(kSelectSessions);
     while (q.step())
-      out.sessions.push_back(SessionRecord{ static_cast<int>(q.integer(0)),
+      out.sessions.push_back(SessionRecord{ narrowed<int>(path_, q.integer(0), "sessions.id"),
                                             q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)) });
   }
 
@@ -1056,11 +1147,11 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     while (q.step())
     {
       PlaceRecord p;
-      p.id = static_cast<PlaceId>(q.integer(0));
+      p.id = narrowed<PlaceId>(path_, q.integer(0), "places.id");
       p.representative = q.integer(1);
       p.min_similarity = q.real(2);
       p.label = q.text(3);
-      p.session = static_cast<int>(q.integer(4));
+      p.session = narrowed<int>(path_, q.integer(4), "places.session");
       p.pose = q.pose(5);
       places.emplace(p.id, std::move(p));
     }
@@ -1073,7 +1164,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       FrameRecord f;
       f.frame = q.integer(0);
       f.stamp = q.real(1);
-      f.node = static_cast<PlaceId>(q.integer(2));
+      f.node = narrowed<PlaceId>(path_, q.integer(2), "frames.place");
       f.pose = q.pose(3);
       f.similarity = q.real(7);
       f.new_place = q.integer(8) != 0;
@@ -1091,8 +1182,8 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectEdges);
     while (q.step())
     {
-      EdgeRecord e{ static_cast<PlaceId>(q.integer(0)), static_cast<PlaceId>(q.integer(1)),
-                    static_cast<int>(q.integer(2)) };
+      EdgeRecord e{ narrowed<PlaceId>(path_, q.integer(0), "edges.a"), narrowed<PlaceId>(path_, q.integer(1), "edges.b"),
+                    narrowed<int>(path_, q.integer(2), "edges.traversals") };
       if (!places.count(e.a) || !places.count(e.b) || e.traversals < 1)
         inconsistent(path_, concat("edge (", e.a, ", ", e.b, ") joins a missing place or has no traversal"));
       out.snapshot.edges.push_back(e);
@@ -1114,7 +1205,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectKept);
     while (q.step())
     {
-      const auto id = static_cast<PlaceId>(q.integer(0));
+      const auto id = narrowed<PlaceId>(path_, q.integer(0), "kept.place");
       const FrameIndex f = q.integer(1);
       if (!places.count(id) || !isMember(id, f))
         inconsistent(path_, concat("kept frame ", f, " is not a member of place ", id));
@@ -1134,7 +1225,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
     Query q = statements_->use(kSelectSims);
     while (q.step())
     {
-      const auto id = static_cast<PlaceId>(q.integer(0));
+      const auto id = narrowed<PlaceId>(path_, q.integer(0), "sims.place");
       const FrameIndex a = q.integer(1);
       const FrameIndex b = q.integer(2);
       const auto it = out.kept.find(id);
@@ -1170,7 +1261,7 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       set.image_width = static_cast<int>(width);
       set.image_height = static_cast<int>(height);
       const std::int64_t count = q.integer(3);
-      const int descriptor_bytes = static_cast<int>(q.integer(6));
+      const std::int64_t descriptor_bytes = q.integer(6);
       const auto [kp, kp_size] = q.blob(4);
       const auto [rg, rg_size] = q.blob(5);
       const auto [ds, ds_size] = q.blob(7);
@@ -1178,7 +1269,8 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       if (count < 0 ||
           (descriptor_bytes != kDescriptorBytesUint8 && descriptor_bytes != kDescriptorBytesFloat32) ||
           kp_size != n * kKeypointValues * sizeof(float) || rg_size != n * sizeof(std::int32_t) ||
-          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes))
+          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes) ||
+          n > static_cast<std::size_t>(std::numeric_limits<int>::max()))
         inconsistent(path_, concat("the features of frame ", frame, " have the wrong size"));
       const cv::Size size(set.image_width, set.image_height);
       if (!image_size.empty() && size != image_size)
