@@ -89,6 +89,12 @@ void TimingSummary::add(const StageTimes& times)
   totals_.push_back(times.total());
 }
 
+void TimingSummary::add(const StageTimes& times, double wall_ms)
+{
+  add(times);
+  walls_.push_back(wall_ms);
+}
+
 double TimingSummary::median(const std::string& stage) const
 {
   const auto it = samples_.find(stage);
@@ -115,6 +121,8 @@ void TimingSummary::print(std::ostream& os) const
   for (const auto& name : order_)
     row(name, samples_.at(name));
   row("total", totals_);
+  if (!walls_.empty())
+    row("wall", walls_);
 }
 
 }  // namespace omni_topo_slam

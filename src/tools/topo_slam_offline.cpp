@@ -5,6 +5,7 @@
  * progress bar on stderr and prints a per-stage timing summary at the end.
  */
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <rosbag/bag.h>
@@ -29,6 +31,7 @@
 #include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
+#include "omni_topo_slam/core/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
 
 namespace fs = std::filesystem;
@@ -36,12 +39,17 @@ using namespace omni_topo_slam;
 
 namespace
 {
-const char* const kUsage = R"(usage: topo_slam_offline (--bag FILE --topic TOPIC | --images DIR) [options]
+const char* const kUsage = R"(usage: topo_slam_offline (--bag FILE --topic TOPIC | --images DIR | --synthetic WORLD) [options]
 
-Runs the topological SLAM pipeline on every frame of a bag or an image folder (sorted by name).
+Runs the topological SLAM pipeline on every frame of a bag, an image folder (sorted by name) or
+a generated world rendered in memory.
   --bag FILE          input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)
   --topic TOPIC       image topic in the bag (default /camera/image_raw)
   --images DIR        input folder of images (png, jpg, ...), processed in name order
+  --synthetic WORLD   frames of make_synthetic_bag's WORLD (campus, corridors), rendered in memory
+                      and handed over as sensor_msgs/Image bgr8 messages, as from a raw bag
+  --seed N --laps N --width W --height H
+                      the generated sequence (defaults as make_synthetic_bag: 1, 3, 2048, 618)
   --rate HZ           stamps for --images: frame i gets i / HZ seconds (default 5)
   --config FILE       parameters (flat YAML, see config/default.yaml)
   --every N           process one frame in N (default: the config's process_every_n)
@@ -51,6 +59,9 @@ Runs the topological SLAM pipeline on every frame of a bag or an image folder (s
   --frames-csv FILE   one line per processed frame: decision, counts, ms per stage
   --debug-dir DIR     write a segmentation/features picture of every N-th processed frame
   --debug-every N     (default 25)
+  --reference-mser N  every N-th processed frame, also time one cv::MSER::detectRegions (OpenCV's
+                      defaults) on the full grey frame, and print the ratio of the median frame
+                      time to it (0 = off, the default; not counted in the frame times)
   --quiet             no progress bar
   --dump-config       print every parameter with its default as YAML and exit
   --help              this text
@@ -59,11 +70,14 @@ Runs the topological SLAM pipeline on every frame of a bag or an image folder (s
 /** @brief Command-line options. */
 struct Options
 {
-  std::string bag, topic = "/camera/image_raw", images, config, out_map = "map.json", db, frames_csv, debug_dir;
+  std::string bag, topic = "/camera/image_raw", images, synthetic, config, out_map = "map.json", db, frames_csv,
+      debug_dir;
+  synth::SynthOptions synth;
   double rate = 5.0;
   int every = 0;
   long max_frames = 0;
   int debug_every = 25;
+  int reference_mser = 0;
   bool quiet = false;
 };
 
@@ -115,6 +129,16 @@ Options parseArgs(int argc, char** argv)
       o.topic = value(i);
     else if (a == "--images")
       o.images = value(i);
+    else if (a == "--synthetic")
+      o.synthetic = value(i);
+    else if (a == "--seed")
+      o.synth.seed = static_cast<std::uint64_t>(number(i));
+    else if (a == "--laps")
+      o.synth.laps = static_cast<int>(number(i));
+    else if (a == "--width")
+      o.synth.width = static_cast<int>(number(i));
+    else if (a == "--height")
+      o.synth.height = static_cast<int>(number(i));
     else if (a == "--rate")
       o.rate = number(i);
     else if (a == "--config")
@@ -133,15 +157,30 @@ Options parseArgs(int argc, char** argv)
       o.debug_dir = value(i);
     else if (a == "--debug-every")
       o.debug_every = static_cast<int>(number(i));
+    else if (a == "--reference-mser")
+      o.reference_mser = static_cast<int>(number(i));
     else if (a == "--quiet")
       o.quiet = true;
     else
       usageError("unknown argument '" + a + "'");
   }
-  if (o.bag.empty() == o.images.empty())
-    usageError("give exactly one of --bag or --images");
-  if (o.rate <= 0 || o.every < 0 || o.max_frames < 0 || o.debug_every < 1)
-    usageError("--rate must be > 0; --every, --max-frames >= 0; --debug-every >= 1");
+  if (int(!o.bag.empty()) + int(!o.images.empty()) + int(!o.synthetic.empty()) != 1)
+    usageError("give exactly one of --bag, --images or --synthetic");
+  if (o.rate <= 0 || o.every < 0 || o.max_frames < 0 || o.debug_every < 1 || o.reference_mser < 0)
+    usageError("--rate must be > 0; --every, --max-frames, --reference-mser >= 0; --debug-every >= 1");
+  if (!o.synthetic.empty())
+  {
+    o.synth.world = o.synthetic;
+    o.synth.rate_hz = o.rate;
+    try
+    {
+      o.synth.validate();
+    }
+    catch (const std::invalid_argument& e)
+    {
+      usageError(e.what());
+    }
+  }
   return o;
 }
 
@@ -153,7 +192,8 @@ public:
   /// Total input frames if known (for the progress bar).
   virtual std::size_t size() const = 0;
   /// Next frame; false at the end. `error` is set (and image empty) for an unusable frame.
-  virtual bool next(cv::Mat& image, double& stamp, std::string& error) = 0;
+  /// `decode_ms` is the time spent turning the stored message or file into the image.
+  virtual bool next(cv::Mat& image, double& stamp, std::string& error, double& decode_ms) = 0;
 };
 
 class BagSource : public FrameSource
@@ -168,10 +208,11 @@ public:
     it_ = view_->begin();
   }
   std::size_t size() const override { return view_->size(); }
-  bool next(cv::Mat& image, double& stamp, std::string& error) override
+  bool next(cv::Mat& image, double& stamp, std::string& error, double& decode_ms) override
   {
     if (it_ == view_->end())
       return false;
+    const auto start = std::chrono::steady_clock::now();
     const rosbag::MessageInstance& m = *it_;
     image.release();
     error.clear();
@@ -199,6 +240,7 @@ public:
       error = "message of type " + m.getDataType() + " is not an image";
     }
     ++it_;
+    decode_ms = msSince(start);
     return true;
   }
 
@@ -228,13 +270,15 @@ public:
       throw std::runtime_error("folder '" + dir + "' holds no images");
   }
   std::size_t size() const override { return files_.size(); }
-  bool next(cv::Mat& image, double& stamp, std::string& error) override
+  bool next(cv::Mat& image, double& stamp, std::string& error, double& decode_ms) override
   {
     if (next_ >= files_.size())
       return false;
     const std::string& file = files_[next_];
     stamp = static_cast<double>(next_) / rate_;
+    const auto start = std::chrono::steady_clock::now();
     image = cv::imread(file, cv::IMREAD_COLOR);
+    decode_ms = msSince(start);
     error = image.empty() ? "cannot decode image file '" + file + "'" : "";
     ++next_;
     return true;
@@ -246,16 +290,65 @@ private:
   double rate_;
 };
 
+/// A generated world rendered frame by frame. Each frame becomes a bgr8 sensor_msgs/Image and
+/// goes through the node's conversion, as a raw bag's message does (rendering is not timed).
+class SyntheticSource : public FrameSource
+{
+public:
+  explicit SyntheticSource(const synth::SynthOptions& options) : sequence_(options) {}
+  std::size_t size() const override { return sequence_.size(); }
+  bool next(cv::Mat& image, double& stamp, std::string& error, double& decode_ms) override
+  {
+    if (next_ >= sequence_.size())
+      return false;
+    const synth::SequenceFrame& frame = sequence_.frame(next_);
+    std_msgs::Header header;
+    header.seq = static_cast<std::uint32_t>(next_);
+    header.stamp.fromSec(frame.truth.stamp);
+    header.frame_id = "camera";
+    const sensor_msgs::ImagePtr msg = omni_topo_slam_ros::imageFromCv(sequence_.renderFrame(next_), header);
+    const auto start = std::chrono::steady_clock::now();
+    auto converted = omni_topo_slam_ros::imageToCv(*msg);
+    image = converted.ok() ? converted.image : cv::Mat();
+    error = converted.ok() ? "" : converted.error;
+    decode_ms = msSince(start);
+    stamp = frame.truth.stamp;
+    ++next_;
+    return true;
+  }
+
+private:
+  synth::SyntheticSequence sequence_;
+  std::size_t next_ = 0;
+};
+
+/// Milliseconds of one cv::MSER::detectRegions with OpenCV's defaults on the grey frame.
+double referenceMserMs(const cv::Mat& image)
+{
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
+  const auto mser = cv::MSER::create();
+  std::vector<std::vector<cv::Point>> regions;
+  std::vector<cv::Rect> boxes;
+  const auto start = std::chrono::steady_clock::now();
+  mser->detectRegions(grey, regions, boxes);
+  return msSince(start);
+}
+
 void writeCsvHeader(std::ostream& os, const std::vector<std::string>& stages)
 {
   os << "frame,stamp,place,new_place,loop_closure,low_confidence,similarity,num_regions,num_features,"
         "num_tentative,num_inliers,num_compared";
   for (const auto& s : stages)
     os << ",ms_" << s;
-  os << ",ms_total\n";
+  os << ",ms_total,ms_wall\n";
 }
 
-void writeCsvRow(std::ostream& os, const FrameResult& r, const std::vector<std::string>& stages)
+void writeCsvRow(std::ostream& os, const FrameResult& r, const StageTimes& times,
+                 const std::vector<std::string>& stages, double wall_ms)
 {
   const FrameRecord& f = r.record;
   os << f.frame << ',' << std::fixed << std::setprecision(3) << f.stamp << ',' << f.node << ',' << f.new_place
@@ -263,8 +356,8 @@ void writeCsvRow(std::ostream& os, const FrameResult& r, const std::vector<std::
      << r.num_regions << ',' << r.num_features << ',' << r.num_tentative << ',' << r.num_inliers << ','
      << r.decision.num_compared << std::setprecision(2);
   for (const auto& s : stages)
-    os << ',' << r.times.get(s);
-  os << ',' << r.times.total() << '\n';
+    os << ',' << times.get(s);
+  os << ',' << times.total() << ',' << wall_ms << '\n';
 }
 
 /// Features (circles) and region boundaries over the frame, for people to look at.
@@ -310,8 +403,10 @@ int run(const Options& o)
   std::unique_ptr<FrameSource> source;
   if (!o.bag.empty())
     source = std::make_unique<BagSource>(o.bag, o.topic);
-  else
+  else if (!o.images.empty())
     source = std::make_unique<FolderSource>(o.images, o.rate);
+  else
+    source = std::make_unique<SyntheticSource>(o.synth);
 
   std::ofstream csv;
   std::vector<std::string> stages;
@@ -323,8 +418,10 @@ int run(const Options& o)
   cv::Mat image;
   double stamp = 0.0;
   std::string error;
+  double decode_ms = 0.0;
   long rejected = 0;
-  for (FrameIndex i = 0; (o.max_frames == 0 || i < o.max_frames) && source->next(image, stamp, error); ++i)
+  std::vector<double> reference_ms;
+  for (FrameIndex i = 0; (o.max_frames == 0 || i < o.max_frames) && source->next(image, stamp, error, decode_ms); ++i)
   {
     progress.update(static_cast<std::size_t>(i + 1), concat(pipeline.map().numPlaces(), " places"));
     if (i % params.runtime.process_every_n != 0)
@@ -336,6 +433,8 @@ int run(const Options& o)
       log(LogLevel::Warn, concat("frame ", frame, " rejected: ", error));
       continue;
     }
+    // Wall time of the frame: decoding, the pipeline and the database commit.
+    const auto start = std::chrono::steady_clock::now();
     const FrameResult r = pipeline.process(FrameInput{ image, stamp, frame, std::nullopt });
     if (!r.accepted)
     {
@@ -343,9 +442,19 @@ int run(const Options& o)
       log(LogLevel::Warn, concat("frame ", frame, " rejected: ", r.error));
       continue;
     }
+    StageTimes times;
+    times.add("decode", decode_ms);
+    times.stages.insert(times.stages.end(), r.times.stages.begin(), r.times.stages.end());
     if (store)
+    {
+      const auto commit_start = std::chrono::steady_clock::now();
       store->commitFrame(r, pipeline);
-    timing.add(r.times);
+      times.add("storage", msSince(commit_start));
+    }
+    const double wall_ms = decode_ms + msSince(start);
+    timing.add(times, wall_ms);
+    if (o.reference_mser > 0 && (timing.frames() - 1) % static_cast<std::size_t>(o.reference_mser) == 0)
+      reference_ms.push_back(referenceMserMs(image));
     if (!o.frames_csv.empty())
     {
       if (!csv.is_open())
@@ -353,11 +462,11 @@ int run(const Options& o)
         csv.open(o.frames_csv);
         if (!csv)
           throw std::runtime_error("cannot write '" + o.frames_csv + "'");
-        for (const auto& s : r.times.stages)
+        for (const auto& s : times.stages)
           stages.push_back(s.first);
         writeCsvHeader(csv, stages);
       }
-      writeCsvRow(csv, r, stages);
+      writeCsvRow(csv, r, times, stages, wall_ms);
     }
     if (!o.debug_dir.empty() && (timing.frames() - 1) % static_cast<std::size_t>(o.debug_every) == 0)
       cv::imwrite((fs::path(o.debug_dir) / concat("frame_", std::setw(6), std::setfill('0'), frame, ".png")).string(),
@@ -378,6 +487,14 @@ int run(const Options& o)
   if (!o.frames_csv.empty())
     std::cout << "frames: " << o.frames_csv << "\n";
   timing.print(std::cout);
+  if (!reference_ms.empty())
+  {
+    const double mser_ms = quantile(reference_ms, 0.5);
+    std::cout << "reference: cv::MSER::detectRegions on the full " << pipeline.imageSize().width << "x" << pipeline.imageSize().height
+              << " grey frame, median of " << reference_ms.size() << ": " << std::fixed << std::setprecision(2)
+              << mser_ms << " ms; median frame (wall) / MSER = " << std::setprecision(3)
+              << timing.medianWall() / std::max(1e-9, mser_ms) << "\n";
+  }
   return 0;
 }
 }  // namespace
