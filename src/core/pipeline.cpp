@@ -4,6 +4,8 @@
 #include <future>
 #include <stdexcept>
 
+#include <opencv2/core/utility.hpp>
+
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/stats.h"
 
@@ -129,32 +131,78 @@ FrameResult Pipeline::process(const FrameInput& input)
   result.num_features = current->size();
   const bool low_confidence = current->size() < params_.map.min_features;
 
-  // Matching: C against the representatives the map asks for.
+  // Matching: C against the representatives and members the map asks for. Every C the map
+  // announces (PrefetchFn) is computed ahead, the batch spread over the cores, so the map's own
+  // sequential requests find it in `compared`: the same values, the same decisions.
   std::map<FrameIndex, Similarity> compared;
-  const auto similarity = [&](FrameIndex query, FrameIndex base) -> double {
-    if (query != input.frame)
-      throw std::logic_error("Pipeline: the map asked for a similarity of another frame");
+  const auto baseFeatures = [this](FrameIndex base) -> const IndexedFeatures& {
     const auto it = features_.find(base);
     if (it == features_.end())
       throw std::logic_error(concat("Pipeline: no features stored for frame ", base));
-    auto& s = compared[base];
-    s = similarity_.compare(*current, *it->second);
-    return s.value;
+    return *it->second;
   };
-  // Ranked by index votes, only when the current place's representative does not match.
-  double candidates_ms = 0.0;
-  const PlaceId previous_place = map_.currentPlace();
-  const auto candidates = [&]() {
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<PlaceId> ranked = candidatePlaces(current->features(), previous_place);
-    candidates_ms += msSince(start);
-    return ranked;
+  const auto prefetch = [&](FrameIndex query, const std::vector<FrameIndex>& bases) {
+    if (query != input.frame)
+      throw std::logic_error("Pipeline: the map asked for a similarity of another frame");
+    std::vector<FrameIndex> missing;
+    for (FrameIndex b : bases)
+    {
+      if (compared.find(b) == compared.end() && std::find(missing.begin(), missing.end(), b) == missing.end())
+        missing.push_back(b);
+    }
+    // Indices are built here, one after the other: FLANN's build draws from the process-wide
+    // std::rand(), so builds on two threads at once would not be reproducible.
+    std::vector<const IndexedFeatures*> base_features;
+    for (FrameIndex b : missing)
+    {
+      base_features.push_back(&baseFeatures(b));
+      base_features.back()->index();
+    }
+    std::vector<Similarity> results(missing.size());
+    cv::parallel_for_(cv::Range(0, static_cast<int>(missing.size())), [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k)
+        results[static_cast<std::size_t>(k)] = similarity_.compare(*current, *base_features[static_cast<std::size_t>(k)]);
+    });
+    for (std::size_t k = 0; k < missing.size(); ++k)
+      compared[missing[k]] = std::move(results[k]);
+  };
+  const auto similarity = [&](FrameIndex query, FrameIndex base) -> double {
+    prefetch(query, { base });
+    return compared.at(base).value;
   };
 
   const auto map_start = std::chrono::steady_clock::now();
+  // The candidate ranking needs only this frame's features: it runs on the second core while
+  // this one compares the frame with the current place's representative (step 1).
+  double candidates_ms = 0.0;
+  double candidates_wait_ms = 0.0;
+  const PlaceId previous_place = map_.currentPlace();
+  const Place* here = map_.place(previous_place);
+  std::future<std::vector<PlaceId>> ranking;
+  // (With revisit_candidates 0 the map asks for the ranking only when step 1 fails: left lazy.)
+  if (!low_confidence && map_.numPlaces() > 0 && params_.map.revisit_candidates > 0)
+  {
+    ranking = std::async(std::launch::async, [this, &current, previous_place, &candidates_ms] {
+      const auto start = std::chrono::steady_clock::now();
+      std::vector<PlaceId> ranked = candidatePlaces(current->features(), previous_place);
+      candidates_ms = msSince(start);
+      return ranked;
+    });
+    if (here)
+      prefetch(input.frame, { here->record.representative });
+  }
+  const auto candidates = [&]() {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<PlaceId> ranked = ranking.valid() ? ranking.get() : candidatePlaces(current->features(), previous_place);
+    candidates_wait_ms += msSince(start);
+    return ranked;
+  };
+
   // A frame's own features must be visible to the map's representative update.
   features_[input.frame] = current;
-  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity);
+  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity, prefetch);
+  if (ranking.valid())
+    ranking.wait();  // not asked for (e.g. max_candidates 0: every place)
   const double decision_ms = msSince(map_start);
   const MapDecision& d = result.decision;
   // Keep the features only of frames some place still keeps.
@@ -172,9 +220,10 @@ FrameResult Pipeline::process(const FrameInput& input)
     else
       place_index_.updatePlace(place_id, features_.at(rep));
   }
-  // Stages: candidate ranking, similarity with representatives and members, index upkeep.
+  // Stages: candidate ranking (beside the first comparison), similarity with representatives
+  // and members (the decision's wall time but for any wait for the ranking), index upkeep.
   result.times.add("candidates", candidates_ms);
-  result.times.add("matching", decision_ms - candidates_ms);
+  result.times.add("matching", decision_ms - candidates_wait_ms);
   result.times.add("index", msSince(index_start));
 
   result.record = map_.frames().back();

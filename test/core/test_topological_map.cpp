@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <set>
 
 #include "omni_topo_slam/core/mapping/topological_map.h"
 
@@ -150,6 +151,57 @@ TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
   EXPECT_TRUE(snap.frames[3].new_place);
   EXPECT_EQ(snap.frames[9].node, 2);
   EXPECT_DOUBLE_EQ(snap.frames[9].similarity, 0.95);
+}
+
+TEST(TopologicalMap, PrefetchAnnouncesEveryComparisonAndChangesNothing)
+{
+  // The scripted sequence above, once plain and once with a prefetch hook: every C the map asks
+  // for was announced in a batch before, and the two maps are the same.
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.8);
+  s.set(2, 0, 0.5);
+  s.set(2, 1, 0.9);
+  s.set(3, 1, 0.1);
+  s.set(4, 3, 0.7);
+  s.set(5, 3, 0.05);
+  s.set(5, 1, 0.6);
+  s.set(5, 0, 0.7);
+  s.set(5, 2, 0.4);
+  s.set(6, 1, 0.2);
+  s.set(6, 3, 0.25);
+  MapParams p = scriptParams();
+  p.revisit_candidates = 1;
+  TopologicalMap plain(p), prefetched(p);
+  std::set<std::pair<FrameIndex, FrameIndex>> announced;
+  int batches = 0, unannounced = 0;
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto checked = [&](FrameIndex q, FrameIndex b) {
+    unannounced += announced.count({ q, b }) ? 0 : 1;
+    return s(q, b);
+  };
+  const auto prefetch = [&](FrameIndex q, const std::vector<FrameIndex>& bases) {
+    ++batches;
+    for (FrameIndex b : bases)
+      announced.insert({ q, b });
+  };
+  const auto ranked = [] { return std::vector<PlaceId>{}; };  // every place
+  for (FrameIndex f = 0; f <= 6; ++f)
+  {
+    plain.addFrame(frame(f), false, ranked, sim);
+    prefetched.addFrame(frame(f), false, ranked, checked, prefetch);
+  }
+  EXPECT_EQ(unannounced, 0);
+  EXPECT_GT(batches, 6);
+  const MapSnapshot a = plain.snapshot(), b = prefetched.snapshot();
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i)
+  {
+    EXPECT_EQ(a.frames[i].node, b.frames[i].node) << "frame " << i;
+    EXPECT_DOUBLE_EQ(a.frames[i].similarity, b.frames[i].similarity) << "frame " << i;
+  }
+  ASSERT_EQ(a.nodes.size(), b.nodes.size());
+  for (std::size_t i = 0; i < a.nodes.size(); ++i)
+    EXPECT_EQ(a.nodes[i].representative, b.nodes[i].representative);
 }
 
 TEST(TopologicalMap, CandidatesRestrictStepTwo)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 namespace omni_topo_slam
@@ -25,7 +26,7 @@ const Place* TopologicalMap::place(PlaceId id) const
 }
 
 MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
-                                     const SimilarityFn& similarity)
+                                     const SimilarityFn& similarity, const PrefetchFn& prefetch)
 {
   MapDecision decision;
   FrameRecord frame = record;
@@ -52,6 +53,8 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
     {
       const Place& here = places_.at(current_);
       best = current_;
+      if (prefetch)
+        prefetch(frame.frame, { here.record.representative });
       best_s = similarity(frame.frame, here.record.representative);
       decision.base_frame = here.record.representative;
       ++decision.num_compared;
@@ -88,18 +91,29 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
       }
       if (current_matches)
         limit = std::min(limit, static_cast<std::size_t>(params_.revisit_candidates));
-      for (std::size_t i = 0, verified = 0; i < ranked.size() && verified < limit; ++i)
+      std::vector<PlaceId> to_verify;
+      for (std::size_t i = 0; i < ranked.size() && to_verify.size() < limit; ++i)
       {
-        if (ranked[i] == current_)
-          continue;
-        consider(ranked[i]);
-        ++verified;
+        if (ranked[i] != current_)
+          to_verify.push_back(ranked[i]);
       }
+      if (prefetch)
+      {
+        std::vector<FrameIndex> bases;
+        for (PlaceId id : to_verify)
+        {
+          if (const auto it = places_.find(id); it != places_.end())
+            bases.push_back(it->second.record.representative);
+        }
+        prefetch(frame.frame, bases);
+      }
+      for (PlaceId id : to_verify)
+        consider(id);
     }
     if (best != kNoPlace && best_s >= params_.join_threshold)
     {
       // Step 3: join the best place; a place other than the current one closes a loop.
-      join(places_.at(best), frame, best_s, similarity, decision);
+      join(places_.at(best), frame, best_s, similarity, prefetch, decision);
       decision.place = best;
       decision.similarity = best_s;
       if (best != current_ && current_ != kNoPlace)
@@ -153,7 +167,7 @@ PlaceId TopologicalMap::openPlace(const FrameRecord& record, MapDecision& decisi
 }
 
 void TopologicalMap::join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-                          MapDecision& decision)
+                          const PrefetchFn& prefetch, MapDecision& decision)
 {
   place.record.members.push_back(record.frame);
   const bool singleton = place.kept.size() == 1;
@@ -165,6 +179,12 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
 
   // Valgren's update over the kept members: C(I, j) for each, then R = argmax_i min_j C(i, j).
   const FrameIndex rep = place.record.representative;
+  if (prefetch)
+  {
+    std::vector<FrameIndex> members;
+    std::copy_if(place.kept.begin(), place.kept.end(), std::back_inserter(members), [rep](FrameIndex j) { return j != rep; });
+    prefetch(record.frame, members);
+  }
   for (FrameIndex j : place.kept)
   {
     double c = s;

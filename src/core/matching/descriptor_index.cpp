@@ -6,6 +6,7 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/flann.hpp>
 
 namespace omni_topo_slam
@@ -14,6 +15,8 @@ namespace
 {
 /// Seed of FLANN's tree randomisation: the same descriptors always give the same index.
 constexpr unsigned kFlannSeed = 42;
+/// nearest() splits its query rows over the cores in chunks of at least this many rows.
+constexpr int kMinRowsPerChunk = 64;
 
 /// Squared L2 distances as FLANN returns them -> L2.
 inline float root(float d2)
@@ -44,17 +47,25 @@ void DescriptorIndex::nearest(const cv::Mat& query, std::vector<int>& indices, s
   distances.assign(n, 0.f);
   if (!index_ || n == 0)
     return;
-  cv::Mat idx, dist2;
-  index_->knnSearch(query, idx, dist2, 1, cv::flann::SearchParams(params_.kdtree_checks));
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    const int j = idx.at<int>(static_cast<int>(i), 0);
-    if (j >= 0 && j < data_.rows)
+  // Query rows are independent: chunks of them are searched on every core (the same answers).
+  const int chunks = std::clamp(query.rows / kMinRowsPerChunk, 1, cv::getNumThreads());
+  cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
+    for (int c = range.start; c < range.end; ++c)
     {
-      indices[i] = j;
-      distances[i] = root(dist2.at<float>(static_cast<int>(i), 0));
+      const int begin = query.rows * c / chunks, end = query.rows * (c + 1) / chunks;
+      cv::Mat idx, dist2;
+      index_->knnSearch(query.rowRange(begin, end), idx, dist2, 1, cv::flann::SearchParams(params_.kdtree_checks));
+      for (int r = 0; r < end - begin; ++r)
+      {
+        const int j = idx.at<int>(r, 0);
+        if (j >= 0 && j < data_.rows)
+        {
+          indices[static_cast<std::size_t>(begin + r)] = j;
+          distances[static_cast<std::size_t>(begin + r)] = root(dist2.at<float>(r, 0));
+        }
+      }
     }
-  }
+  });
 }
 
 std::vector<Correspondence> DescriptorIndex::match(const cv::Mat& query, const std::vector<int>& rows) const

@@ -71,6 +71,11 @@ public:
   /// The places to compare in step 2, best first; called only when step 1 fails. An empty
   /// function (or an empty result) means every place.
   using CandidateFn = std::function<std::vector<PlaceId>()>;
+  /// Announces the similarities C(query, base) the map is about to ask for, one batch at a time
+  /// (step 1's representative, step 2's places, a representative update's members), so a caller
+  /// can compute each batch ahead, in parallel. Every request is announced first; the map then
+  /// asks for each as before. An empty function does nothing.
+  using PrefetchFn = std::function<void(FrameIndex query, const std::vector<FrameIndex>& bases)>;
 
   explicit TopologicalMap(const MapParams& params);
 
@@ -80,9 +85,10 @@ public:
    * @param low_confidence the frame has too few features: it stays in the current place
    * @param candidates places to compare in step 2 (see CandidateFn)
    * @param similarity C between two frames the map knows
+   * @param prefetch optional: told which similarities come next (see PrefetchFn)
    */
   MapDecision addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
-                       const SimilarityFn& similarity);
+                       const SimilarityFn& similarity, const PrefetchFn& prefetch = {});
 
   /// Ranks places by C(query, R(place)) without changing anything (for "where am I").
   std::vector<std::pair<PlaceId, double>> rank(FrameIndex query, const std::vector<PlaceId>& candidates,
@@ -118,7 +124,7 @@ public:
 private:
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
   void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-            MapDecision& decision);
+            const PrefetchFn& prefetch, MapDecision& decision);
   void addEdge(PlaceId a, PlaceId b);
   /// Re-derives R and N_R from the kept members' similarities.
   static void updateRepresentative(Place& place);

@@ -47,6 +47,7 @@ public:
   std::vector<Correspondence> match(const cv::Mat& query, const std::vector<int>& rows = {}) const;
 
   /// For each query row: index and L2 distance of the nearest indexed descriptor (-1 if none).
+  /// Chunks of rows are searched on every core (cv::parallel_for_).
   void nearest(const cv::Mat& query, std::vector<int>& indices, std::vector<float>& distances) const;
 
 private:
