@@ -20,7 +20,22 @@
  * Frames are every kFrameStride-th frame of a 3-lap campus (seed 1), cycled. The feature stages
  * use wall time (UseRealTime / manual time of the stage's own timer).
  *
- * Run: bench_pipeline --benchmark_min_time=2 (the 300-place index takes ~1 min to set up).
+ * Run: bench_pipeline --benchmark_min_time=1 (the 300-place index takes ~1 min to set up).
+ *
+ * Measured (wall ms, 2-core machine shared with other builds, load average ~8):
+ *   stage            2048x618   1024x309
+ *   JPEG decode          5.3        1.4
+ *   JSEG                31          7.1
+ *   MSER stage          22.5       23.4     (features at feature_width 1024 for both)
+ *   descriptors          9.1        9.0
+ *   extract            103         55       (JSEG beside the features; load-bound)
+ *   tentative            5.2        4.8
+ *   GTM                  0.29       0.30
+ *   C, one pair          6.0        5.6
+ *   candidates      17.5 / 15.3 / 28.2 at 50 / 150 / 300 places (before the queries were split
+ *                   over the cores; interleaved A/B after: 36-39 -> 26-29 at 50, 28-54 -> 25-32 at 300)
+ *   cv::MSER           279         41
+ * The README's speed section has the whole-sequence figures (scripts/bench).
  */
 #include <benchmark/benchmark.h>
 
