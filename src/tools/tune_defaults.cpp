@@ -56,6 +56,7 @@ the --grid values and prints the metrics of each run (one line per run and world
                       circular geometry; prints a Markdown table and, with --pr-prefix, draws
                       each world's precision-recall curves to PREFIX<world>_<seed>.png
   --pr-prefix PREFIX  where --ablation writes its precision-recall PNGs
+  --rows LIST         run only these ablation rows (0-based, in the order above)
   --quiet             no progress bar
 
 The choice (printed after the grid): each run scores
@@ -82,6 +83,7 @@ struct Options
   bool quiet = false;
   bool ablation = false;
   std::string pr_prefix;
+  std::vector<std::size_t> rows;  ///< ablation rows to run (empty = all)
   std::vector<std::uint64_t> holdout;
 };
 
@@ -154,6 +156,11 @@ Options parseArgs(int argc, char** argv)
       o.ablation = true;
     else if (a == "--pr-prefix")
       o.pr_prefix = value();
+    else if (a == "--rows")
+    {
+      for (const auto& r : split(value(), ','))
+        o.rows.push_back(std::stoul(r));
+    }
     else if (a == "--holdout")
     {
       for (const auto& s : split(value(), ','))
@@ -540,10 +547,23 @@ int main(int argc, char** argv)
 
     if (o.ablation)
     {
-      const auto cumulative = cumulativeRows(base);
-      auto rows = cumulative;
+      std::vector<std::pair<std::string, Params>> all = cumulativeRows(base);
+      const std::size_t cumulative_rows = all.size();
       for (auto& row : leaveOneOutRows(base))
-        rows.push_back(std::move(row));
+        all.push_back(std::move(row));
+      std::vector<std::pair<std::string, Params>> rows;
+      std::vector<bool> is_cumulative;
+      for (std::size_t r = 0; r < all.size(); ++r)
+      {
+        if (o.rows.empty() || std::find(o.rows.begin(), o.rows.end(), r) != o.rows.end())
+        {
+          rows.push_back(all[r]);
+          is_cumulative.push_back(r < cumulative_rows);
+        }
+      }
+      for (const auto r : o.rows)
+        if (r >= all.size())
+          throw std::invalid_argument(concat("--rows: there are ", all.size(), " rows (0-", all.size() - 1, ")"));
       std::vector<std::string> names;
       for (const auto& row : rows)
         names.push_back(row.first);
@@ -559,8 +579,9 @@ int main(int argc, char** argv)
           if (!o.pr_prefix.empty())
           {
             std::vector<PrCurve> curves;  // the cumulative rows: how each part moves the curve
-            for (std::size_t r = 0; r < cumulative.size(); ++r)
-              curves.push_back(results[r].sweep);
+            for (std::size_t r = 0; r < rows.size(); ++r)
+              if (is_cumulative[r])
+                curves.push_back(results[r].sweep);
             PrPlotOptions plot;
             plot.title = concat("revisit precision-recall, ", name, " seed ", seed, " (", o.width, "x", o.height, ")");
             writePng(drawPrecisionRecall(curves, plot), concat(o.pr_prefix, name, "_", seed, ".png"));
