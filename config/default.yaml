@@ -25,7 +25,7 @@ feature_mask_bottom: 0.3
 # --- Segmentation: JSEG colour-texture regions
 # group features by JSEG colour-texture region
 segmentation_enabled: true
-# JSEG runs on the frame resized by this [ratio]; range 0.05 .. 1
+# JSEG runs on the frame resized by this (of feature_width, for a wider frame) [ratio]; range 0.05 .. 1
 segmentation_scale: 0.25
 # colour-quantisation merge threshold (0 = automatic) [squared LUV distance]; range 0 .. 600
 jseg_quantize_threshold: 0

@@ -24,11 +24,13 @@ const Params& validated(const Params& params)
   return params;
 }
 
-/// The segmentation's parameters under the pipeline's one circular-geometry switch (panorama_wrap).
+/// The segmentation's parameters under the pipeline's one circular-geometry switch (panorama_wrap),
+/// its scale relative to the feature width: a 2048 px camera is segmented as its 1024 px copy.
 JsegParams segmentationParams(const Params& params)
 {
   JsegParams p = params.segmentation;
   p.wrap = params.map.wrap;
+  p.reference_width = params.features.width;
   return p;
 }
 

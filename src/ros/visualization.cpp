@@ -19,13 +19,14 @@ namespace
 /// Spiral layout: distance between neighbouring places (m) and the golden angle (rad).
 constexpr double kSpiralSpacing = 2.0;
 constexpr double kGoldenAngle = 2.399963229728653;
-/// Marker sizes (m).
-constexpr double kPlaceDiameter = 0.8;
-constexpr double kCurrentPlaceDiameter = 1.4;
-constexpr double kEdgeWidth = 0.12;  // of an edge driven once (m)
+/// Marker sizes (m), for places a few metres apart (a place spans about R = 5 m) seen from above
+/// at whole-map zoom: the label sits beside its sphere (+y), not on it.
+constexpr double kPlaceDiameter = 1.2;
+constexpr double kCurrentPlaceDiameter = 2.2;
+constexpr double kEdgeWidth = 0.15;  // of an edge driven once (m)
 constexpr int kEdgeWidthClasses = 5;
-constexpr double kTextHeight = 0.6;
-constexpr double kTextLift = 0.9;
+constexpr double kTextHeight = 1.6;
+constexpr double kTextOffset = 1.6;
 /// Debug image drawing.
 const cv::Scalar kBoundaryColour(255, 0, 255);
 const cv::Scalar kFeatureColour(0, 220, 255);
@@ -127,7 +128,8 @@ visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& 
 
     auto text = baseMarker(header, "labels", node.id, visualization_msgs::Marker::TEXT_VIEW_FACING);
     text.pose.position = sphere.pose.position;
-    text.pose.position.z += kTextLift;
+    text.pose.position.y += kTextOffset;
+    text.pose.position.z += kTextOffset;
     text.scale.z = kTextHeight;
     text.color = colour(1.f, 1.f, 1.f);
     text.text = node.label.empty() ? concat(node.id) : concat(node.id, ": ", node.label);

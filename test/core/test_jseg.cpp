@@ -443,6 +443,25 @@ TEST(RegionMerge, MergesAdjacentRegionsWithSimilarHistograms)
 // The segmenter on photo mosaics
 // ---------------------------------------------------------------------------------------------
 
+TEST(JsegSegmenter, AWiderImageIsSegmentedAtTheReferenceWidthsWorkingSize)
+{
+  JsegParams p;
+  p.scale = 0.25;
+  p.reference_width = 1024;
+  const JsegSegmenter segmenter(p);
+  EXPECT_EQ(segmenter.workingSize(cv::Size(1024, 309)), cv::Size(256, 77));
+  EXPECT_EQ(segmenter.workingSize(cv::Size(2048, 618)), cv::Size(256, 77));
+  EXPECT_DOUBLE_EQ(segmenter.workingScale(cv::Size(2048, 618)), 0.125);
+  EXPECT_EQ(segmenter.workingSize(cv::Size(512, 155)), cv::Size(128, 39));  // narrower: scale as is
+  p.reference_width = 0;
+  EXPECT_EQ(JsegSegmenter(p).workingSize(cv::Size(2048, 618)), cv::Size(512, 154));  // 154.5 rounds to even
+  // The labels still come back at the input's size.
+  p.reference_width = 1024;
+  const Segmentation s = JsegSegmenter(p).segment(sixCellMosaics(4.0).front().image);
+  EXPECT_EQ(s.labels.size(), cv::Size(2048, 620));
+  EXPECT_GE(s.num_regions, 4);
+}
+
 TEST(JsegSegmenter, RecoversPhotoMosaicsAtTheWorkingResolution)
 {
   const std::vector<Mosaic> mosaics = sixCellMosaics(1.0);

@@ -123,7 +123,7 @@ void visitParams(P& p, Visitor&& visit)
   // Segmentation (JSEG)
   visit(ParamInfo{ "segmentation_enabled", "bool", "group features by JSEG colour-texture region" },
         p.segmentation.enabled);
-  visit(ParamInfo{ "segmentation_scale", "ratio", "JSEG runs on the frame resized by this", 0.05, 1.0 },
+  visit(ParamInfo{ "segmentation_scale", "ratio", "JSEG runs on the frame resized by this (of feature_width, for a wider frame)", 0.05, 1.0 },
         p.segmentation.scale);
   visit(ParamInfo{ "jseg_quantize_threshold", "squared LUV distance",
                    "colour-quantisation merge threshold (0 = automatic)", 0, 600 },

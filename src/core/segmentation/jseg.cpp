@@ -55,6 +55,8 @@ RegionMap spatialSegmentation(const cv::Mat1b& class_map, const GrowthParams& gr
 
 JsegSegmenter::JsegSegmenter(const JsegParams& params) : params_(params)
 {
+  if (params_.reference_width < 0)
+    throw std::invalid_argument(concat("jseg reference_width must be >= 0, got ", params_.reference_width));
   if (!(params_.scale > 0.0 && params_.scale <= 1.0))
     throw std::invalid_argument(concat("jseg scale must be in (0, 1], got ", params_.scale));
   if (params_.num_scales < 0 || params_.num_scales > kMaxJsegScales)
@@ -68,11 +70,18 @@ JsegSegmenter::JsegSegmenter(const JsegParams& params) : params_(params)
   (void)check;
 }
 
+double JsegSegmenter::workingScale(const cv::Size& image_size) const
+{
+  if (params_.reference_width > 0 && image_size.width > params_.reference_width)
+    return params_.scale * params_.reference_width / image_size.width;
+  return params_.scale;
+}
+
 cv::Size JsegSegmenter::workingSize(const cv::Size& image_size) const
 {
   // Rounded as cv::resize rounds a size given by factors (cvRound).
-  return cv::Size(std::max(1, cvRound(image_size.width * params_.scale)),
-                  std::max(1, cvRound(image_size.height * params_.scale)));
+  const double scale = workingScale(image_size);
+  return cv::Size(std::max(1, cvRound(image_size.width * scale)), std::max(1, cvRound(image_size.height * scale)));
 }
 
 GrowthParams JsegSegmenter::growthParams(const cv::Size& working_size) const
@@ -141,12 +150,13 @@ Segmentation JsegSegmenter::segment(const cv::Mat& image) const
   cv::Mat working;
   {
     StageTimer timer(result.times, "resize");
+    const double scale = workingScale(bgr.size());
     const cv::Size size = workingSize(bgr.size());
     if (size == bgr.size())
       working = bgr;
-    else if (size == cv::Size(cvRound(bgr.cols * params_.scale), cvRound(bgr.rows * params_.scale)))
+    else if (size == cv::Size(cvRound(bgr.cols * scale), cvRound(bgr.rows * scale)))
       // By factors, so that OpenCV takes its exact block-average path when 1/scale is an integer.
-      cv::resize(bgr, working, cv::Size(), params_.scale, params_.scale, cv::INTER_AREA);
+      cv::resize(bgr, working, cv::Size(), scale, scale, cv::INTER_AREA);
     else
       cv::resize(bgr, working, size, 0.0, 0.0, cv::INTER_AREA);  // tiny images (clamped to 1 px)
   }

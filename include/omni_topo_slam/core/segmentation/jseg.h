@@ -62,6 +62,10 @@ struct JsegParams
   int num_scales = 0;
   double merge_threshold = 0.4;      ///< class-histogram distance below which regions merge, [0, 1.5]
   bool wrap = true;                  ///< the x axis wraps (360 degree panorama)
+  /// `scale` applies to the image as if it were at most this wide (px; 0 = its own width), so
+  /// that a wider camera image is segmented at the same working size (the pipeline passes its
+  /// feature width).
+  int reference_width = 0;
   int peer_group_window = 3;         ///< peer group filter window: 0 (off), 3, 5 or 7 (measured)
 };
 
@@ -95,8 +99,12 @@ public:
   /// Scales and valley sizes used for a working image of this size.
   GrowthParams growthParams(const cv::Size& working_size) const;
 
-  /// Size of the working copy of an image of this size (`scale` applied, at least 1x1).
+  /// Size of the working copy of an image of this size (workingScale applied, at least 1x1).
   cv::Size workingSize(const cv::Size& image_size) const;
+
+  /// The resize factor of an image of this size: `scale`, times reference_width / width for an
+  /// image wider than reference_width.
+  double workingScale(const cv::Size& image_size) const;
 
   const JsegParams& params() const { return params_; }
 
