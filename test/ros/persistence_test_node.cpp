@@ -104,6 +104,41 @@ bool connect(const ros::Publisher& pub, const EventLog& events)
   return spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20));
 }
 
+/**
+ * Publishes every image without waiting (the node's queue, `queue_size:=100` in the callers,
+ * drops nothing) and sends `sig` to the node once half the events have arrived, with frames still
+ * waiting or not yet published. Returns the events received, in order; fails the test (empty
+ * result) if half never arrived. The caller checks the exit status.
+ */
+std::vector<omni_topo_slam::PlaceEvent> publishAllAndSignalAtHalf(NodeProcess& node,
+                                                                   const std::vector<sensor_msgs::Image>& images, int sig)
+{
+  const int n = static_cast<int>(images.size());
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, n);
+  EventLog events(nh, node.service("place"));
+  if (!connect(pub, events))
+  {
+    ADD_FAILURE() << "the node did not connect";
+    return {};
+  }
+  const auto half_arrived = [&] { return static_cast<int>(events.events().size()) >= n / 2; };
+  // A short pause between images keeps the node's subscriber queue (10) from overflowing.
+  for (int i = 0; i < n && !half_arrived(); ++i)
+  {
+    pub.publish(images[i]);
+    spinUntil(half_arrived, std::chrono::milliseconds(10));
+  }
+  if (!spinUntil(half_arrived, std::chrono::seconds(120)))
+  {
+    ADD_FAILURE() << "half the events never arrived";
+    return {};
+  }
+  node.process().signal(sig);
+  spinUntil([] { return false; }, std::chrono::milliseconds(500));  // events sent just before the signal
+  return events.events();
+}
+
 /// Publishes images[order[0]], images[order[1]], ... into the node, the k-th numbered first_index + k
 /// by the node, and waits for each event (left in `received` if given); false on a timeout.
 bool play(NodeProcess& node, const std::vector<sensor_msgs::Image>& images, const std::vector<int>& order,
@@ -346,22 +381,9 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   {
     NodeProcess node("persist_kill", { "database:=" + db, "queue_size:=100" }, dir.file("kill.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("kill.log"));
-    ros::NodeHandle nh;
-    ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, n);
-    EventLog events(nh, node.service("place"));
-    ASSERT_TRUE(connect(pub, events));
-    const auto half_arrived = [&] { return static_cast<int>(events.events().size()) >= n / 2; };
-    // A short pause between images keeps the node's subscriber queue (10) from overflowing.
-    for (int i = 0; i < n && !half_arrived(); ++i)
-    {
-      pub.publish(images[i]);
-      spinUntil(half_arrived, std::chrono::milliseconds(10));
-    }
-    ASSERT_TRUE(spinUntil(half_arrived, std::chrono::seconds(120)));
-    node.process().signal(SIGKILL);
+    received = publishAllAndSignalAtHalf(node, images, SIGKILL);
+    ASSERT_FALSE(received.empty());
     EXPECT_EQ(node.process().wait(std::chrono::seconds(10)), -1);
-    spinUntil([] { return false; }, std::chrono::milliseconds(500));  // events sent just before the kill
-    received = events.events();
   }
   ASSERT_LT(static_cast<int>(received.size()), n) << "the node had processed every frame before the kill";
   for (std::size_t k = 0; k < received.size(); ++k)
@@ -521,21 +543,9 @@ TEST(Persistence, ASigtermMidStreamClosesTheDatabaseCleanlyWithEveryPublishedFra
   {
     NodeProcess node("persist_term", { "database:=" + db, "queue_size:=100" }, dir.file("term.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("term.log"));
-    ros::NodeHandle nh;
-    ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, n);
-    EventLog events(nh, node.service("place"));
-    ASSERT_TRUE(connect(pub, events));
-    const auto half_arrived = [&] { return static_cast<int>(events.events().size()) >= n / 2; };
-    for (int i = 0; i < n && !half_arrived(); ++i)
-    {
-      pub.publish(images[i]);
-      spinUntil(half_arrived, std::chrono::milliseconds(10));
-    }
-    ASSERT_TRUE(spinUntil(half_arrived, std::chrono::seconds(120)));
-    node.process().signal(SIGTERM);
+    received = publishAllAndSignalAtHalf(node, images, SIGTERM);
+    ASSERT_FALSE(received.empty());
     EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("term.log"));
-    spinUntil([] { return false; }, std::chrono::milliseconds(500));
-    received = events.events();
   }
   ASSERT_LT(static_cast<int>(received.size()), n) << "the node had processed every frame before SIGTERM";
 
