@@ -47,15 +47,8 @@ FrameRecord frame(FrameIndex i)
   return r;
 }
 
-std::vector<FrameIndex> members(const TopologicalMap& map, PlaceId id)
-{
-  auto m = map.place(id)->record.members;
-  std::sort(m.begin(), m.end());
-  return m;
-}
-}  // namespace
-
-TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
+/// C of the scripted sequence of frames 0-6 (the hand-computed map's first frames).
+ScriptedSimilarity scriptedSequence()
 {
   ScriptedSimilarity s;
   s.set(1, 0, 0.8);
@@ -69,6 +62,20 @@ TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
   s.set(5, 2, 0.4);
   s.set(6, 1, 0.2);
   s.set(6, 3, 0.25);
+  return s;
+}
+
+std::vector<FrameIndex> members(const TopologicalMap& map, PlaceId id)
+{
+  auto m = map.place(id)->record.members;
+  std::sort(m.begin(), m.end());
+  return m;
+}
+}  // namespace
+
+TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
+{
+  ScriptedSimilarity s = scriptedSequence();
   s.set(8, 6, 0.9);
   s.set(9, 6, 0.95);
   TopologicalMap map(scriptParams());
@@ -157,18 +164,7 @@ TEST(TopologicalMap, PrefetchAnnouncesEveryComparisonAndChangesNothing)
 {
   // The scripted sequence above, once plain and once with a prefetch hook: every C the map asks
   // for was announced in a batch before, and the two maps are the same.
-  ScriptedSimilarity s;
-  s.set(1, 0, 0.8);
-  s.set(2, 0, 0.5);
-  s.set(2, 1, 0.9);
-  s.set(3, 1, 0.1);
-  s.set(4, 3, 0.7);
-  s.set(5, 3, 0.05);
-  s.set(5, 1, 0.6);
-  s.set(5, 0, 0.7);
-  s.set(5, 2, 0.4);
-  s.set(6, 1, 0.2);
-  s.set(6, 3, 0.25);
+  ScriptedSimilarity s = scriptedSequence();
   MapParams p = scriptParams();
   p.revisit_candidates = 1;
   TopologicalMap plain(p), prefetched(p);
