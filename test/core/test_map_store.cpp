@@ -23,6 +23,7 @@
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
+#include "../support/raw_sql.h"
 
 namespace omni_topo_slam
 {
@@ -363,24 +364,7 @@ bool hasSideFiles(const std::string& db)
 /// Runs SQL on a database with the plain SQLite API (to forge files and inspect content).
 std::vector<std::vector<std::string>> rawSql(const std::string& db, const std::string& sql)
 {
-  sqlite3* handle = nullptr;
-  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
-  std::vector<std::vector<std::string>> rows;
-  char* error = nullptr;
-  const int rc = sqlite3_exec(
-      handle, sql.c_str(),
-      [](void* out, int n, char** values, char**) {
-        auto& r = *static_cast<std::vector<std::vector<std::string>>*>(out);
-        r.emplace_back();
-        for (int i = 0; i < n; ++i)
-          r.back().push_back(values[i] ? values[i] : "NULL");
-        return 0;
-      },
-      &rows, &error);
-  EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
-  sqlite3_free(error);
-  sqlite3_close(handle);
-  return rows;
+  return test_support::rawSql(db, sql, SQLITE_OPEN_READWRITE);
 }
 
 /// Kills the calling process on the spot, as a crash: no destructor, no close, no flush.

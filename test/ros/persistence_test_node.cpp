@@ -15,15 +15,16 @@
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
 #include <rosgraph_msgs/Log.h>
-#include <sqlite3.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/Image.h>
 
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
+#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
 using omni_topo_slam::FrameIndex;
+using omni_topo_slam::test_support::rawSql;
 
 namespace
 {
@@ -175,47 +176,18 @@ bool play(NodeProcess& node, const std::vector<sensor_msgs::Image>& images, int 
   return play(node, images, range(first, last), first_index);
 }
 
-/// Rows of an SQL query on a database opened read-only ("NULL" for NULL values); a failure adds a
-/// test failure and returns what was read.
-std::vector<std::vector<std::string>> readSql(const std::string& db, const std::string& sql)
-{
-  std::vector<std::vector<std::string>> rows;
-  sqlite3* handle = nullptr;
-  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
-  {
-    ADD_FAILURE() << "cannot open " << db << ": " << (handle ? sqlite3_errmsg(handle) : "");
-    sqlite3_close(handle);
-    return rows;
-  }
-  char* error = nullptr;
-  const int rc = sqlite3_exec(
-      handle, sql.c_str(),
-      [](void* out, int n, char** values, char**) {
-        auto& r = *static_cast<std::vector<std::vector<std::string>>*>(out);
-        r.emplace_back();
-        for (int i = 0; i < n; ++i)
-          r.back().push_back(values[i] ? values[i] : "NULL");
-        return 0;
-      },
-      &rows, &error);
-  EXPECT_EQ(rc, SQLITE_OK) << sql << ": " << (error ? error : "");
-  sqlite3_free(error);
-  sqlite3_close(handle);
-  return rows;
-}
-
 /// Frame -> place of every frame row of a database.
 std::map<FrameIndex, int> storedAssignment(const std::string& db)
 {
   std::map<FrameIndex, int> out;
-  for (const auto& row : readSql(db, "SELECT frame, place FROM frames ORDER BY position"))
+  for (const auto& row : rawSql(db, "SELECT frame, place FROM frames ORDER BY position"))
     out[std::stoll(row.at(0))] = std::stoi(row.at(1));
   return out;
 }
 
 bool integrityOk(const std::string& db)
 {
-  return readSql(db, "PRAGMA integrity_check") == std::vector<std::vector<std::string>>{ { "ok" } };
+  return rawSql(db, "PRAGMA integrity_check") == std::vector<std::vector<std::string>>{ { "ok" } };
 }
 
 /** @brief Collects what a node logs to /rosout. */
