@@ -21,6 +21,8 @@ feature_equalize: true
 feature_equalize_clip: 2
 # rows at the bottom of the panorama without features (ground, robot body) [fraction]; range 0 .. 0.9
 feature_mask_bottom: 0.3
+# SIFT on each region's affine-normalised patch (false: an upright circle on the image)
+feature_affine_patches: false
 
 # --- Segmentation: JSEG colour-texture regions
 # group features by JSEG colour-texture region
@@ -47,6 +49,8 @@ match_ratio: 0.8
 kdtree_trees: 4
 # leaves visited per FLANN query [count]; range 1 .. 4096
 kdtree_checks: 64
+# leaves visited per query of the place index that ranks candidate places [count]; range 1 .. 4096
+rank_checks: 64
 
 # --- Outlier rejection: Graph Transformation Matching
 # remove outlier matches with Graph Transformation Matching

@@ -1,6 +1,8 @@
 // MSER + SIFT features on a photographic panorama: seam handling and invariances.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -185,4 +187,70 @@ TEST(Features, BottomMaskLeavesNoFeatureThereAndKeepsTheRest)
   // Above the cut the features are much the same (equalisation now ignores the masked rows).
   EXPECT_GT(masked.size(), above / 2);
   EXPECT_LT(masked.size(), full.size());
+}
+
+namespace
+{
+/// Of the features of `squashed` (the photo resized by `sx` in x) whose region is also found in
+/// the photo (one centre within 1.5 px after undoing the resize), the fraction whose nearest
+/// descriptor among all of the photo's features is that region's.
+double foreshortenedNearestNeighbourRate(const FeatureSet& photo, const FeatureSet& squashed, double sx)
+{
+  int pairs = 0, correct = 0;
+  for (std::size_t i = 0; i < squashed.size(); ++i)
+  {
+    const cv::Point2f target(static_cast<float>(squashed.keypoints[i].pt.x / sx), squashed.keypoints[i].pt.y);
+    // Nested regions share a centre: only a region with one candidate within 1.5 px is a pair.
+    int counterpart = -1, candidates = 0;
+    for (std::size_t j = 0; j < photo.size(); ++j)
+      if (cv::norm(photo.keypoints[j].pt - target) < 1.5)
+      {
+        counterpart = static_cast<int>(j);
+        ++candidates;
+      }
+    if (candidates != 1)
+      continue;
+    ++pairs;
+    int nearest = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < photo.descriptors.rows; ++j)
+    {
+      const double d = cv::norm(squashed.descriptors.row(static_cast<int>(i)), photo.descriptors.row(j), cv::NORM_L2);
+      if (d < best)
+      {
+        best = d;
+        nearest = j;
+      }
+    }
+    correct += nearest == counterpart ? 1 : 0;
+  }
+  EXPECT_GT(pairs, 50) << "too few regions found in both images to compare descriptors";
+  return pairs > 0 ? static_cast<double>(correct) / pairs : 0.0;
+}
+}  // namespace
+
+// A wall seen obliquely is foreshortened across the view. MSER regions follow the distortion
+// (their ellipses flatten), so a descriptor taken on the affine-normalised patch sees the same
+// texture in both views, while an upright circle on the image sees a squashed one.
+TEST(Features, AffinePatchesMatchAForeshortenedViewBetterThanCircles)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  const double sx = 0.5;
+  cv::Mat squashed;
+  cv::resize(pano, squashed, cv::Size(static_cast<int>(std::lround(pano.cols * sx)), pano.rows), 0, 0, cv::INTER_AREA);
+  FeatureParams params = photoParams();
+  params.width = 0;
+  params.max_features = 0;
+  params.affine_patches = false;
+  const FeatureExtractor circles(params, false);
+  params.affine_patches = true;
+  const FeatureExtractor affine(params, false);
+  const FeatureSet affine_photo = affine.extract(pano);
+  ASSERT_EQ(affine_photo.descriptors.rows, static_cast<int>(affine_photo.size()));
+  const double circle_rate = foreshortenedNearestNeighbourRate(circles.extract(pano), circles.extract(squashed), sx);
+  const double affine_rate = foreshortenedNearestNeighbourRate(affine_photo, affine.extract(squashed), sx);
+  EXPECT_GT(affine_rate, 0.8);  // most regions still find their own descriptor ...
+  // ... where upright circles lose a large share of them.
+  EXPECT_GT(affine_rate, circle_rate + 0.1) << "circles " << circle_rate << ", affine patches " << affine_rate;
 }

@@ -31,6 +31,7 @@ struct FeatureParams
   bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
   double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
   double mask_bottom = 0.3;           ///< bottom fraction of the rows without features (ground, robot body)
+  bool affine_patches = false;        ///< describe each region on its affine-normalised patch (else an upright circle)
 };
 
 /** @brief Descriptor matching through the FLANN KD-tree. */
@@ -40,6 +41,7 @@ struct MatchParams
   double ratio = 0.8;                 ///< Lowe ratio: best < ratio * second best (1 = off)
   int kdtree_trees = 4;               ///< randomised KD-trees in the index
   int kdtree_checks = 64;             ///< leaves visited per query
+  int rank_checks = 64;               ///< leaves visited per query of the place index (ranking candidates)
 };
 
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
@@ -120,6 +122,9 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "feature_mask_bottom", "fraction",
                    "rows at the bottom of the panorama without features (ground, robot body)", 0.0, 0.9 },
         p.features.mask_bottom);
+  visit(ParamInfo{ "feature_affine_patches", "bool",
+                   "SIFT on each region's affine-normalised patch (false: an upright circle on the image)" },
+        p.features.affine_patches);
   // Segmentation (JSEG)
   visit(ParamInfo{ "segmentation_enabled", "bool", "group features by JSEG colour-texture region" },
         p.segmentation.enabled);
@@ -146,6 +151,8 @@ void visitParams(P& p, Visitor&& visit)
         p.matching.kdtree_trees);
   visit(ParamInfo{ "kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 },
         p.matching.kdtree_checks);
+  visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1, 4096 },
+        p.matching.rank_checks);
   // GTM
   visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" },
         p.gtm.enabled);

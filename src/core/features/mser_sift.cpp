@@ -26,12 +26,21 @@ constexpr double kDuplicateLogSize = 0.2;
 /// SIFT base-image blur (OpenCV's sigma).
 constexpr double kSiftSigma = 1.6;
 
+/// Affine-normalised patches: the region's ellipse becomes a circle of this equivalent diameter
+/// (px). SIFT's layer-1 blur (1.6 * 2^(1/3) = 2.0 px) then equals the descriptor's scale
+/// kSiftSizeFactor * kPatchDiameter / 2, as for a keypoint SIFT would have detected.
+constexpr double kPatchDiameter = 8.0;
+/// Side of one patch (px): the descriptor's window with interpolation border,
+/// 15 x (kSiftSizeFactor * kPatchDiameter / 2) = 30 px, plus a margin of 2.5 blur sigmas.
+constexpr int kPatchSide = 40;
+
 /** @brief A detected region summarised by its moment ellipse (padded coordinates). */
 struct Blob
 {
   cv::Point2d centre;
   double diameter;  ///< equivalent diameter 4 (l1 l2)^(1/4)
   int area;
+  cv::Matx22d cov;  ///< second moments of the region (px^2), pixel area included
 };
 
 /// Moment ellipse of an MSER's pixels; false for degenerate regions.
@@ -65,6 +74,7 @@ bool blobOf(const std::vector<cv::Point>& pixels, Blob& blob)
   blob.centre = { mx, my };
   blob.diameter = 4.0 * std::pow(l1 * l2, 0.25);
   blob.area = static_cast<int>(pixels.size());
+  blob.cov = cv::Matx22d(cxx, cxy, cxy, cyy);
   return true;
 }
 
@@ -127,6 +137,79 @@ cv::KeyPoint keypointOf(const Blob& blob)
   kp.octave = octave | (layer << 8);
   kp.response = static_cast<float>(blob.area);
   return kp;
+}
+/// Symmetric square root of a 2x2 covariance: S S = cov, no rotation added, so "up" in the
+/// normalised patch is "up" in the image (the panorama is upright).
+cv::Matx22d sqrtCovariance(const cv::Matx22d& cov)
+{
+  const double root_det = std::sqrt(std::max(0.0, cv::determinant(cov)));
+  const double norm = std::sqrt(cov(0, 0) + cov(1, 1) + 2.0 * root_det);
+  return (cov + cv::Matx22d::eye() * root_det) * (1.0 / norm);
+}
+
+/**
+ * @brief Upright SIFT on affine-normalised patches (Forssen & Lowe 2007, Mikolajczyk et al. 2005).
+ *
+ * Each region's measurement ellipse is warped onto a circle of kPatchDiameter px, sampled from
+ * the pyramid level where the warp no longer shrinks the image by more than 2 (no aliasing),
+ * and the patches are laid out side by side in one mosaic. One SIFT call on the mosaic, with a
+ * keypoint at every patch centre, describes them all on a single pyramid octave. A wall seen
+ * obliquely (foreshortened in x) gives the same patch as seen head-on, which an upright circle
+ * on the image does not.
+ * @param padded the grey image the blobs were found in
+ * @param blobs the regions, in padded coordinates
+ * @return one CV_32F 128-D row per blob
+ */
+cv::Mat describeAffinePatches(const cv::Mat& padded, const std::vector<Blob>& blobs)
+{
+  // Image -> patch scale: equivalent diameter D -> kPatchDiameter, so the patch keeps the
+  // circle path's window of 3 region diameters.
+  std::vector<cv::Matx22d> warps(blobs.size());
+  std::vector<int> levels(blobs.size());
+  int top_level = 0;
+  for (std::size_t i = 0; i < blobs.size(); ++i)
+  {
+    // x_image = centre + warp * (u - patch centre): the unit-variance circle of the patch scaled
+    // to a region of variance (kPatchDiameter / 4)^2 maps onto the region's ellipse.
+    warps[i] = sqrtCovariance(blobs[i].cov) * (4.0 / kPatchDiameter);
+    const cv::Matx22d& cov = blobs[i].cov;
+    const double major_variance = 0.5 * (cov(0, 0) + cov(1, 1)) +
+                                  std::sqrt(0.25 * (cov(0, 0) - cov(1, 1)) * (cov(0, 0) - cov(1, 1)) + cov(0, 1) * cov(0, 1));
+    const double stretch = 4.0 / kPatchDiameter * std::sqrt(major_variance);  // the warp's largest singular value
+    levels[i] = std::max(0, static_cast<int>(std::floor(std::log2(std::max(1.0, stretch)))));
+    top_level = std::max(top_level, levels[i]);
+  }
+  std::vector<cv::Mat> pyramid;
+  cv::buildPyramid(padded, pyramid, top_level);
+
+  const int per_row = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(blobs.size())))));
+  const int mosaic_rows = static_cast<int>((blobs.size() + per_row - 1) / per_row);
+  cv::Mat mosaic(mosaic_rows * kPatchSide, per_row * kPatchSide, CV_8UC1, cv::Scalar(0));
+  std::vector<cv::KeyPoint> keypoints;
+  keypoints.reserve(blobs.size());
+  const double half = 0.5 * (kPatchSide - 1);
+  for (std::size_t i = 0; i < blobs.size(); ++i)
+  {
+    const double level_scale = 1.0 / (1 << levels[i]);
+    // pyrDown halves about pixel centres: x_k = (x_0 + 0.5) / 2^k - 0.5.
+    const cv::Point2d c((blobs[i].centre.x + 0.5) * level_scale - 0.5, (blobs[i].centre.y + 0.5) * level_scale - 0.5);
+    const cv::Matx22d a = warps[i] * level_scale;
+    // Patch pixel u -> level pixel c + a (u - half).
+    const cv::Matx23d patch_to_image(a(0, 0), a(0, 1), c.x - (a(0, 0) + a(0, 1)) * half,  //
+                                     a(1, 0), a(1, 1), c.y - (a(1, 0) + a(1, 1)) * half);
+    const int col = static_cast<int>(i) % per_row, row = static_cast<int>(i) / per_row;
+    cv::Mat cell = mosaic(cv::Rect(col * kPatchSide, row * kPatchSide, kPatchSide, kPatchSide));
+    cv::warpAffine(pyramid[static_cast<std::size_t>(levels[i])], cell, cv::Mat(patch_to_image), cell.size(),
+                   cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    cv::KeyPoint kp(cv::Point2f(static_cast<float>(col * kPatchSide + half), static_cast<float>(row * kPatchSide + half)),
+                    static_cast<float>(kSiftSizeFactor * kPatchDiameter), 0.f);
+    kp.octave = 0 | (1 << 8);  // octave 0, layer 1 (blur 2.0 px)
+    keypoints.push_back(kp);
+  }
+  cv::Mat descriptors;
+  cv::SIFT::create()->compute(mosaic, keypoints, descriptors);
+  CV_Assert(descriptors.rows == static_cast<int>(blobs.size()));  // SIFT keeps every keypoint it is given
+  return descriptors;
 }
 }  // namespace
 
@@ -203,11 +286,10 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
   for (const auto& blob : blobs)
     keypoints.push_back(keypointOf(blob));
   cv::Mat descriptors;
-  if (!keypoints.empty())
-  {
-    auto sift = cv::SIFT::create();
-    sift->compute(padded, keypoints, descriptors);
-  }
+  if (!keypoints.empty() && params_.affine_patches)
+    descriptors = describeAffinePatches(padded, blobs);
+  else if (!keypoints.empty())
+    cv::SIFT::create()->compute(padded, keypoints, descriptors);
   // Back to input-image coordinates, x in [0, width).
   const double to_input = static_cast<double>(image.cols) / grey.cols;
   const double input_width = image.cols;

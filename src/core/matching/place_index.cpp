@@ -35,6 +35,7 @@ void PlaceIndex::Part::build(const MatchParams& params)
 
 PlaceIndex::PlaceIndex(const MatchParams& params) : params_(params)
 {
+  params_.kdtree_checks = params.rank_checks;  // votes need the nearest neighbour less exactly than C does
 }
 
 void PlaceIndex::addPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
