@@ -5,8 +5,10 @@
  * Steps (algorithms.md sections 3 and 8): grey image at the feature scale, the bottom
  * `mask_bottom` of its rows cut off, global histogram equalisation (makes MSER insensitive to global gain and gamma), wrap padding of the x axis so
  * regions crossing the seam are found once, MSER, moment ellipses, de-duplication of nested
- * near-identical regions, SIFT descriptors on the padded image with octave packing. Keypoints are
- * returned in the coordinates of the input image, x in [0, width).
+ * near-identical regions, SIFT descriptors on the padded image with octave packing, or, with
+ * `affine_patches`, on each region's affine-normalised patch (its moment ellipse warped onto a
+ * circle, all patches described by one SIFT call on a mosaic of them). Keypoints are returned
+ * in the coordinates of the input image, x in [0, width).
  *
  * Why the bottom mask: below the horizon an omnidirectional camera sees the ground close to the
  * robot (and often the robot itself). Asphalt, gravel and floor tiles give many MSERs whose

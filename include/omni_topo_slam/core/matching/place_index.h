@@ -4,7 +4,7 @@
  * for a new frame by votes at a cost that does not grow with the number of places.
  *
  * Each query descriptor votes for the place owning its nearest representative descriptor when
- * that neighbour passes the match distance threshold. Places are ranked by votes normalised as
+ * that neighbour passes the match distance threshold (the search visits `rank_checks` leaves). Places are ranked by votes normalised as
  * C is, votes / min(NP_query, NP_place).
  *
  * The index is incremental: a large FLANN index over everything seen up to its last build plus a
