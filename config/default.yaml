@@ -22,7 +22,7 @@ feature_equalize_clip: 2
 # rows at the bottom of the panorama without features (ground, robot body) [fraction]; range 0 .. 0.9
 feature_mask_bottom: 0.3
 # SIFT on each region's affine-normalised patch (false: an upright circle on the image)
-feature_affine_patches: false
+feature_affine_patches: true
 
 # --- Segmentation: JSEG colour-texture regions
 # group features by JSEG colour-texture region
@@ -68,7 +68,7 @@ gtm_min_matches: 10
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
-join_threshold: 0.12
+join_threshold: 0.09
 # recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
 recompute_threshold: 0.05
 # frames with fewer features stay in the current place [count]; range 0 .. 1e+06
