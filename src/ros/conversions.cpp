@@ -4,12 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <stdexcept>
 
-#include <cv_bridge/cv_bridge.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <sensor_msgs/image_encodings.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2/utils.h>
 
@@ -17,140 +12,16 @@
 
 namespace omni_topo_slam_ros
 {
-namespace enc = sensor_msgs::image_encodings;
 using omni_topo_slam::concat;
 
 namespace
 {
-/// Scale from 16-bit to 8-bit intensities (cv_bridge's and OpenCV's convention).
-constexpr double k16To8 = 255.0 / 65535.0;
-
-/** @brief What a supported input encoding is read as. */
-struct EncodingInfo
-{
-  int channels;
-  int bytes_per_channel;
-  const char* target;  ///< encoding handed to cv_bridge: mono8 or bgr8
-};
-
-/// The encodings the node accepts, or nullptr.
-const EncodingInfo* supportedEncoding(const std::string& encoding)
-{
-  static const std::map<std::string, EncodingInfo> kSupported = {
-    { enc::MONO8, { 1, 1, "mono8" } },  { enc::MONO16, { 1, 2, "mono8" } }, { enc::BGR8, { 3, 1, "bgr8" } },
-    { enc::RGB8, { 3, 1, "bgr8" } },    { enc::BGRA8, { 4, 1, "bgr8" } },   { enc::RGBA8, { 4, 1, "bgr8" } },
-  };
-  const auto it = kSupported.find(encoding);
-  return it == kSupported.end() ? nullptr : &it->second;
-}
-
-ImageConversion failure(std::string error)
-{
-  ImageConversion out;
-  out.error = std::move(error);
-  return out;
-}
-
-/// Any decoded image -> 8-bit grey or BGR.
-cv::Mat to8BitGreyOrBgr(const cv::Mat& decoded)
-{
-  cv::Mat eight = decoded;
-  if (decoded.depth() == CV_16U)
-    decoded.convertTo(eight, CV_MAKETYPE(CV_8U, decoded.channels()), k16To8);
-  else if (decoded.depth() != CV_8U)
-    decoded.convertTo(eight, CV_MAKETYPE(CV_8U, decoded.channels()));
-  cv::Mat out;
-  if (eight.channels() == 4)
-    cv::cvtColor(eight, out, cv::COLOR_BGRA2BGR);
-  else if (eight.channels() == 2)  // grey + alpha
-    cv::extractChannel(eight, out, 0);
-  else
-    out = eight;
-  return out;
-}
-
 ros::Time stampOf(const std::map<omni_topo_slam::FrameIndex, double>& stamps, omni_topo_slam::FrameIndex frame)
 {
   const auto it = stamps.find(frame);
   return it == stamps.end() ? ros::Time() : timeToMsg(it->second);
 }
 }  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// Images
-// ---------------------------------------------------------------------------------------------
-
-ImageConversion imageToCv(const sensor_msgs::Image& msg)
-{
-  const EncodingInfo* info = supportedEncoding(msg.encoding);
-  if (!info)
-    return failure(concat("unsupported encoding '", msg.encoding,
-                          "' (supported: mono8, mono16, bgr8, rgb8, bgra8, rgba8)"));
-  if (msg.width == 0 || msg.height == 0)
-    return failure(concat("zero-sized image (", msg.width, "x", msg.height, ")"));
-  const std::uint64_t row_bytes = static_cast<std::uint64_t>(msg.width) * info->channels * info->bytes_per_channel;
-  if (msg.step < row_bytes)
-    return failure(concat("row step ", msg.step, " is shorter than a row of ", msg.width, " ", msg.encoding,
-                          " pixels (", row_bytes, " bytes)"));
-  const std::uint64_t needed = static_cast<std::uint64_t>(msg.step) * msg.height;
-  if (msg.data.size() < needed)
-    return failure(concat("truncated image: ", msg.data.size(), " bytes of data, step*height = ", needed));
-  try
-  {
-    // toCvCopy converts colour order and scales mono16 (255/65535); the result owns its pixels.
-    ImageConversion out;
-    out.image = cv_bridge::toCvCopy(msg, info->target)->image;
-    return out;
-  }
-  catch (const std::exception& e)  // cv_bridge::Exception, cv::Exception
-  {
-    return failure(concat("cannot convert ", msg.encoding, " image: ", e.what()));
-  }
-}
-
-sensor_msgs::ImagePtr imageFromCv(const cv::Mat& image, const std_msgs::Header& header)
-{
-  if (image.type() != CV_8UC3 && image.type() != CV_8UC1)
-    throw std::invalid_argument(concat("imageFromCv: expected an 8-bit BGR or grey image, got type ", image.type()));
-  return cv_bridge::CvImage(header, image.channels() == 3 ? enc::BGR8 : enc::MONO8, image).toImageMsg();
-}
-
-ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg)
-{
-  if (msg.data.empty())
-    return failure(concat("empty compressed image (format '", msg.format, "')"));
-  cv::Mat decoded;
-  try
-  {
-    decoded = cv::imdecode(msg.data, cv::IMREAD_UNCHANGED);
-  }
-  catch (const cv::Exception& e)
-  {
-    return failure(concat("cannot decode compressed image (format '", msg.format, "', ", msg.data.size(),
-                          " bytes): ", e.what()));
-  }
-  if (decoded.empty())
-    return failure(concat("undecodable compressed image (format '", msg.format, "', ", msg.data.size(), " bytes)"));
-  if (decoded.channels() > 4)
-    return failure(concat("compressed image with ", decoded.channels(), " channels is not supported"));
-  ImageConversion out;
-  out.image = to8BitGreyOrBgr(decoded);
-  return out;
-}
-
-sensor_msgs::CompressedImage compressedFromCv(const cv::Mat& image, const std_msgs::Header& header,
-                                              const std::string& format)
-{
-  if (format != "png" && format != "jpeg")
-    throw std::invalid_argument(concat("compressedFromCv: format '", format, "' is not one of: png, jpeg"));
-  sensor_msgs::CompressedImage msg;
-  msg.header = header;
-  msg.format = format;
-  if (!cv::imencode(format == "png" ? ".png" : ".jpg", image, msg.data))
-    throw std::invalid_argument(concat("compressedFromCv: cannot encode a ", image.cols, "x", image.rows,
-                                       " image of type ", image.type(), " as ", format));
-  return msg;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Time and poses

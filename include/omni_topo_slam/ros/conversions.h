@@ -1,10 +1,8 @@
 /**
  * @file conversions.h
  * @brief Every conversion between ROS messages and the core's plain types, in pairs side by
- * side: images `...ToCv` / `...FromCv`, everything else `...ToMsg` / `...FromMsg`.
- *
- * Image conversions never throw: a malformed image is a per-frame outcome, returned as an error
- * text that names what is wrong (the caller adds the frame index).
+ * side: images `...ToCv` / `...FromCv` (image_conversions.h, included here), everything else
+ * `...ToMsg` / `...FromMsg`.
  */
 #pragma once
 
@@ -15,52 +13,15 @@
 #include <geometry_msgs/Transform.h>
 #include <opencv2/core.hpp>
 #include <ros/time.h>
-#include <sensor_msgs/CompressedImage.h>
-#include <sensor_msgs/Image.h>
 #include <std_msgs/Header.h>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/core/pipeline.h"
+#include "omni_topo_slam/ros/image_conversions.h"
 #include "omni_topo_slam/ros/messages.h"
 
 namespace omni_topo_slam_ros
 {
-/** @brief An image converted for the pipeline, or why it could not be. */
-struct ImageConversion
-{
-  cv::Mat image;      ///< CV_8UC3 (BGR) or CV_8UC1 (grey), owning its pixels; empty on failure
-  std::string error;  ///< what is wrong with the message; empty on success
-
-  bool ok() const { return error.empty(); }
-};
-
-// ---------------------------------------------------------------------------------------------
-// Images
-// ---------------------------------------------------------------------------------------------
-
-/**
- * @brief sensor_msgs/Image -> BGR or grey 8-bit image.
- *
- * mono8 and mono16 (scaled by 255/65535) give grey; bgr8, rgb8, bgra8 and rgba8 give BGR. Any
- * other encoding (32FC1, bayer_*, yuv422 ...), a zero size, a row step shorter than a row or
- * data shorter than step * height is refused with a message naming the problem.
- */
-ImageConversion imageToCv(const sensor_msgs::Image& msg);
-/** @brief BGR (CV_8UC3 -> bgr8) or grey (CV_8UC1 -> mono8) image -> sensor_msgs/Image. */
-sensor_msgs::ImagePtr imageFromCv(const cv::Mat& image, const std_msgs::Header& header);
-
-/**
- * @brief sensor_msgs/CompressedImage (PNG, JPEG ... anything cv::imdecode reads) -> BGR or grey
- * 8-bit image; 16-bit images are scaled to 8 bits, alpha is dropped. Undecodable data is refused.
- */
-ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg);
-/**
- * @brief Image -> sensor_msgs/CompressedImage in `format` ("png" or "jpeg").
- * @throws std::invalid_argument for another format or an image OpenCV cannot encode.
- */
-sensor_msgs::CompressedImage compressedFromCv(const cv::Mat& image, const std_msgs::Header& header,
-                                              const std::string& format);
-
 // ---------------------------------------------------------------------------------------------
 // Time and poses
 // ---------------------------------------------------------------------------------------------
