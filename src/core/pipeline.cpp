@@ -54,6 +54,7 @@ Pipeline::Pipeline(const Params& params)
   , similarity_(params.matching, params.gtm, params.map.wrap)
   , map_(params.map)
   , place_index_(params.matching)
+  , side_(std::make_unique<TaskThread>())
 {
 }
 
@@ -77,10 +78,10 @@ std::optional<std::string> Pipeline::checkImage(const cv::Mat& image) const
 Pipeline::Extracted Pipeline::extract(const cv::Mat& image, StageTimes& times) const
 {
   Extracted out;
-  // Segmentation runs on the second core while this one extracts features.
+  // Segmentation runs on the second core (the side thread) while this one extracts features.
   std::future<Segmentation> segmentation;
   if (params_.segmentation.enabled)
-    segmentation = std::async(std::launch::async, [this, &image] {
+    segmentation = side_->run([this, &image] {
       const auto start = std::chrono::steady_clock::now();
       Segmentation s = segmenter_.segment(image);
       s.times.stages.insert(s.times.stages.begin(), { "segmentation", msSince(start) });
@@ -192,7 +193,7 @@ FrameResult Pipeline::process(const FrameInput& input)
   // (With revisit_candidates 0 the map asks for the ranking only when step 1 fails: left lazy.)
   if (!low_confidence && map_.numPlaces() > 0 && params_.map.revisit_candidates > 0)
   {
-    ranking = std::async(std::launch::async, [this, &current, previous_place, &candidates_ms] {
+    ranking = side_->run([this, &current, previous_place, &candidates_ms] {
       const auto start = std::chrono::steady_clock::now();
       std::vector<PlaceId> ranked = candidatePlaces(current->features(), previous_place);
       candidates_ms = msSince(start);

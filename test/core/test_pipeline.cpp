@@ -1,4 +1,6 @@
 // The whole per-frame method on photographic "panoramas": revisits, new places, queries, bad input.
+#include <malloc.h>
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -150,4 +152,39 @@ TEST(Pipeline, PanoramaWrapSwitchesTheSegmentationSeamToo)
   const int y = wrapped.rows / 2;
   EXPECT_EQ(wrapped(y, 0), wrapped(y, wrapped.cols - 1));
   EXPECT_NE(cut(y, 0), cut(y, cut.cols - 1));
+}
+
+// The soak run grew by ~1.4 KB per frame once the map stopped growing; heaptrack put half of it
+// in OpenCV's thread-local data: the segmentation and the candidate ranking ran on a new
+// std::async thread per frame, and OpenCV keeps the thread-local data of every thread that called
+// cv::parallel_for_ (cv::resize, cv::cvtColor) until the process exits (opencv/opencv#23252).
+// The same frame again and again joins the one place without changing anything, so once the
+// frame records have room (capacity 256 after 130 frames), 120 more frames may add no heap.
+TEST(Pipeline, RepeatedFramesLeaveNoHeapBehind)
+{
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "mallinfo2 does not see AddressSanitizer's heap";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  GTEST_SKIP() << "mallinfo2 does not see AddressSanitizer's heap";
+#endif
+#endif
+  Params p;
+  p.features.width = 0;  // features on the 256x96 frame itself: a few ms per frame
+  Pipeline pipeline(p);
+  cv::Mat image;
+  cv::resize(strip(0), image, cv::Size(256, 96), 0, 0, cv::INTER_AREA);
+  const auto heapInUse = [] {
+    const struct mallinfo2 info = mallinfo2();
+    return static_cast<double>(info.uordblks + info.hblkhd);
+  };
+  FrameIndex frame = 0;
+  for (; frame < 130; ++frame)
+    ASSERT_TRUE(feed(pipeline, image, frame).accepted);
+  const double before = heapInUse();
+  for (; frame < 250; ++frame)
+    ASSERT_TRUE(feed(pipeline, image, frame).accepted);
+  const double per_frame = (heapInUse() - before) / 120.0;
+  EXPECT_EQ(pipeline.map().numPlaces(), 1u);
+  EXPECT_LT(per_frame, 64.0) << "bytes of heap left per frame";
 }

@@ -21,6 +21,7 @@
 #include "omni_topo_slam/core/matching/similarity.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
+#include "omni_topo_slam/core/task_thread.h"
 
 namespace omni_topo_slam
 {
@@ -142,6 +143,9 @@ private:
   cv::Size image_size_;
   bool keep_details_ = false;
   FrameDetails details_;
+  /// Runs the segmentation and the candidate ranking beside the calling thread: one thread for
+  /// the pipeline's life, not one per frame (task_thread.h says why).
+  std::unique_ptr<TaskThread> side_;
 };
 
 }  // namespace omni_topo_slam
