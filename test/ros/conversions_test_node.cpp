@@ -606,6 +606,40 @@ TEST(LogThrottle, EachKindOfProblemIsThrottledOnItsOwn)
   EXPECT_EQ(LogThrottle::kindOf("a 12 b 3"), "a # b #");
 }
 
+// Every encoding a publisher may send used to be a kind of its own (kindOf kept quoted text), so
+// a stream of ever new encodings was logged in full and grew the throttle by a key per message.
+TEST(LogThrottle, KindsChosenByTheInputStayFew)
+{
+  LogThrottle throttle(5.0);
+  const auto now = LogThrottle::Clock::now();
+  int logged = 0;
+  for (int i = 0; i < 1000; ++i)
+  {
+    std::string encoding = "enc_";
+    for (int k = i; k > 0; k /= 26)
+      encoding.push_back(static_cast<char>('a' + k % 26));  // letters only: no digits to fold
+    const ImageConversion out = imageToCv(makeImage(encoding, 4, 4, 1));
+    ASSERT_FALSE(out.ok());
+    std::int64_t suppressed = 0;
+    logged += throttle.allow("reject: " + LogThrottle::kindOf(out.error), suppressed, now) ? 1 : 0;
+  }
+  EXPECT_EQ(logged, 1);
+  EXPECT_EQ(throttle.size(), 1u);
+  EXPECT_EQ(LogThrottle::kindOf("no \"base_link\" in 'map' at 12"), "no \"*\" in '*' at #");
+  EXPECT_EQ(LogThrottle::kindOf("the robot's frame 3"), "the robot's frame #");  // a lone quote stays
+
+  // A backstop beyond kindOf: the kinds remembered are bounded, the oldest forgotten first.
+  for (int i = 0; i < 1000; ++i)
+  {
+    std::int64_t suppressed = 0;
+    throttle.allow("kind " + std::to_string(i), suppressed, now + std::chrono::milliseconds(i));
+  }
+  EXPECT_EQ(throttle.size(), LogThrottle::kMaxKinds);
+  std::int64_t suppressed = 0;
+  EXPECT_FALSE(throttle.allow("kind 999", suppressed, now + std::chrono::milliseconds(1000)));
+  EXPECT_TRUE(throttle.allow("kind 0", suppressed, now + std::chrono::milliseconds(1000)));  // forgotten
+}
+
 int main(int argc, char** argv)
 {
   testing::InitGoogleTest(&argc, argv);

@@ -27,9 +27,18 @@ public:
    */
   bool allow(const std::string& key, std::int64_t& suppressed, Clock::time_point now = Clock::now());
 
-  /// The kind of a message: its text with every run of digits replaced by '#', so "frame 12
-  /// is 256x155" and "frame 13 is 300x155" are one kind and "truncated image" another.
+  /// The kind of a message: its text with every run of digits replaced by '#' and every quoted
+  /// text ('...' or "...") by '*', so "frame 12 is 256x155" and "frame 13 is 300x155" are one
+  /// kind, "unsupported encoding 'x'" and "unsupported encoding 'y'" another, and "truncated
+  /// image" a third. Quoted text is what the input chose (encodings, formats, frame names): a
+  /// stream of ever new encodings stays one kind, throttled, and adds no key.
   static std::string kindOf(const std::string& message);
+
+  /// Kinds remembered at most; beyond, the kind logged longest ago is forgotten (a backstop:
+  /// kindOf keeps the kinds few).
+  static constexpr std::size_t kMaxKinds = 256;
+  /// Kinds remembered now.
+  std::size_t size() const;
 
 private:
   struct Entry
@@ -38,7 +47,7 @@ private:
     std::int64_t suppressed = 0;
   };
   const std::chrono::duration<double> period_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::map<std::string, Entry> entries_;
 };
 
