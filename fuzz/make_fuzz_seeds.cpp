@@ -3,14 +3,19 @@
  * @brief Writes the seed corpora of the fuzz targets from valid inputs (scripts/fuzz runs it;
  * nothing it writes is committed).
  *
- * Usage: make_fuzz_seeds OUT_DIR  ->  OUT_DIR/{fuzz_image,fuzz_map_json,fuzz_map_store}/seed_*
+ * Usage: make_fuzz_seeds OUT_DIR  ->  OUT_DIR/{fuzz_image,fuzz_map_json,fuzz_map_store,fuzz_ros_image}/seed_*
  *   fuzz_image      small photographic strips (Debian's mate-backgrounds, or drawn shapes without
  *                   it) in every accepted pixel type and parameter set, and a few rejected images
  *   fuzz_map_json   the JSON of a map built from such strips, of an empty map and the minimal form
  *   fuzz_map_store  the database of that map and of an empty map, rewritten with 512-byte pages
  *                   (mutations then reach the rows rather than only the page structure)
+ *   fuzz_ros_image   sensor_msgs/Image messages of such strips in every supported encoding (with
+ *                   row padding, both byte orders of mono16) and refused ones (unsupported or
+ *                   unknown encodings, zero sizes, short steps, truncated data); CompressedImage
+ *                   messages in every format this OpenCV encodes, and undecodable ones
  */
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -26,12 +31,14 @@
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
+#include "ros_image_bytes.h"
 
 using namespace omni_topo_slam;
 namespace fs = std::filesystem;
 
 namespace
 {
+const char* const kTargets[] = { "fuzz_image", "fuzz_map_json", "fuzz_map_store", "fuzz_ros_image" };
 const char* const kPhotos[] = { "/usr/share/backgrounds/mate/nature/Dune.jpg",
                                 "/usr/share/backgrounds/mate/nature/Garden.jpg",
                                 "/usr/share/backgrounds/mate/nature/LadyBird.jpg" };
@@ -145,6 +152,112 @@ void mapSeeds(const fs::path& json_dir, const fs::path& db_dir)
     fs::rename(db, db_dir / name);  // no extension: libFuzzer names its own finds by hash
   }
 }
+
+/// A raw message of `image` (8UC1, 16UC1, 8UC3 or 8UC4) as `encoding`, rows padded by `padding` bytes.
+sensor_msgs::Image rawMessage(const cv::Mat& image, const std::string& encoding, int padding = 0,
+                              bool big_endian = false)
+{
+  sensor_msgs::Image msg;
+  msg.encoding = encoding;
+  msg.width = static_cast<std::uint32_t>(image.cols);
+  msg.height = static_cast<std::uint32_t>(image.rows);
+  const std::size_t row = image.cols * image.elemSize();
+  msg.step = static_cast<std::uint32_t>(row + padding);
+  msg.is_bigendian = big_endian ? 1 : 0;
+  msg.data.assign(static_cast<std::size_t>(msg.step) * image.rows, 0xa5);
+  for (int y = 0; y < image.rows; ++y)
+    std::memcpy(&msg.data[static_cast<std::size_t>(y) * msg.step], image.ptr(y), row);
+  if (big_endian && image.elemSize1() == 2)
+  {
+    for (int y = 0; y < image.rows; ++y)
+      for (std::size_t x = 0; x + 1 < row; x += 2)
+        std::swap(msg.data[y * msg.step + x], msg.data[y * msg.step + x + 1]);
+  }
+  return msg;
+}
+
+void rosImageSeeds(const fs::path& dir)
+{
+  int n = 0;
+  const auto seed = [&](const std::string& bytes) { writeFile(dir / ("seed_" + std::to_string(n++)), bytes); };
+  const auto raw = [&](const sensor_msgs::Image& msg, unsigned flags = 0) { seed(fuzz::bytesFromMessage(msg, flags)); };
+  const cv::Mat bgr = strip(0, 96, 64);
+  cv::Mat rgb, grey, bgra, rgba, grey16;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  cv::cvtColor(strip(1, 80, 64), grey, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(strip(2, 64, 64), bgra, cv::COLOR_BGR2BGRA);
+  cv::cvtColor(strip(2, 64, 64), rgba, cv::COLOR_BGR2RGBA);
+  grey.convertTo(grey16, CV_16U, 257.0);
+
+  // Accepted by the conversion (and all but the last by the pipeline).
+  raw(rawMessage(bgr, "bgr8"));
+  raw(rawMessage(rgb, "rgb8", 5), 2);
+  raw(rawMessage(grey, "mono8"), 4);
+  raw(rawMessage(grey16, "mono16"));
+  raw(rawMessage(grey16, "mono16", 2, true));
+  raw(rawMessage(bgra, "bgra8"));
+  raw(rawMessage(rgba, "rgba8", 3), 8);
+  raw(rawMessage(bgr(cv::Rect(0, 0, 8, 8)).clone(), "bgr8"));
+  // Refused: truncated data, a step shorter than a row, zero sizes, encodings not taken.
+  sensor_msgs::Image msg = rawMessage(bgr, "bgr8");
+  msg.data.pop_back();
+  raw(msg);
+  msg = rawMessage(grey, "mono8");
+  msg.step -= 1;
+  raw(msg);
+  msg = rawMessage(grey, "mono8");
+  msg.width = 0;
+  raw(msg);
+  msg = rawMessage(grey, "32FC1");
+  raw(msg);
+  msg = rawMessage(grey, "yuv420p_custom");
+  raw(msg);
+  msg = rawMessage(grey(cv::Rect(0, 0, 4, 4)).clone(), "mono8");
+  msg.width = 100000;
+  msg.height = 100000;
+  msg.step = 100000;
+  raw(msg);
+
+  // Compressed: every format this OpenCV writes (the node decodes whatever the data is).
+  const auto packed = [&](const cv::Mat& image, const char* extension, const std::string& format) {
+    sensor_msgs::CompressedImage c;
+    c.format = format;
+    try
+    {
+      if (!cv::imencode(extension, image, c.data))
+        return;
+    }
+    catch (const cv::Exception&)
+    {
+      return;  // not built into this OpenCV
+    }
+    seed(fuzz::bytesFromMessage(c, 0));
+  };
+  packed(bgr, ".png", "png");
+  packed(grey, ".png", "png");
+  packed(grey16, ".png", "png");
+  packed(bgra, ".png", "png");
+  packed(bgr, ".jpg", "jpeg");
+  packed(grey, ".jpg", "jpeg");
+  packed(bgr, ".bmp", "bmp");
+  packed(bgr, ".tiff", "tiff");
+  packed(grey16, ".tiff", "tiff");
+  packed(bgr, ".webp", "webp");
+  packed(bgr, ".ppm", "ppm");
+  packed(grey, ".pgm", "pgm");
+  packed(bgr, ".ras", "ras");
+  packed(bgr, ".jp2", "jp2");
+  cv::Mat bgr_float;
+  bgr.convertTo(bgr_float, CV_32F, 1.0 / 255.0);
+  packed(bgr_float, ".pfm", "pfm");
+  packed(bgr_float, ".hdr", "hdr");
+  sensor_msgs::CompressedImage garbage;
+  garbage.format = "jpeg";
+  garbage.data = { 0xff, 0xd8, 0xff, 0xe0, 1, 2, 3, 4, 5, 6 };
+  seed(fuzz::bytesFromMessage(garbage, 0));
+  garbage.data.clear();
+  seed(fuzz::bytesFromMessage(garbage, 0));
+}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -158,20 +271,21 @@ int main(int argc, char** argv)
   const fs::path out = argv[1];
   try
   {
-    for (const char* target : { "fuzz_image", "fuzz_map_json", "fuzz_map_store" })
+    for (const char* target : kTargets)
     {
       fs::remove_all(out / target);
       fs::create_directories(out / target);
     }
     imageSeeds(out / "fuzz_image");
     mapSeeds(out / "fuzz_map_json", out / "fuzz_map_store");
+    rosImageSeeds(out / "fuzz_ros_image");
   }
   catch (const std::exception& e)
   {
     std::cerr << "make_fuzz_seeds: " << e.what() << "\n";
     return 1;
   }
-  for (const char* target : { "fuzz_image", "fuzz_map_json", "fuzz_map_store" })
+  for (const char* target : kTargets)
   {
     std::size_t files = 0, bytes = 0;
     for (const auto& entry : fs::directory_iterator(out / target))
