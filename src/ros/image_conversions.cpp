@@ -47,6 +47,23 @@ ImageConversion failure(std::string error)
   return out;
 }
 
+/// A mono16 message of valid size and step, in the byte order it names -> 8-bit grey (255/65535).
+cv::Mat mono16ToGrey(const sensor_msgs::Image& msg)
+{
+  cv::Mat1w native(static_cast<int>(msg.height), static_cast<int>(msg.width));
+  const int high = msg.is_bigendian ? 0 : 1;  // the byte holding the upper 8 bits
+  for (int y = 0; y < native.rows; ++y)
+  {
+    const std::uint8_t* src = msg.data.data() + static_cast<std::size_t>(y) * msg.step;
+    std::uint16_t* dst = native[y];
+    for (int x = 0; x < native.cols; ++x, src += 2)
+      dst[x] = static_cast<std::uint16_t>(src[high] << 8 | src[1 - high]);
+  }
+  cv::Mat grey;
+  native.convertTo(grey, CV_8U, k16To8);
+  return grey;
+}
+
 /// Any decoded image -> 8-bit grey or BGR.
 cv::Mat to8BitGreyOrBgr(const cv::Mat& decoded)
 {
@@ -87,9 +104,10 @@ ImageConversion imageToCv(const sensor_msgs::Image& msg)
     return failure(concat("truncated image: ", msg.data.size(), " bytes of data, step*height = ", needed));
   try
   {
-    // toCvCopy converts colour order and scales mono16 (255/65535); the result owns its pixels.
+    // toCvCopy converts colour order; the result owns its pixels. mono16 is read here instead:
+    // cv_bridge 1.16 returns a big-endian one as two 8-bit channels.
     ImageConversion out;
-    out.image = cv_bridge::toCvCopy(msg, info->target)->image;
+    out.image = msg.encoding == enc::MONO16 ? mono16ToGrey(msg) : cv_bridge::toCvCopy(msg, info->target)->image;
     return out;
   }
   catch (const std::exception& e)  // cv_bridge::Exception, cv::Exception

@@ -179,6 +179,30 @@ TEST(ImageToCv, MalformedSizesAreRefused)
   EXPECT_NE(short_step.error.find("row step"), std::string::npos) << short_step.error;
 }
 
+// Found by fuzz_ros_image (its seed of a big-endian mono16 strip): cv_bridge 1.16 returned a
+// big-endian mono16 image as two 8-bit channels, which the pipeline then refused as "2 channels".
+TEST(ImageToCv, BigEndianMono16IsReadInItsByteOrder)
+{
+  const std::uint16_t values[3] = { 0x0180, 0x8001, 0xffff };
+  for (const bool big_endian : { false, true })
+  {
+    sensor_msgs::Image msg = makeImage(enc::MONO16, 3, 1, 2);
+    msg.is_bigendian = big_endian;
+    for (int x = 0; x < 3; ++x)
+    {
+      std::uint8_t* p = pixel(msg, x, 0, 2);
+      p[big_endian ? 0 : 1] = static_cast<std::uint8_t>(values[x] >> 8);
+      p[big_endian ? 1 : 0] = static_cast<std::uint8_t>(values[x] & 0xff);
+    }
+    const ImageConversion out = imageToCv(msg);
+    ASSERT_TRUE(out.ok()) << out.error;
+    ASSERT_EQ(out.image.type(), CV_8UC1) << "big-endian: " << big_endian;
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 0), 1) << big_endian;    // 384 * 255 / 65535 = 1.49
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 1), 128) << big_endian;  // 32769 * 255 / 65535 = 127.504
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 2), 255) << big_endian;
+  }
+}
+
 TEST(ImageFromCv, RoundTripsBgrAndGrey)
 {
   std_msgs::Header header;
