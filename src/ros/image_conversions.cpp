@@ -102,6 +102,10 @@ ImageConversion imageToCv(const sensor_msgs::Image& msg)
   const std::uint64_t needed = static_cast<std::uint64_t>(msg.step) * msg.height;
   if (msg.data.size() < needed)
     return failure(concat("truncated image: ", msg.data.size(), " bytes of data, step*height = ", needed));
+  // sensor_msgs/Image holds exactly step * height bytes; cv_bridge refuses more as well.
+  if (msg.data.size() > needed)
+    return failure(concat("image data of ", msg.data.size(), " bytes is longer than step*height = ", needed, " (",
+                          msg.height, " rows of ", msg.step, " bytes)"));
   try
   {
     // toCvCopy converts colour order; the result owns its pixels. mono16 is read here instead:

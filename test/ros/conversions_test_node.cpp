@@ -203,6 +203,24 @@ TEST(ImageToCv, BigEndianMono16IsReadInItsByteOrder)
   }
 }
 
+// Found by fuzz_ros_image: an 80x64 mono8 message (step 80) with 267264 bytes of data was refused
+// by cv_bridge's "height * step != size", while the same for mono16 went through; now every
+// encoding refuses data that is not step * height bytes long, naming both sizes.
+TEST(ImageToCv, DataLongerThanStepTimesHeightIsRefused)
+{
+  for (const auto& [encoding, bytes] : { std::pair<const char*, int>{ "mono8", 1 }, { "mono16", 2 }, { "bgr8", 3 } })
+  {
+    sensor_msgs::Image msg = makeImage(encoding, 80, 64, bytes);
+    msg.data.resize(267264, 7);
+    const ImageConversion out = imageToCv(msg);
+    EXPECT_FALSE(out.ok()) << encoding;
+    EXPECT_TRUE(out.image.empty()) << encoding;
+    EXPECT_NE(out.error.find("267264 bytes is longer than step*height = " + std::to_string(80 * 64 * bytes)),
+              std::string::npos)
+        << out.error;
+  }
+}
+
 TEST(ImageFromCv, RoundTripsBgrAndGrey)
 {
   std_msgs::Header header;

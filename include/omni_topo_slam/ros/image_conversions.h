@@ -39,8 +39,8 @@ struct ImageConversion
  *
  * mono8 and mono16 (scaled by 255/65535) give grey; bgr8, rgb8, bgra8 and rgba8 give BGR. Any
  * other encoding (32FC1, bayer_*, yuv422 ...), a zero size, a row step shorter than a row or
- * data shorter than step * height is refused with a message naming the problem. mono16 is read
- * in the byte order `is_bigendian` names.
+ * data that is not step * height bytes long (truncated, or longer) is refused with a message
+ * naming the problem. mono16 is read in the byte order `is_bigendian` names.
  */
 ImageConversion imageToCv(const sensor_msgs::Image& msg);
 /** @brief BGR (CV_8UC3 -> bgr8) or grey (CV_8UC1 -> mono8) image -> sensor_msgs/Image. */
