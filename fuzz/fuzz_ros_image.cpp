@@ -15,8 +15,8 @@
  * is not zero, its step holds a row and its data is step * height bytes long; that an accepted one
  * keeps its size, comes out grey for mono and BGR otherwise, and has the message's pixels (its
  * first and last, with mono16 read in the message's byte order and scaled to 8 bits); that a
- * refusal always says why and returns no image; and that the pipeline accepts what checkImage
- * accepts.
+ * refusal returns no image; that a decoded compressed image is within the size bounds; and that
+ * the pipeline accepts what checkImage accepts.
  */
 #include <cmath>
 #include <cstdint>
@@ -146,6 +146,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     checkRaw(msg.raw, out);
   if (msg.compressed && msg.packed.data.empty())
     require(!out.ok(), "empty compressed data is refused");
+  if (msg.compressed && out.ok())
+    require(out.image.cols <= Pipeline::kMaxImageSide && out.image.rows <= Pipeline::kMaxImageSide &&
+                out.image.total() <= omni_topo_slam_ros::kMaxCompressedPixels,
+            "a decoded image is within the size bounds");
   if (out.ok())
     pipelineOn(out.image, msg.param_flags);
   return 0;

@@ -12,7 +12,8 @@
  *   fuzz_ros_image   sensor_msgs/Image messages of such strips in every supported encoding (with
  *                   row padding, both byte orders of mono16) and refused ones (unsupported or
  *                   unknown encodings, zero sizes, short steps, truncated data); CompressedImage
- *                   messages in every format this OpenCV encodes, and undecodable ones
+ *                   messages in every format this OpenCV encodes, headers declaring huge sizes,
+ *                   and undecodable data
  */
 #include <cstdio>
 #include <cstring>
@@ -251,6 +252,25 @@ void rosImageSeeds(const fs::path& dir)
   bgr.convertTo(bgr_float, CV_32F, 1.0 / 255.0);
   packed(bgr_float, ".pfm", "pfm");
   packed(bgr_float, ".hdr", "hdr");
+  // Headers declaring far more pixels than the data holds (refused before decoding).
+  sensor_msgs::CompressedImage huge;
+  huge.format = "jpeg";
+  cv::imencode(".jpg", bgr, huge.data);
+  for (std::size_t i = 2; i + 8 < huge.data.size(); ++i)
+  {
+    if (huge.data[i] == 0xff && huge.data[i + 1] == 0xc0)  // SOF0: height, width at +5
+    {
+      huge.data[i + 5] = huge.data[i + 7] = 0x75;  // 30000 = 0x7530
+      huge.data[i + 6] = huge.data[i + 8] = 0x30;
+      break;
+    }
+  }
+  seed(fuzz::bytesFromMessage(huge, 0));
+  huge.format = "png";
+  cv::imencode(".png", bgr, huge.data);
+  huge.data[18] = huge.data[22] = 0x4e;  // IHDR: 20000x20000
+  huge.data[19] = huge.data[23] = 0x20;
+  seed(fuzz::bytesFromMessage(huge, 0));
   sensor_msgs::CompressedImage garbage;
   garbage.format = "jpeg";
   garbage.data = { 0xff, 0xd8, 0xff, 0xe0, 1, 2, 3, 4, 5, 6 };

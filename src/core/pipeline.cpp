@@ -13,11 +13,6 @@ namespace omni_topo_slam
 {
 namespace
 {
-/// Smallest image the pipeline accepts (JSEG's lower limit).
-constexpr int kMinImageSide = 64;
-/// Largest image side accepted (a huge image would stall the worker for seconds).
-constexpr int kMaxImageSide = 16384;
-
 const Params& validated(const Params& params)
 {
   validate(params);

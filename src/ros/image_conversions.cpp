@@ -1,5 +1,6 @@
 #include "omni_topo_slam/ros/image_conversions.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <stdexcept>
@@ -10,6 +11,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/pipeline.h"
 
 namespace omni_topo_slam_ros
 {
@@ -62,6 +64,75 @@ cv::Mat mono16ToGrey(const sensor_msgs::Image& msg)
   cv::Mat grey;
   native.convertTo(grey, CV_8U, k16To8);
   return grey;
+}
+
+/** @brief The size a compressed image declares in its header, before anything is decoded. */
+struct DeclaredSize
+{
+  const char* kind = nullptr;  ///< "PNG" or "JPEG"; nullptr: neither, or no size found
+  std::uint32_t width = 0;
+  std::uint32_t height = 0;
+};
+
+std::uint32_t bigEndian(const std::uint8_t* p, int bytes)
+{
+  std::uint32_t v = 0;
+  for (int i = 0; i < bytes; ++i)
+    v = v << 8 | p[i];
+  return v;
+}
+
+/// PNG: the IHDR chunk libpng requires first. JPEG: the first SOF marker, read the way libjpeg
+/// reads markers (bytes between segments skipped, fill bytes 0xFF skipped); none before the scan
+/// (SOS) or the end means no size.
+DeclaredSize declaredSize(const std::vector<std::uint8_t>& data)
+{
+  static const std::uint8_t kPngSignature[8] = { 0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n' };
+  DeclaredSize out;
+  const std::size_t n = data.size();
+  if (n >= 24 && std::equal(kPngSignature, kPngSignature + 8, data.begin()) &&
+      std::equal(data.begin() + 12, data.begin() + 16, "IHDR"))
+  {
+    out.kind = "PNG";
+    out.width = bigEndian(&data[16], 4);
+    out.height = bigEndian(&data[20], 4);
+    return out;
+  }
+  if (n < 3 || data[0] != 0xff || data[1] != 0xd8 || data[2] != 0xff)  // OpenCV's JPEG signature
+    return out;
+  std::size_t i = 2;
+  while (i < n)
+  {
+    while (i < n && data[i] != 0xff)
+      ++i;
+    while (i < n && data[i] == 0xff)
+      ++i;
+    if (i >= n)
+      break;
+    const std::uint8_t marker = data[i++];
+    const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+    if (sof)
+    {
+      // length (2), precision (1), height (2), width (2)
+      if (i + 7 > n)
+        break;
+      out.kind = "JPEG";
+      out.height = bigEndian(&data[i + 3], 2);
+      out.width = bigEndian(&data[i + 5], 2);
+      return out;
+    }
+    if (marker == 0xda || marker == 0xd9)  // the scan or the end before any frame header
+      break;
+    if (marker == 0x01 || (marker >= 0xd0 && marker <= 0xd7))  // no length
+      continue;
+    if (i + 2 > n)
+      break;
+    const std::uint32_t length = bigEndian(&data[i], 2);
+    if (length < 2)
+      break;
+    i += length;
+  }
+  return out;
 }
 
 /// Any decoded image -> 8-bit grey or BGR.
@@ -131,6 +202,23 @@ ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg)
 {
   if (msg.data.empty())
     return failure(concat("empty compressed image (format '", msg.format, "')"));
+  // The decoders allocate the whole image their header declares before reading any pixel: a
+  // 700-byte JPEG declaring 30000x30000 took 2.7 GB and 11 s. So the size is read from the
+  // header and bounded first, which is why only PNG and JPEG (what the compressed transport
+  // sends) are decoded.
+  const DeclaredSize declared = declaredSize(msg.data);
+  if (!declared.kind)
+    return failure(concat("compressed image is neither PNG nor JPEG, or declares no size (format '", msg.format,
+                          "', ", msg.data.size(), " bytes): only PNG and JPEG are decoded"));
+  const std::uint64_t pixels = std::uint64_t{ declared.width } * declared.height;
+  if (declared.width == 0 || declared.height == 0 ||
+      declared.width > static_cast<std::uint32_t>(omni_topo_slam::Pipeline::kMaxImageSide) ||
+      declared.height > static_cast<std::uint32_t>(omni_topo_slam::Pipeline::kMaxImageSide) ||
+      pixels > kMaxCompressedPixels)
+    return failure(concat(declared.kind, " image of ", msg.data.size(), " bytes declares ", declared.width, "x",
+                          declared.height, " pixels: refused before decoding (1 to ",
+                          omni_topo_slam::Pipeline::kMaxImageSide, " px per side, at most ", kMaxCompressedPixels,
+                          " pixels)"));
   cv::Mat decoded;
   try
   {

@@ -299,6 +299,60 @@ TEST(CompressedToCv, GarbageAndEmptyDataAreRefused)
   EXPECT_THROW(compressedFromCv(cv::Mat(2, 2, CV_8UC3), std_msgs::Header(), "gif"), std::invalid_argument);
 }
 
+/// Sets the size a JPEG's first frame header (SOF0) declares.
+void declareJpegSize(std::vector<std::uint8_t>& jpeg, std::uint16_t width, std::uint16_t height)
+{
+  for (std::size_t i = 2; i + 8 < jpeg.size(); ++i)
+  {
+    if (jpeg[i] == 0xff && jpeg[i + 1] == 0xc0)
+    {
+      jpeg[i + 5] = static_cast<std::uint8_t>(height >> 8);
+      jpeg[i + 6] = static_cast<std::uint8_t>(height & 0xff);
+      jpeg[i + 7] = static_cast<std::uint8_t>(width >> 8);
+      jpeg[i + 8] = static_cast<std::uint8_t>(width & 0xff);
+      return;
+    }
+  }
+  ADD_FAILURE() << "no SOF0 marker";
+}
+
+// Found by hand while checking how the decoders bound sizes (fuzz_ros_image had not produced one
+// in its first 20 min): a 693-byte JPEG whose header declares 30000x30000 was decoded into a
+// 30000x30000 image, 2.7 GB and 11 s in the image callback, before the pipeline refused its size.
+// The declared size is now bounded before decoding, and only PNG and JPEG are decoded at all.
+TEST(CompressedToCv, DeclaredSizeIsBoundedBeforeDecoding)
+{
+  const cv::Mat bgr(64, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  sensor_msgs::CompressedImage msg = compressedFromCv(bgr, std_msgs::Header(), "jpeg");
+  ASSERT_TRUE(compressedToCv(msg).ok());
+  declareJpegSize(msg.data, 30000, 30000);
+  ImageConversion out = compressedToCv(msg);
+  EXPECT_FALSE(out.ok());
+  EXPECT_TRUE(out.image.empty());
+  EXPECT_NE(out.error.find("declares 30000x30000 pixels: refused before decoding"), std::string::npos) << out.error;
+  declareJpegSize(msg.data, 16384, 4097);  // each side allowed, but beyond kMaxCompressedPixels
+  EXPECT_FALSE(compressedToCv(msg).ok());
+  declareJpegSize(msg.data, 64, 0);  // a height defined later (DNL): libjpeg does not take it
+  EXPECT_FALSE(compressedToCv(msg).ok());
+
+  msg = compressedFromCv(bgr, std_msgs::Header(), "png");
+  const std::uint8_t ihdr_20000x20000[8] = { 0, 0, 0x4e, 0x20, 0, 0, 0x4e, 0x20 };
+  std::copy(ihdr_20000x20000, ihdr_20000x20000 + 8, msg.data.begin() + 16);  // IHDR width, height
+  out = compressedToCv(msg);
+  EXPECT_FALSE(out.ok());
+  EXPECT_NE(out.error.find("PNG image of"), std::string::npos) << out.error;
+  EXPECT_NE(out.error.find("declares 20000x20000"), std::string::npos) << out.error;
+
+  // Other formats cv::imdecode reads are refused: their size is not checked here.
+  for (const char* extension : { ".bmp", ".tiff", ".ppm" })
+  {
+    ASSERT_TRUE(cv::imencode(extension, bgr, msg.data)) << extension;
+    out = compressedToCv(msg);
+    EXPECT_FALSE(out.ok()) << extension;
+    EXPECT_NE(out.error.find("neither PNG nor JPEG"), std::string::npos) << out.error;
+  }
+}
+
 // ----------------------------------------------------------------------------- time and poses
 
 TEST(Time, SecondsConvertBothWaysAndInvalidStampsClamp)

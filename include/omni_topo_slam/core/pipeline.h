@@ -79,6 +79,11 @@ struct FrameDetails
 class Pipeline
 {
 public:
+  /// Smallest image side accepted (JSEG's lower limit).
+  static constexpr int kMinImageSide = 64;
+  /// Largest image side accepted (a huge image would stall the worker for seconds).
+  static constexpr int kMaxImageSide = 16384;
+
   /// @throws std::invalid_argument for parameters out of range (naming the parameter)
   explicit Pipeline(const Params& params);
 

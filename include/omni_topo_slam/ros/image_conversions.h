@@ -12,6 +12,7 @@
  */
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -46,9 +47,17 @@ ImageConversion imageToCv(const sensor_msgs::Image& msg);
 /** @brief BGR (CV_8UC3 -> bgr8) or grey (CV_8UC1 -> mono8) image -> sensor_msgs/Image. */
 sensor_msgs::ImagePtr imageFromCv(const cv::Mat& image, const std_msgs::Header& header);
 
+/// The most pixels a compressed image may declare (16384x4096; a 2048x618 camera has 1.3 M).
+constexpr std::uint64_t kMaxCompressedPixels = std::uint64_t{ 1 } << 26;
+
 /**
- * @brief sensor_msgs/CompressedImage (PNG, JPEG ... anything cv::imdecode reads) -> BGR or grey
- * 8-bit image; 16-bit images are scaled to 8 bits, alpha is dropped. Undecodable data is refused.
+ * @brief sensor_msgs/CompressedImage (PNG or JPEG, whatever `format` says) -> BGR or grey 8-bit
+ * image; 16-bit images are scaled to 8 bits, alpha is dropped.
+ *
+ * The size the data declares is read from its header and refused before anything is decoded if a
+ * side is 0 or beyond Pipeline::kMaxImageSide or the pixels exceed kMaxCompressedPixels: a decoder
+ * allocates what the header declares, whatever the data holds. Other formats (TIFF, WebP, BMP ...
+ * which cv::imdecode would read) are refused for the same reason, and so is undecodable data.
  */
 ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg);
 /**
