@@ -1,5 +1,6 @@
 // Unit tests of the ROS layer's pure parts: message conversions, markers, the debug image, the
 // frame queue and the warning throttle. No master is needed (run by conversions.test).
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -179,6 +180,48 @@ TEST(ImageToCv, MalformedSizesAreRefused)
   EXPECT_NE(short_step.error.find("row step"), std::string::npos) << short_step.error;
 }
 
+// Found by fuzz_ros_image (its seed of a big-endian mono16 strip): cv_bridge 1.16 returned a
+// big-endian mono16 image as two 8-bit channels, which the pipeline then refused as "2 channels".
+TEST(ImageToCv, BigEndianMono16IsReadInItsByteOrder)
+{
+  const std::uint16_t values[3] = { 0x0180, 0x8001, 0xffff };
+  for (const bool big_endian : { false, true })
+  {
+    sensor_msgs::Image msg = makeImage(enc::MONO16, 3, 1, 2);
+    msg.is_bigendian = big_endian;
+    for (int x = 0; x < 3; ++x)
+    {
+      std::uint8_t* p = pixel(msg, x, 0, 2);
+      p[big_endian ? 0 : 1] = static_cast<std::uint8_t>(values[x] >> 8);
+      p[big_endian ? 1 : 0] = static_cast<std::uint8_t>(values[x] & 0xff);
+    }
+    const ImageConversion out = imageToCv(msg);
+    ASSERT_TRUE(out.ok()) << out.error;
+    ASSERT_EQ(out.image.type(), CV_8UC1) << "big-endian: " << big_endian;
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 0), 1) << big_endian;    // 384 * 255 / 65535 = 1.49
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 1), 128) << big_endian;  // 32769 * 255 / 65535 = 127.504
+    EXPECT_EQ(out.image.at<std::uint8_t>(0, 2), 255) << big_endian;
+  }
+}
+
+// Found by fuzz_ros_image: an 80x64 mono8 message (step 80) with 267264 bytes of data was refused
+// by cv_bridge's "height * step != size", while the same for mono16 went through; now every
+// encoding refuses data that is not step * height bytes long, naming both sizes.
+TEST(ImageToCv, DataLongerThanStepTimesHeightIsRefused)
+{
+  for (const auto& [encoding, bytes] : { std::pair<const char*, int>{ "mono8", 1 }, { "mono16", 2 }, { "bgr8", 3 } })
+  {
+    sensor_msgs::Image msg = makeImage(encoding, 80, 64, bytes);
+    msg.data.resize(267264, 7);
+    const ImageConversion out = imageToCv(msg);
+    EXPECT_FALSE(out.ok()) << encoding;
+    EXPECT_TRUE(out.image.empty()) << encoding;
+    EXPECT_NE(out.error.find("267264 bytes is longer than step*height = " + std::to_string(80 * 64 * bytes)),
+              std::string::npos)
+        << out.error;
+  }
+}
+
 TEST(ImageFromCv, RoundTripsBgrAndGrey)
 {
   std_msgs::Header header;
@@ -257,6 +300,84 @@ TEST(CompressedToCv, GarbageAndEmptyDataAreRefused)
   EXPECT_THROW(compressedFromCv(cv::Mat(2, 2, CV_8UC3), std_msgs::Header(), "gif"), std::invalid_argument);
 }
 
+/// Sets the size a JPEG's first frame header (SOF0) declares.
+void declareJpegSize(std::vector<std::uint8_t>& jpeg, std::uint16_t width, std::uint16_t height)
+{
+  for (std::size_t i = 2; i + 8 < jpeg.size(); ++i)
+  {
+    if (jpeg[i] == 0xff && jpeg[i + 1] == 0xc0)
+    {
+      jpeg[i + 5] = static_cast<std::uint8_t>(height >> 8);
+      jpeg[i + 6] = static_cast<std::uint8_t>(height & 0xff);
+      jpeg[i + 7] = static_cast<std::uint8_t>(width >> 8);
+      jpeg[i + 8] = static_cast<std::uint8_t>(width & 0xff);
+      return;
+    }
+  }
+  ADD_FAILURE() << "no SOF0 marker";
+}
+
+// Found by hand while checking how the decoders bound sizes (fuzz_ros_image had not produced one
+// in its first 20 min): a 693-byte JPEG whose header declares 30000x30000 was decoded into a
+// 30000x30000 image, 2.7 GB and 11 s in the image callback, before the pipeline refused its size.
+// The declared size is now bounded before decoding, and only PNG and JPEG are decoded at all.
+TEST(CompressedToCv, DeclaredSizeIsBoundedBeforeDecoding)
+{
+  const cv::Mat bgr(64, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  sensor_msgs::CompressedImage msg = compressedFromCv(bgr, std_msgs::Header(), "jpeg");
+  ASSERT_TRUE(compressedToCv(msg).ok());
+  declareJpegSize(msg.data, 30000, 30000);
+  ImageConversion out = compressedToCv(msg);
+  EXPECT_FALSE(out.ok());
+  EXPECT_TRUE(out.image.empty());
+  EXPECT_NE(out.error.find("declares 30000x30000 pixels: refused before decoding"), std::string::npos) << out.error;
+  declareJpegSize(msg.data, 16384, 4097);  // each side allowed, but beyond kMaxCompressedPixels
+  EXPECT_FALSE(compressedToCv(msg).ok());
+  declareJpegSize(msg.data, 64, 0);  // a height defined later (DNL): libjpeg does not take it
+  EXPECT_FALSE(compressedToCv(msg).ok());
+
+  msg = compressedFromCv(bgr, std_msgs::Header(), "png");
+  const std::uint8_t ihdr_20000x20000[8] = { 0, 0, 0x4e, 0x20, 0, 0, 0x4e, 0x20 };
+  std::copy(ihdr_20000x20000, ihdr_20000x20000 + 8, msg.data.begin() + 16);  // IHDR width, height
+  out = compressedToCv(msg);
+  EXPECT_FALSE(out.ok());
+  EXPECT_NE(out.error.find("PNG image of"), std::string::npos) << out.error;
+  EXPECT_NE(out.error.find("declares 20000x20000"), std::string::npos) << out.error;
+
+  // Other formats cv::imdecode reads are refused: their size is not checked here.
+  for (const char* extension : { ".bmp", ".tiff", ".ppm" })
+  {
+    ASSERT_TRUE(cv::imencode(extension, bgr, msg.data)) << extension;
+    out = compressedToCv(msg);
+    EXPECT_FALSE(out.ok()) << extension;
+    EXPECT_NE(out.error.find("neither PNG nor JPEG"), std::string::npos) << out.error;
+  }
+}
+
+// libjpeg reads past bytes between segments, 0xFF 0x00 pairs included ("extraneous bytes before
+// marker"): the size check must find the frame header where libjpeg does, or it would refuse
+// images libjpeg decodes (or check a header libjpeg does not use).
+TEST(CompressedToCv, JpegSizeIsFoundPastExtraneousBytes)
+{
+  const cv::Mat bgr(64, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  sensor_msgs::CompressedImage msg = compressedFromCv(bgr, std_msgs::Header(), "jpeg");
+  const std::uint8_t extraneous[4] = { 0xff, 0x00, 0x00, 0x10 };
+  for (std::size_t i = 2; i + 1 < msg.data.size(); ++i)
+  {
+    if (msg.data[i] == 0xff && msg.data[i + 1] == 0xc0)
+    {
+      msg.data.insert(msg.data.begin() + static_cast<std::ptrdiff_t>(i), extraneous, extraneous + 4);
+      break;
+    }
+  }
+  ASSERT_FALSE(cv::imdecode(msg.data, cv::IMREAD_UNCHANGED).empty());  // libjpeg takes it
+  const ImageConversion out = compressedToCv(msg);
+  ASSERT_TRUE(out.ok()) << out.error;
+  EXPECT_EQ(out.image.size(), cv::Size(64, 64));
+  declareJpegSize(msg.data, 30000, 30000);
+  EXPECT_FALSE(compressedToCv(msg).ok());
+}
+
 // ----------------------------------------------------------------------------- time and poses
 
 TEST(Time, SecondsConvertBothWaysAndInvalidStampsClamp)
@@ -327,6 +448,19 @@ TEST(MapToMsg, CarriesPlacesEdgesAndMemberStamps)
   EXPECT_EQ(msg.edges[0].a, 0);
   EXPECT_EQ(msg.edges[0].b, 1);
   EXPECT_EQ(msg.edges[0].traversals, 3);
+}
+
+TEST(MapToMsg, StampsComeFromRecordsInAnyOrderAndZeroWithout)
+{
+  MapSnapshot map = twoPlaceMap();
+  map.nodes[1].members.push_back(9);  // a member without a frame record
+  std::reverse(map.frames.begin(), map.frames.end());
+  const auto msg = mapToMsg(map, 1, std_msgs::Header());
+  ASSERT_EQ(msg.places[1].member_stamps.size(), 3u);
+  EXPECT_NEAR(msg.places[1].member_stamps[0].toSec(), 1290000000.6, 1e-6);
+  EXPECT_NEAR(msg.places[1].member_stamps[1].toSec(), 1290000000.8, 1e-6);
+  EXPECT_EQ(msg.places[1].member_stamps[2], ros::Time());
+  EXPECT_NEAR(msg.places[0].representative_stamp.toSec(), 1290000000.2, 1e-6);
 }
 
 TEST(MapFromMsg, InvertsMapToMsg)
@@ -604,6 +738,40 @@ TEST(LogThrottle, EachKindOfProblemIsThrottledOnItsOwn)
             LogThrottle::kindOf("image size changed to 300x155 at frame 7"));
   EXPECT_NE(LogThrottle::kindOf("truncated image: 10 bytes"), LogThrottle::kindOf("unsupported encoding '32FC1'"));
   EXPECT_EQ(LogThrottle::kindOf("a 12 b 3"), "a # b #");
+}
+
+// Every encoding a publisher may send used to be a kind of its own (kindOf kept quoted text), so
+// a stream of ever new encodings was logged in full and grew the throttle by a key per message.
+TEST(LogThrottle, KindsChosenByTheInputStayFew)
+{
+  LogThrottle throttle(5.0);
+  const auto now = LogThrottle::Clock::now();
+  int logged = 0;
+  for (int i = 0; i < 1000; ++i)
+  {
+    std::string encoding = "enc_";
+    for (int k = i; k > 0; k /= 26)
+      encoding.push_back(static_cast<char>('a' + k % 26));  // letters only: no digits to fold
+    const ImageConversion out = imageToCv(makeImage(encoding, 4, 4, 1));
+    ASSERT_FALSE(out.ok());
+    std::int64_t suppressed = 0;
+    logged += throttle.allow("reject: " + LogThrottle::kindOf(out.error), suppressed, now) ? 1 : 0;
+  }
+  EXPECT_EQ(logged, 1);
+  EXPECT_EQ(throttle.size(), 1u);
+  EXPECT_EQ(LogThrottle::kindOf("no \"base_link\" in 'map' at 12"), "no \"*\" in '*' at #");
+  EXPECT_EQ(LogThrottle::kindOf("the robot's frame 3"), "the robot's frame #");  // a lone quote stays
+
+  // A backstop beyond kindOf: the kinds remembered are bounded, the oldest forgotten first.
+  for (int i = 0; i < 1000; ++i)
+  {
+    std::int64_t suppressed = 0;
+    throttle.allow("kind " + std::to_string(i), suppressed, now + std::chrono::milliseconds(i));
+  }
+  EXPECT_EQ(throttle.size(), LogThrottle::kMaxKinds);
+  std::int64_t suppressed = 0;
+  EXPECT_FALSE(throttle.allow("kind 999", suppressed, now + std::chrono::milliseconds(1000)));
+  EXPECT_TRUE(throttle.allow("kind 0", suppressed, now + std::chrono::milliseconds(1000)));  // forgotten
 }
 
 int main(int argc, char** argv)

@@ -21,6 +21,7 @@
 #include "omni_topo_slam/core/matching/similarity.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
+#include "omni_topo_slam/core/task_thread.h"
 
 namespace omni_topo_slam
 {
@@ -78,6 +79,11 @@ struct FrameDetails
 class Pipeline
 {
 public:
+  /// Smallest image side accepted (JSEG's lower limit).
+  static constexpr int kMinImageSide = 64;
+  /// Largest image side accepted (a huge image would stall the worker for seconds).
+  static constexpr int kMaxImageSide = 16384;
+
   /// @throws std::invalid_argument for parameters out of range (naming the parameter)
   explicit Pipeline(const Params& params);
 
@@ -142,6 +148,9 @@ private:
   cv::Size image_size_;
   bool keep_details_ = false;
   FrameDetails details_;
+  /// Runs the segmentation and the candidate ranking beside the calling thread: one thread for
+  /// the pipeline's life, not one per frame (task_thread.h says why).
+  std::unique_ptr<TaskThread> side_;
 };
 
 }  // namespace omni_topo_slam
