@@ -16,11 +16,44 @@ using omni_topo_slam::concat;
 
 namespace
 {
-ros::Time stampOf(const std::map<omni_topo_slam::FrameIndex, double>& stamps, omni_topo_slam::FrameIndex frame)
+/**
+ * @brief The stamp of a frame by binary search over the map's frame records, which are in index
+ * order: the map message is rebuilt up to twice a second from a map of every frame, and a lookup
+ * table of its own (a std::map of 64-byte nodes) was as large again as the records each time.
+ * Records out of order (a map from elsewhere) are sorted into a copy first.
+ */
+class FrameStamps
 {
-  const auto it = stamps.find(frame);
-  return it == stamps.end() ? ros::Time() : timeToMsg(it->second);
-}
+public:
+  explicit FrameStamps(const std::vector<omni_topo_slam::FrameRecord>& frames) : frames_(&frames)
+  {
+    if (!std::is_sorted(frames.begin(), frames.end(), byIndex))
+    {
+      sorted_ = frames;
+      std::stable_sort(sorted_.begin(), sorted_.end(), byIndex);  // the first record of an index wins
+      frames_ = &sorted_;
+    }
+  }
+
+  /// The stamp of `frame`, or 0 if the map has no record of it.
+  ros::Time operator()(omni_topo_slam::FrameIndex frame) const
+  {
+    const auto it = std::lower_bound(frames_->begin(), frames_->end(), frame,
+                                     [](const omni_topo_slam::FrameRecord& r, omni_topo_slam::FrameIndex f) {
+                                       return r.frame < f;
+                                     });
+    return it != frames_->end() && it->frame == frame ? timeToMsg(it->stamp) : ros::Time();
+  }
+
+private:
+  static bool byIndex(const omni_topo_slam::FrameRecord& a, const omni_topo_slam::FrameRecord& b)
+  {
+    return a.frame < b.frame;
+  }
+
+  const std::vector<omni_topo_slam::FrameRecord>* frames_;
+  std::vector<omni_topo_slam::FrameRecord> sorted_;
+};
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -75,9 +108,7 @@ omni_topo_slam::Pose2D poseFromTransform(const geometry_msgs::Transform& transfo
 omni_topo_slam::TopologicalMapMsg mapToMsg(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
                                            const std_msgs::Header& header)
 {
-  std::map<omni_topo_slam::FrameIndex, double> stamps;
-  for (const auto& frame : map.frames)
-    stamps.emplace_hint(stamps.end(), frame.frame, frame.stamp);
+  const FrameStamps stampOf(map.frames);
 
   omni_topo_slam::TopologicalMapMsg msg;
   msg.header = header;
@@ -87,11 +118,11 @@ omni_topo_slam::TopologicalMapMsg mapToMsg(const omni_topo_slam::MapSnapshot& ma
     omni_topo_slam::PlaceMsg place;
     place.id = node.id;
     place.representative = node.representative;
-    place.representative_stamp = stampOf(stamps, node.representative);
+    place.representative_stamp = stampOf(node.representative);
     place.members.assign(node.members.begin(), node.members.end());
     place.member_stamps.reserve(node.members.size());
     for (const auto member : node.members)
-      place.member_stamps.push_back(stampOf(stamps, member));
+      place.member_stamps.push_back(stampOf(member));
     place.min_similarity = node.min_similarity;
     place.has_pose = node.pose.has_value();
     if (node.pose)

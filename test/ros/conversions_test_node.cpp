@@ -1,5 +1,6 @@
 // Unit tests of the ROS layer's pure parts: message conversions, markers, the debug image, the
 // frame queue and the warning throttle. No master is needed (run by conversions.test).
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -423,6 +424,19 @@ TEST(MapToMsg, CarriesPlacesEdgesAndMemberStamps)
   EXPECT_EQ(msg.edges[0].a, 0);
   EXPECT_EQ(msg.edges[0].b, 1);
   EXPECT_EQ(msg.edges[0].traversals, 3);
+}
+
+TEST(MapToMsg, StampsComeFromRecordsInAnyOrderAndZeroWithout)
+{
+  MapSnapshot map = twoPlaceMap();
+  map.nodes[1].members.push_back(9);  // a member without a frame record
+  std::reverse(map.frames.begin(), map.frames.end());
+  const auto msg = mapToMsg(map, 1, std_msgs::Header());
+  ASSERT_EQ(msg.places[1].member_stamps.size(), 3u);
+  EXPECT_NEAR(msg.places[1].member_stamps[0].toSec(), 1290000000.6, 1e-6);
+  EXPECT_NEAR(msg.places[1].member_stamps[1].toSec(), 1290000000.8, 1e-6);
+  EXPECT_EQ(msg.places[1].member_stamps[2], ros::Time());
+  EXPECT_NEAR(msg.places[0].representative_stamp.toSec(), 1290000000.2, 1e-6);
 }
 
 TEST(MapFromMsg, InvertsMapToMsg)
