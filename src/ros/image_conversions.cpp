@@ -82,9 +82,9 @@ std::uint32_t bigEndian(const std::uint8_t* p, int bytes)
   return v;
 }
 
-/// PNG: the IHDR chunk libpng requires first. JPEG: the first SOF marker, read the way libjpeg
-/// reads markers (bytes between segments skipped, fill bytes 0xFF skipped); none before the scan
-/// (SOS) or the end means no size.
+/// PNG: the IHDR chunk libpng requires first. JPEG: the first SOF marker, found the way libjpeg
+/// finds markers (bytes between segments, 0xFF fill bytes and 0xFF 0x00 pairs skipped, segments
+/// skipped by their length); none before the scan (SOS) or the end means no size.
 DeclaredSize declaredSize(const std::vector<std::uint8_t>& data)
 {
   static const std::uint8_t kPngSignature[8] = { 0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n' };
@@ -110,6 +110,8 @@ DeclaredSize declaredSize(const std::vector<std::uint8_t>& data)
     if (i >= n)
       break;
     const std::uint8_t marker = data[i++];
+    if (marker == 0x00)  // a stuffed 0xFF data byte, not a marker: libjpeg reads on
+      continue;
     const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
     if (sof)
     {

@@ -354,6 +354,30 @@ TEST(CompressedToCv, DeclaredSizeIsBoundedBeforeDecoding)
   }
 }
 
+// libjpeg reads past bytes between segments, 0xFF 0x00 pairs included ("extraneous bytes before
+// marker"): the size check must find the frame header where libjpeg does, or it would refuse
+// images libjpeg decodes (or check a header libjpeg does not use).
+TEST(CompressedToCv, JpegSizeIsFoundPastExtraneousBytes)
+{
+  const cv::Mat bgr(64, 64, CV_8UC3, cv::Scalar(10, 20, 30));
+  sensor_msgs::CompressedImage msg = compressedFromCv(bgr, std_msgs::Header(), "jpeg");
+  const std::uint8_t extraneous[4] = { 0xff, 0x00, 0x00, 0x10 };
+  for (std::size_t i = 2; i + 1 < msg.data.size(); ++i)
+  {
+    if (msg.data[i] == 0xff && msg.data[i + 1] == 0xc0)
+    {
+      msg.data.insert(msg.data.begin() + static_cast<std::ptrdiff_t>(i), extraneous, extraneous + 4);
+      break;
+    }
+  }
+  ASSERT_FALSE(cv::imdecode(msg.data, cv::IMREAD_UNCHANGED).empty());  // libjpeg takes it
+  const ImageConversion out = compressedToCv(msg);
+  ASSERT_TRUE(out.ok()) << out.error;
+  EXPECT_EQ(out.image.size(), cv::Size(64, 64));
+  declareJpegSize(msg.data, 30000, 30000);
+  EXPECT_FALSE(compressedToCv(msg).ok());
+}
+
 // ----------------------------------------------------------------------------- time and poses
 
 TEST(Time, SecondsConvertBothWaysAndInvalidStampsClamp)
