@@ -205,8 +205,9 @@ TEST(ImageToCv, BigEndianMono16IsReadInItsByteOrder)
 }
 
 // Found by fuzz_ros_image: an 80x64 mono8 message (step 80) with 267264 bytes of data was refused
-// by cv_bridge's "height * step != size", while the same for mono16 went through; now every
-// encoding refuses data that is not step * height bytes long, naming both sizes.
+// by cv_bridge's "height * step != size", where imageToCv's documentation refused only shorter
+// data, and mono16, read without cv_bridge since the test above, took it. Now every encoding
+// refuses data that is not step * height bytes long, naming both sizes.
 TEST(ImageToCv, DataLongerThanStepTimesHeightIsRefused)
 {
   for (const auto& [encoding, bytes] : { std::pair<const char*, int>{ "mono8", 1 }, { "mono16", 2 }, { "bgr8", 3 } })
