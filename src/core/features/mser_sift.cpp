@@ -41,6 +41,7 @@ struct Blob
   double diameter;  ///< equivalent diameter 4 (l1 l2)^(1/4)
   int area;
   cv::Matx22d cov;  ///< second moments of the region (px^2), pixel area included
+  double major_variance;  ///< cov's larger eigenvalue l1
 };
 
 /// Moment ellipse of an MSER's pixels; false for degenerate regions.
@@ -75,6 +76,7 @@ bool blobOf(const std::vector<cv::Point>& pixels, Blob& blob)
   blob.diameter = 4.0 * std::pow(l1 * l2, 0.25);
   blob.area = static_cast<int>(pixels.size());
   blob.cov = cv::Matx22d(cxx, cxy, cxy, cyy);
+  blob.major_variance = l1;
   return true;
 }
 
@@ -172,10 +174,7 @@ cv::Mat describeAffinePatches(const cv::Mat& padded, const std::vector<Blob>& bl
     // x_image = centre + warp * (u - patch centre): the unit-variance circle of the patch scaled
     // to a region of variance (kPatchDiameter / 4)^2 maps onto the region's ellipse.
     warps[i] = sqrtCovariance(blobs[i].cov) * (4.0 / kPatchDiameter);
-    const cv::Matx22d& cov = blobs[i].cov;
-    const double major_variance = 0.5 * (cov(0, 0) + cov(1, 1)) +
-                                  std::sqrt(0.25 * (cov(0, 0) - cov(1, 1)) * (cov(0, 0) - cov(1, 1)) + cov(0, 1) * cov(0, 1));
-    const double stretch = 4.0 / kPatchDiameter * std::sqrt(major_variance);  // the warp's largest singular value
+    const double stretch = 4.0 / kPatchDiameter * std::sqrt(blobs[i].major_variance);  // the warp's largest singular value
     levels[i] = std::max(0, static_cast<int>(std::floor(std::log2(std::max(1.0, stretch)))));
     top_level = std::max(top_level, levels[i]);
   }
