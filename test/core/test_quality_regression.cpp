@@ -6,6 +6,8 @@
 // a change pass without saying so in the commit.
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
@@ -65,6 +67,9 @@ TEST(QualityRegression, CampusSequenceKeepsItsFigures)
   }
   const MapEvaluation e = evaluateMap(pipeline.snapshot(), truth);
   ASSERT_GT(e.overall.revisits.ground_truth, 100u) << "the sequence must hold revisits to score";
+  std::cout << "quality: revisit precision " << e.overall.revisitPrecision() << ", recall " << e.overall.revisitRecall()
+            << ", node precision " << e.overall.nodePrecision() << ", nodes per place " << e.overall.nodesPerPlace()
+            << std::endl;
   expectAtLeast(e.overall.revisitPrecision(), kRevisitPrecision);
   expectAtLeast(e.overall.revisitRecall(), kRevisitRecall);
   expectAtLeast(e.overall.nodePrecision(), kNodePrecision);

@@ -2,6 +2,8 @@
 // N_R, edges and flags worked out by hand (see the comments at each frame).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -284,6 +286,30 @@ TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
   // Every frame ever kept is either still kept or was released: 10 frames, 3 kept.
   EXPECT_EQ(released.size(), 7u);
   EXPECT_EQ(map.keptFrames().size(), 3u);
+}
+
+TEST(TopologicalMap, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRoute)
+{
+  // A robot drives straight on: C(i, j) = 1 - |i - j| / 10, so C >= 0.5 within 5 frames. Valgren's
+  // R = argmax_i min_j C(i, j) over a place's members sits in its middle, so a place ends about
+  // 5 frames past its R: at most about 11 frames long. With 4 kept members the bound must hold
+  // too: the members that bound the place (its first and last frames) must stay kept. Keeping
+  // only the newest four instead would let R follow the robot and one place swallow the road.
+  MapParams p = scriptParams();
+  p.join_threshold = 0.5;
+  p.recompute_threshold = 0.05;
+  p.max_member_features = 4;
+  TopologicalMap map(p);
+  const auto sim = [](FrameIndex a, FrameIndex b) { return std::max(0.0, 1.0 - std::abs(a - b) / 10.0); };
+  for (FrameIndex i = 0; i < 60; ++i)
+    map.addFrame(frame(i), false, {}, sim);
+  ASSERT_GE(map.numPlaces(), 5u);
+  for (const auto& [id, place] : map.places())
+  {
+    const auto [first, last] = std::minmax_element(place.record.members.begin(), place.record.members.end());
+    EXPECT_LE(*last - *first, 11) << "place " << id;
+    EXPECT_LE(static_cast<int>(place.kept.size()), 4) << "place " << id;
+  }
 }
 
 TEST(TopologicalMap, NewSessionClosesLoopWithoutEdgeFromLastPlace)

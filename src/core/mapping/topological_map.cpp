@@ -13,6 +13,57 @@ std::pair<FrameIndex, FrameIndex> ordered(FrameIndex a, FrameIndex b)
 {
   return a < b ? std::make_pair(a, b) : std::make_pair(b, a);
 }
+
+/**
+ * The kept member (other than `keep`) whose eviction changes R = argmax_i min_j C(i, j) least.
+ * Removing j changes a row's minimum only where j is that row's unique minimum, and then raises it
+ * to the row's second smallest value: the member with the smallest total rise is evicted. Among
+ * those (typically every member that bounds no row), the most central one goes (largest sum of C
+ * to the others), so the place's outer members stay; then the oldest. Needs two kept members.
+ */
+FrameIndex redundantMember(const Place& place, FrameIndex keep)
+{
+  const std::vector<FrameIndex>& kept = place.kept;
+  const std::size_t n = kept.size();
+  const auto c = [&place](FrameIndex a, FrameIndex b) {
+    const auto it = place.sim.find(ordered(a, b));
+    return it == place.sim.end() ? 0.0 : it->second;
+  };
+  std::vector<double> rise(n, 0.0), centrality(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    double lowest = std::numeric_limits<double>::infinity(), second = lowest;
+    std::size_t argmin = n;
+    for (std::size_t j = 0; j < n; ++j)
+    {
+      if (j == i)
+        continue;
+      const double v = c(kept[i], kept[j]);
+      centrality[i] += v;
+      if (v < lowest)
+      {
+        second = lowest;
+        lowest = v;
+        argmin = j;
+      }
+      else if (v < second)
+      {
+        second = v;
+      }
+    }
+    if (argmin < n && std::isfinite(second))
+      rise[argmin] += second - lowest;
+  }
+  std::size_t victim = n;
+  for (std::size_t j = 0; j < n; ++j)
+  {
+    if (kept[j] == keep)
+      continue;
+    if (victim == n || rise[j] < rise[victim] || (rise[j] == rise[victim] && centrality[j] > centrality[victim]))
+      victim = j;
+  }
+  return kept[victim];
+}
 }  // namespace
 
 TopologicalMap::TopologicalMap(const MapParams& params) : params_(params)
@@ -197,10 +248,12 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
   }
   place.kept.push_back(record.frame);
 
-  // Bounded memory: evict the oldest kept member that is not the representative.
+  // Bounded memory: evict the kept member that matters least to Valgren's rule (see
+  // redundantMember), never R. Evicting the oldest instead let R follow the robot: the members
+  // that bound the place were forgotten, and one place crept along the route.
   while (static_cast<int>(place.kept.size()) > params_.max_member_features)
   {
-    const auto victim = std::find_if(place.kept.begin(), place.kept.end(), [rep](FrameIndex f) { return f != rep; });
+    const auto victim = std::find(place.kept.begin(), place.kept.end(), redundantMember(place, rep));
     const FrameIndex gone = *victim;
     place.kept.erase(victim);
     for (auto it = place.sim.begin(); it != place.sim.end();)

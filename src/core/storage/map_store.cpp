@@ -24,7 +24,7 @@
  *   edges(a, b, traversals, PRIMARY KEY(a, b)), a < b
  *   kept(place, position, frame, PRIMARY KEY(place, position))
  *       the members of each place whose features are kept for representative updates, in the
- *       map's order (the oldest is evicted first); always includes R.
+ *       map's order; always includes R.
  *   sims(place, a, b, c, PRIMARY KEY(place, a, b)), a < b
  *       C(a, b) among the kept members of a place.
  *   features(frame INTEGER PRIMARY KEY, width, height, count, keypoints BLOB, regions BLOB,

@@ -18,7 +18,8 @@
  * unchanged and I is closer to R than R's farthest member), so nothing is recomputed; if
  * recompute_threshold <= s <= N_R, C(I, j) is computed for the place's kept members j, R and N_R
  * are re-derived (ties keep the old R). Memory stays bounded: a place keeps at most
- * max_member_features members (always including R) for these updates, evicting the oldest.
+ * max_member_features members (always including R) for these updates, evicting the one that
+ * matters least to R (not the oldest: the members that bound the place stay).
  *
  * The map knows frames only by index: C comes from a caller-supplied function, so the same
  * logic runs on real features (Pipeline) and on a scripted similarity matrix (tests).
