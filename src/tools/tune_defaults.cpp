@@ -49,6 +49,8 @@ the --grid values and prints the metrics of each run (one line per run and world
                       (same lap and across laps), to see how well C separates places
   --holdout LIST      seeds kept apart: after the grid, the chosen parameters run on these
                       (same worlds) and their figures are printed; the choice never sees them
+  --precision-floor P the revisit precision a grid point needs in every run to be chosen
+                      (default 0.9; see "The choice" below)
   --ablation          instead of the grid: the ablation rows, each adding one part of the
                       method to the previous one (features only, + JSEG regions, + GTM as the
                       paper has it, + circular geometry, + this package's changes = the defaults
@@ -63,8 +65,10 @@ The choice (printed after the grid): each run scores
   F1(revisit) * min(1, node precision / 0.9) * min(1, edge precision / 0.95)
               * min(1, nodes per place / 0.7, 1.5 / nodes per place),
 i.e. its revisit F1, discounted where it misses the node, edge and nodes-per-place targets of
-the quality issue. A grid point's score is its worst run (every world must work), ties go to
-the earlier grid point.
+the quality issue. A grid point's score is its worst run (every world must work). The choice is
+the best-scoring point among those whose revisit precision reaches --precision-floor (default
+0.9) in every run, since a false loop closure costs a map more than a missed one; only when no
+point reaches it, the best-scoring point of all. Ties go to the earlier grid point.
 )";
 
 struct Options
@@ -85,6 +89,7 @@ struct Options
   std::string pr_prefix;
   std::vector<std::size_t> rows;  ///< ablation rows to run (empty = all)
   std::vector<std::uint64_t> holdout;
+  double precision_floor = 0.9;
 };
 
 std::vector<std::string> split(const std::string& text, char sep)
@@ -161,6 +166,8 @@ Options parseArgs(int argc, char** argv)
       for (const auto& r : split(value(), ','))
         o.rows.push_back(std::stoul(r));
     }
+    else if (a == "--precision-floor")
+      o.precision_floor = std::stod(value());
     else if (a == "--holdout")
     {
       for (const auto& s : split(value(), ','))
@@ -611,6 +618,7 @@ int main(int argc, char** argv)
       validate(run.first);
 
     std::vector<double> worst(runs.size(), std::numeric_limits<double>::infinity());
+    std::vector<double> worst_precision(runs.size(), std::numeric_limits<double>::infinity());
     for (const auto& name : o.worlds)
     {
       for (const auto seed : o.seeds)
@@ -622,14 +630,37 @@ int main(int argc, char** argv)
           if (o.study)
             study(runs[r].first, w, runs[r].second, cache);
           else
-            worst[r] = std::min(worst[r], score(runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation));
+          {
+            const MapEvaluation e = runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation;
+            worst[r] = std::min(worst[r], score(e));
+            const double precision = e.overall.revisitPrecision();
+            worst_precision[r] = std::min(worst_precision[r], std::isfinite(precision) ? precision : 0.0);
+          }
         }
       }
     }
     if (o.study)
       return 0;
-    const auto best = static_cast<std::size_t>(std::max_element(worst.begin(), worst.end()) - worst.begin());
-    std::cout << "chosen: " << runs[best].second << " (worst score " << fmt(worst[best]) << ")" << std::endl;
+    // The best worst-world score among the points precise enough everywhere, else among all.
+    const auto choose = [&](bool need_floor) {
+      std::size_t best = runs.size();
+      for (std::size_t r = 0; r < runs.size(); ++r)
+      {
+        if (need_floor && worst_precision[r] < o.precision_floor)
+          continue;
+        if (best == runs.size() || worst[r] > worst[best])
+          best = r;
+      }
+      return best;
+    };
+    std::size_t best = choose(true);
+    const bool floor_met = best < runs.size();
+    if (!floor_met)
+      best = choose(false);
+    std::cout << "chosen: " << runs[best].second << " (worst score " << fmt(worst[best]) << ", worst revisit precision "
+              << fmt(worst_precision[best])
+              << (floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor)) << ")"
+              << std::endl;
     for (const auto& name : o.worlds)
     {
       for (const auto seed : o.holdout)
