@@ -68,7 +68,7 @@ gtm_min_matches: 10
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
-join_threshold: 0.09
+join_threshold: 0.12
 # recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
 recompute_threshold: 0.05
 # frames with fewer features stay in the current place [count]; range 0 .. 1e+06

@@ -27,15 +27,15 @@ constexpr long kFrames = 1040;
 struct Floor
 {
   const char* figure;
-  double measured;   ///< with the defaults of 2026-12-14 (affine patches, join_threshold 0.09, ground mask 0.3)
+  double measured;   ///< with the defaults of 2026-12-14, second choice (affine patches, join_threshold 0.12)
   double tolerance;  ///< allowed drop
 };
-// Lowered on 2026-12-14 (from 0.951 / 0.237 / 0.833): the procedure chose affine patches and
-// join_threshold 0.09 for the worst world (the corridors); on this campus sequence at 512x155
-// the choice costs precision and recall (README, "Choosing the defaults").
-const Floor kRevisitPrecision{ "revisit precision", 0.597, 0.10 };
-const Floor kRevisitRecall{ "revisit recall", 0.142, 0.06 };
-const Floor kNodePrecision{ "node precision", 0.778, 0.10 };
+// Raised on 2026-12-14 (from 0.597 / 0.142 / 0.778): a place keeps the members that bound it, and
+// the procedure then chose join_threshold 0.12 under its precision floor (README, "Choosing the
+// defaults").
+const Floor kRevisitPrecision{ "revisit precision", 0.908, 0.10 };
+const Floor kRevisitRecall{ "revisit recall", 0.212, 0.06 };
+const Floor kNodePrecision{ "node precision", 0.802, 0.10 };
 /// Nodes per place must stay below this (the old defaults scored 7; the oracle 1.0).
 constexpr double kMaxNodesPerPlace = 2.0;
 
