@@ -12,12 +12,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
 
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/pipeline.h"
 
 namespace omni_topo_slam::fuzz
 {
@@ -121,6 +123,32 @@ inline std::string bytesFromImage(const cv::Mat& image, unsigned param_flags, in
   const cv::Mat continuous = image.isContinuous() ? image : image.clone();
   out.append(reinterpret_cast<const char*>(continuous.data), continuous.total() * continuous.elemSize());
   return out;
+}
+
+/**
+ * @brief An image's first frame: process() accepts exactly what checkImage() accepted (`problem`,
+ * computed by the caller before) and rejects with the same reason. Returns the result.
+ */
+inline FrameResult processFirst(Pipeline& pipeline, const cv::Mat& image, const std::optional<std::string>& problem)
+{
+  const FrameResult first = pipeline.process(FrameInput{ image, 100.0, 0, std::nullopt });
+  require(first.accepted == !problem.has_value(), "process() accepts exactly what checkImage() accepts");
+  if (problem)
+    require(first.error == *problem, "process() rejects with checkImage()'s reason");
+  return first;
+}
+
+/**
+ * @brief After an accepted first frame: `second` (a copy of it, perhaps turned) is accepted with
+ * C in [0, 1], and a query with `query` answers or says why not.
+ */
+inline void processSecondAndQuery(Pipeline& pipeline, const cv::Mat& second, const cv::Mat& query)
+{
+  const FrameResult result = pipeline.process(FrameInput{ second, 100.2, 1, std::nullopt });
+  require(result.accepted, "a copy of an accepted frame is accepted");
+  require(result.record.similarity >= 0.0 && result.record.similarity <= 1.0 + 1e-9, "C in [0, 1]");
+  const QueryResult answer = pipeline.query(query, 3);
+  require(answer.ok || !answer.error.empty(), "a failed query says why");
 }
 
 }  // namespace omni_topo_slam::fuzz

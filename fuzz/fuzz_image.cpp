@@ -63,24 +63,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pipeline.setKeepDetails(true);
 
   const std::optional<std::string> problem = pipeline.checkImage(in.image);
-  const FrameResult first = pipeline.process(FrameInput{ in.image, 100.0, 0, std::nullopt });
-  require(first.accepted == !problem.has_value(), "process() accepts exactly what checkImage() accepts");
+  const FrameResult first = fuzz::processFirst(pipeline, in.image, problem);
   if (problem)
   {
-    require(first.error == *problem, "process() rejects with checkImage()'s reason");
     require(pipeline.map().numPlaces() == 0 && pipeline.map().numFrames() == 0, "a rejected frame leaves the map empty");
     return 0;
   }
   require(first.record.new_place && pipeline.map().numPlaces() == 1, "the first frame opens a place");
   checkFeatures(pipeline.lastDetails().features, in.image.size(), params.map.wrap);
 
-  const FrameResult second = pipeline.process(FrameInput{ turned(in.image, in.shift), 100.2, 1, std::nullopt });
-  require(second.accepted, "a turned copy of an accepted frame is accepted");
+  // A turned copy; the query does not touch the details of the last processed frame.
+  fuzz::processSecondAndQuery(pipeline, turned(in.image, in.shift), in.image);
   checkFeatures(pipeline.lastDetails().features, in.image.size(), params.map.wrap);
-  require(second.record.similarity >= 0.0 && second.record.similarity <= 1.0 + 1e-9, "C in [0, 1]");
-
-  const QueryResult query = pipeline.query(in.image, 3);
-  require(query.ok || !query.error.empty(), "a failed query says why");
 
   cv::Mat other_size(in.image.rows, in.image.cols + 1, in.image.type(), cv::Scalar::all(0));
   require(pipeline.checkImage(other_size).has_value(), "a size change is refused");

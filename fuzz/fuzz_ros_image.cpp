@@ -115,18 +115,9 @@ void pipelineOn(const cv::Mat& image, unsigned param_flags)
   const std::optional<std::string> problem = pipeline.checkImage(image);
   if (!problem && image.total() > kMaxProcessPixels)
     return;
-  const FrameResult first = pipeline.process(FrameInput{ image, 100.0, 0, std::nullopt });
-  require(first.accepted == !problem.has_value(), "process() accepts exactly what checkImage() accepts");
-  if (problem)
-  {
-    require(first.error == *problem, "process() rejects with checkImage()'s reason");
+  if (!fuzz::processFirst(pipeline, image, problem).accepted)
     return;
-  }
-  const FrameResult second = pipeline.process(FrameInput{ image, 100.2, 1, std::nullopt });
-  require(second.accepted, "the same image is accepted again");
-  require(second.record.similarity >= 0.0 && second.record.similarity <= 1.0 + 1e-9, "C in [0, 1]");
-  const QueryResult query = pipeline.query(image, 3);
-  require(query.ok || !query.error.empty(), "a failed query says why");
+  fuzz::processSecondAndQuery(pipeline, image, image);
 }
 }  // namespace
 
