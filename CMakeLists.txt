@@ -22,7 +22,21 @@ endif()
 
 # The core's dependencies. FLANN comes as OpenCV's bundled cv::flann (seedable, unlike Debian's
 # libflann 1.9.2).
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
+# cv::SIFT is in features2d from OpenCV 4.4 on (before, it was in the non-free contrib modules).
+set(OMNI_TOPO_OPENCV_MODULES core imgproc imgcodecs features2d flann)
+find_package(OpenCV 4.4 QUIET COMPONENTS ${OMNI_TOPO_OPENCV_MODULES})
+if(NOT OpenCV_FOUND)
+  find_package(OpenCV QUIET)
+  if(OpenCV_FOUND)
+    set(_found "OpenCV ${OpenCV_VERSION} in ${OpenCV_DIR}")
+  else()
+    set(_found "no OpenCV")
+  endif()
+  message(FATAL_ERROR "omni_topo_slam needs OpenCV >= 4.4 with the modules "
+          "${OMNI_TOPO_OPENCV_MODULES} (cv::SIFT is in features2d from 4.4 on), but found ${_found}. "
+          "On Debian 12: apt-get install libopencv-dev (scripts/setup does); elsewhere set OpenCV_DIR "
+          "to the folder of an OpenCVConfig.cmake of 4.4 or later.")
+endif()
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED sqlite3)
@@ -36,10 +50,14 @@ if(OMNI_TOPO_CORE_ONLY)
   return()
 endif()
 
-find_package(catkin REQUIRED COMPONENTS
-  roscpp rosbag nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
-  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs
-  message_generation)
+# The catkin packages the ROS layer, the nodelet and the tools build against; the same list is
+# exported below (CATKIN_DEPENDS) and declared in package.xml.
+set(OMNI_TOPO_CATKIN_DEPENDS
+  roscpp rosbag nodelet pluginlib image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
+  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs)
+find_package(catkin REQUIRED COMPONENTS ${OMNI_TOPO_CATKIN_DEPENDS} message_generation)
+# The tools' command lines (Boost.Program_options, also a dependency of rosbag).
+find_package(Boost REQUIRED COMPONENTS program_options)
 
 add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
                   RankedPlace.msg)
@@ -50,8 +68,7 @@ generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES omni_topo_slam_core omni_topo_slam_ros
-  CATKIN_DEPENDS roscpp nodelet image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
-                 std_msgs std_srvs visualization_msgs diagnostic_msgs message_runtime)
+  CATKIN_DEPENDS ${OMNI_TOPO_CATKIN_DEPENDS} message_runtime)
 
 # ---------------------------------------------------------------------------------------------
 # The ROS-free core: std, OpenCV (with its FLANN), Eigen, SQLite, yaml-cpp, nlohmann-json. No catkin.
@@ -116,7 +133,24 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   file(GLOB ROS_TESTS CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ROS_TESTS})
-    add_rostest(${t} DEPENDENCIES topo_slam_node topo_slam_offline make_synthetic_bag)
+    add_rostest(${t} DEPENDENCIES topo_slam_node omni_topo_slam_nodelet topo_slam_offline make_synthetic_bag)
+  endforeach()
+
+  # Every launch file: its packages, node types, included files and arguments. The `bag`
+  # argument of bag.launch and demo.launch has no default on purpose: bag.launch is checked
+  # without it (IGNORE_UNSET_ARGS), demo.launch through test/launch/demo_check.launch, which sets
+  # it (demo.launch hands it to an include, which the check cannot resolve unset).
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch/topo_slam.launch DEPENDENCIES topo_slam_node)
+  roslaunch_add_file_check(launch/rviz.launch)
+  roslaunch_add_file_check(launch/bag.launch IGNORE_UNSET_ARGS DEPENDENCIES topo_slam_node)
+  roslaunch_add_file_check(test/launch/demo_check.launch DEPENDENCIES topo_slam_node)
+  # A new launch file must get its check above.
+  file(GLOB LAUNCH_FILES CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/launch launch/*.launch)
+  foreach(launch_file ${LAUNCH_FILES})
+    if(NOT launch_file MATCHES "^(topo_slam|rviz|bag|demo)\\.launch$")
+      message(FATAL_ERROR "launch/${launch_file} has no roslaunch_add_file_check in CMakeLists.txt")
+    endif()
   endforeach()
 endif()
 

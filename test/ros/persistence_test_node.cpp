@@ -31,27 +31,6 @@ namespace
 constexpr int kFrames = 40;
 constexpr const char* kImageTopic = "/persistence/image";
 
-/** @brief A topo_slam_node process named `name` reading kImageTopic. */
-class NodeProcess
-{
-public:
-  NodeProcess(const std::string& name, const std::vector<std::string>& params, const std::string& log_file)
-    : name_(name)
-  {
-    std::vector<std::string> args = { "__name:=" + name, "image:=" + std::string(kImageTopic) };
-    for (const auto& p : params)
-      args.push_back("_" + p);
-    process_ = std::make_unique<Process>("topo_slam_node", args, log_file);
-  }
-  std::string service(const std::string& s) const { return "/" + name_ + "/" + s; }
-  bool waitUntilUp() { return ros::service::waitForService(service("get_map"), ros::Duration(60)); }
-  Process& process() { return *process_; }
-
-private:
-  std::string name_;
-  std::unique_ptr<Process> process_;
-};
-
 std::vector<sensor_msgs::Image> readImages(const std::string& path)
 {
   std::vector<sensor_msgs::Image> images;
@@ -190,41 +169,6 @@ bool integrityOk(const std::string& db)
   return rawSql(db, "PRAGMA integrity_check") == std::vector<std::vector<std::string>>{ { "ok" } };
 }
 
-/** @brief Collects what a node logs to /rosout. */
-class RosoutLog
-{
-public:
-  explicit RosoutLog(ros::NodeHandle& nh) : sub_(nh.subscribe("/rosout", 1000, &RosoutLog::callback, this)) {}
-  /// Waits (spinning) for a message from `node` at `level` containing every one of `words`.
-  bool waitFor(const std::string& node, std::uint8_t level, const std::vector<std::string>& words, double timeout_s)
-  {
-    const auto found = [&] {
-      for (const auto& m : messages_)
-      {
-        if (m.name != node || m.level != level)
-          continue;
-        if (std::all_of(words.begin(), words.end(), [&](const std::string& w) { return m.msg.find(w) != std::string::npos; }))
-          return true;
-      }
-      return false;
-    };
-    return spinUntil(found, std::chrono::duration<double>(timeout_s));
-  }
-  std::string all() const
-  {
-    std::string text;
-    for (const auto& m : messages_)
-      text += m.name + ": " + m.msg + "\n";
-    return text;
-  }
-
-private:
-  void callback(const rosgraph_msgs::Log::ConstPtr& msg) { messages_.push_back(*msg); }
-
-  ros::Subscriber sub_;
-  std::vector<rosgraph_msgs::Log> messages_;
-};
-
 omni_topo_slam::TopologicalMapMsg getMap(NodeProcess& node)
 {
   omni_topo_slam::GetMap srv;
@@ -301,7 +245,7 @@ TEST(Persistence, ARestartedNodeContinuesItsDatabaseAndAKilledOneLosesNothingPub
   // First run: half the frames, then a clean shutdown.
   omni_topo_slam::TopologicalMapMsg first_map;
   {
-    NodeProcess node("persist_a", { "database:=" + db }, dir.file("a.log"));
+    NodeProcess node("persist_a", kImageTopic, { "database:=" + db }, dir.file("a.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("a.log"));
     ASSERT_TRUE(play(node, images, 0, half, 0));
     first_map = getMap(node);
@@ -313,7 +257,7 @@ TEST(Persistence, ARestartedNodeContinuesItsDatabaseAndAKilledOneLosesNothingPub
   // Second run on the same database: the same map, then the rest, numbered after it; then killed.
   omni_topo_slam::TopologicalMapMsg second_map;
   {
-    NodeProcess node("persist_b", { "database:=" + db }, dir.file("b.log"));
+    NodeProcess node("persist_b", kImageTopic, { "database:=" + db }, dir.file("b.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("b.log"));
     expectSameMap(getMap(node), first_map);
     ASSERT_TRUE(play(node, images, half, kFrames, half));
@@ -330,7 +274,7 @@ TEST(Persistence, ARestartedNodeContinuesItsDatabaseAndAKilledOneLosesNothingPub
 
   // Third run: every frame whose event was published survived the kill.
   {
-    NodeProcess node("persist_c", { "database:=" + db, "read_only:=true" }, dir.file("c.log"));
+    NodeProcess node("persist_c", kImageTopic, { "database:=" + db, "read_only:=true" }, dir.file("c.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("c.log"));
     expectSameMap(getMap(node), second_map);
     node.process().signal(SIGINT);
@@ -351,7 +295,7 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   // half the events have arrived, with frames still waiting in the queue or not yet published.
   std::vector<omni_topo_slam::PlaceEvent> received;
   {
-    NodeProcess node("persist_kill", { "database:=" + db, "queue_size:=100" }, dir.file("kill.log"));
+    NodeProcess node("persist_kill", kImageTopic, { "database:=" + db, "queue_size:=100" }, dir.file("kill.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("kill.log"));
     received = publishAllAndSignalAtHalf(node, images, SIGKILL);
     ASSERT_FALSE(received.empty());
@@ -371,7 +315,7 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   omni_topo_slam::TopologicalMapMsg resumed;
   std::size_t restored_frames = 0;
   {
-    NodeProcess node("persist_resume", { "database:=" + db }, dir.file("resume.log"));
+    NodeProcess node("persist_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
     const omni_topo_slam::TopologicalMapMsg restored = getMap(node);
     for (const auto& event : received)
@@ -394,7 +338,7 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   // The same frames in one uninterrupted run, in memory only.
   omni_topo_slam::TopologicalMapMsg uninterrupted;
   {
-    NodeProcess node("persist_whole", {}, dir.file("whole.log"));
+    NodeProcess node("persist_whole", kImageTopic, { "database:=" }, dir.file("whole.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("whole.log"));
     ASSERT_TRUE(play(node, images, 0, n, 0)) << readText(dir.file("whole.log"));
     uninterrupted = getMap(node);
@@ -438,7 +382,7 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
 
   const std::string db = dir.file("map.db");
   {
-    NodeProcess node("persist_session_1", { "database:=" + db }, dir.file("session_1.log"));
+    NodeProcess node("persist_session_1", kImageTopic, { "database:=" + db }, dir.file("session_1.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("session_1.log"));
     ASSERT_TRUE(play(node, images, lap[0], 0)) << readText(dir.file("session_1.log"));
     node.process().signal(SIGINT);
@@ -446,7 +390,7 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
   }
   omni_topo_slam::TopologicalMapMsg map;
   {
-    NodeProcess node("persist_session_2", { "database:=" + db }, dir.file("session_2.log"));
+    NodeProcess node("persist_session_2", kImageTopic, { "database:=" + db }, dir.file("session_2.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("session_2.log"));
     ASSERT_TRUE(play(node, images, lap[1], first_of_session_2)) << readText(dir.file("session_2.log"));
     map = getMap(node);
@@ -513,7 +457,7 @@ TEST(Persistence, ASigtermMidStreamClosesTheDatabaseCleanlyWithEveryPublishedFra
   // As the kill test: every frame published without waiting, SIGTERM once half the events came.
   std::vector<omni_topo_slam::PlaceEvent> received;
   {
-    NodeProcess node("persist_term", { "database:=" + db, "queue_size:=100" }, dir.file("term.log"));
+    NodeProcess node("persist_term", kImageTopic, { "database:=" + db, "queue_size:=100" }, dir.file("term.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("term.log"));
     received = publishAllAndSignalAtHalf(node, images, SIGTERM);
     ASSERT_FALSE(received.empty());
@@ -539,7 +483,7 @@ TEST(Persistence, ASigtermMidStreamClosesTheDatabaseCleanlyWithEveryPublishedFra
 
   // A restart continues the map with the frames that were not processed.
   {
-    NodeProcess node("persist_term_resume", { "database:=" + db }, dir.file("resume.log"));
+    NodeProcess node("persist_term_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
     EXPECT_EQ(getMap(node).frames_processed, kept);
     ASSERT_TRUE(play(node, images, kept, n, kept)) << readText(dir.file("resume.log"));
@@ -568,7 +512,7 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   ros::NodeHandle nh;
   RosoutLog rosout(nh);
   {
-    NodeProcess node(name, { "database:=" + db, "database_max_mb:=0.08" }, dir.file("full.log"));
+    NodeProcess node(name, kImageTopic, { "database:=" + db, "database_max_mb:=0.08" }, dir.file("full.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("full.log"));
     ASSERT_TRUE(play(node, images, range(0, kFrames), 0, &events)) << readText(dir.file("full.log"));
     ASSERT_EQ(events.size(), static_cast<std::size_t>(kFrames));
@@ -611,7 +555,7 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   // Both files load as maps: a node continues the database (no bound now) where it stopped.
   const std::size_t stored_frames = storedAssignment(db).size();
   {
-    NodeProcess node("persist_full_resume", { "database:=" + db }, dir.file("resume.log"));
+    NodeProcess node("persist_full_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
     EXPECT_EQ(framesOf(getMap(node)).size(), stored_frames);
     omni_topo_slam::LoadMap load;

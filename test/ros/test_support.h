@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <functional>
+#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <rosgraph_msgs/Log.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <ros/ros.h>
@@ -87,11 +89,14 @@ class Process
 {
 public:
   /// Starts `rosrun omni_topo_slam <executable> args...` (rosrun execs the binary: same pid);
-  /// with a `log_file`, the process's stdout and stderr go to it.
-  Process(const std::string& executable, const std::vector<std::string>& args, const std::string& log_file = "")
+  /// with a `log_file`, the process's stdout and stderr go to it. `env` holds extra
+  /// NAME=value entries of the child's environment.
+  Process(const std::string& executable, const std::vector<std::string>& args, const std::string& log_file = "",
+          const std::vector<std::string>& env = {})
   {
-    std::vector<std::string> argv_strings = { "/usr/bin/env", "PATH=" + systemPathFirst(), "rosrun", "omni_topo_slam",
-                                              executable };
+    std::vector<std::string> argv_strings = { "/usr/bin/env", "PATH=" + systemPathFirst() };
+    argv_strings.insert(argv_strings.end(), env.begin(), env.end());
+    argv_strings.insert(argv_strings.end(), { "rosrun", "omni_topo_slam", executable });
     argv_strings.insert(argv_strings.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (auto& s : argv_strings)
@@ -148,6 +153,40 @@ private:
   int status_ = -1;
 };
 
+/**
+ * @brief A topo_slam_node process named `name` reading `image_topic`, with private parameters
+ * given as "key:=value". Its ROS_HOME (where the default database lives) is `ros_home`, or a
+ * fresh temporary folder of its own when that is empty, so no test writes to the user's.
+ */
+class NodeProcess
+{
+public:
+  NodeProcess(const std::string& name, const std::string& image_topic, const std::vector<std::string>& params,
+              const std::string& log_file, const std::string& ros_home = "")
+    : name_(name)
+  {
+    if (ros_home.empty())
+      own_home_ = std::make_unique<TempDir>("ros_home");
+    ros_home_ = ros_home.empty() ? own_home_->path() : ros_home;
+    std::vector<std::string> args = { "__name:=" + name, "image:=" + image_topic };
+    for (const auto& p : params)
+      args.push_back("_" + p);
+    process_ = std::make_unique<Process>("topo_slam_node", args, log_file,
+                                         std::vector<std::string>{ "ROS_HOME=" + ros_home_ });
+  }
+  std::string service(const std::string& s) const { return "/" + name_ + "/" + s; }
+  bool waitUntilUp() { return ros::service::waitForService(service("get_map"), ros::Duration(60)); }
+  Process& process() { return *process_; }
+  const std::string& rosHome() const { return ros_home_; }
+  const std::string& name() const { return name_; }
+
+private:
+  std::string name_;
+  std::unique_ptr<TempDir> own_home_;
+  std::string ros_home_;
+  std::unique_ptr<Process> process_;
+};
+
 /// The whole content of a file ("" if it cannot be read).
 inline std::string readText(const std::string& path)
 {
@@ -192,6 +231,44 @@ inline cv::Mat texturedImage(int width, int height, unsigned seed)
   }
   return image;
 }
+
+/** @brief Collects what nodes log to /rosout. */
+class RosoutLog
+{
+public:
+  explicit RosoutLog(ros::NodeHandle& nh) : sub_(nh.subscribe("/rosout", 1000, &RosoutLog::callback, this)) {}
+  /// Waits (spinning) for a message from `node` at `level` containing every one of `words`.
+  bool waitFor(const std::string& node, std::uint8_t level, const std::vector<std::string>& words, double timeout_s)
+  {
+    return spinUntil([&] { return count(node, level, words) > 0; }, std::chrono::duration<double>(timeout_s));
+  }
+  /// Messages so far from `node` at `level` containing every one of `words`.
+  int count(const std::string& node, std::uint8_t level, const std::vector<std::string>& words) const
+  {
+    int n = 0;
+    for (const auto& m : messages_)
+    {
+      if (m.name != node || m.level != level)
+        continue;
+      if (std::all_of(words.begin(), words.end(), [&](const std::string& w) { return m.msg.find(w) != std::string::npos; }))
+        ++n;
+    }
+    return n;
+  }
+  std::string all() const
+  {
+    std::string text;
+    for (const auto& m : messages_)
+      text += m.name + ": " + m.msg + "\n";
+    return text;
+  }
+
+private:
+  void callback(const rosgraph_msgs::Log::ConstPtr& msg) { messages_.push_back(*msg); }
+
+  ros::Subscriber sub_;
+  std::vector<rosgraph_msgs::Log> messages_;
+};
 
 /** @brief Collects the PlaceEvents of one node. */
 class EventLog
