@@ -95,6 +95,8 @@ map_frame: ""
 base_frame: ""
 # wait for a transform at a frame's stamp [s]; range 0 .. 10
 tf_timeout: 0.1
+# tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' without tf, for rviz to follow (empty = none)
+place_frame: "topo_slam_place"
 # SQLite map file (empty = memory only)
 database: ""
 # localise on the database without writing it

@@ -141,6 +141,8 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
   }
+  if (!params_.runtime.place_frame.empty())
+    place_broadcaster_ = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
   advertise();
   last_image_time_ = Clock::now();
   last_diagnostics_time_ = last_image_time_;
@@ -564,6 +566,7 @@ void TopoSlamRos::publishMap()
   omni_topo_slam::TopologicalMapMsg msg;
   std::uint64_t version = 0;
   visualization_msgs::MarkerArray markers;
+  geometry_msgs::TransformStamped place_tf;
   const bool want_markers = markers_pub_.getNumSubscribers() > 0;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
@@ -571,6 +574,9 @@ void TopoSlamRos::publishMap()
     const omni_topo_slam::PlaceId current = pipeline_->map().currentPlace();
     msg = mapMsg(snapshot, current);
     version = map_version_;
+    if (place_broadcaster_)
+      place_tf = placeTransform(snapshot, current, params_.runtime.map_frame, params_.runtime.place_frame,
+                                ros::Time::now());
     if (want_markers)
     {
       // Stamp 0: rviz draws the markers with the latest transform of their frame.
@@ -588,6 +594,14 @@ void TopoSlamRos::publishMap()
   map_pub_.publish(msg);
   if (want_markers)
     markers_pub_.publish(markers);
+  // Latched: an rviz started later finds the frame, and so does one without any other tf.
+  if (place_broadcaster_ && (!sent_place_ || sent_place_->translation.x != place_tf.transform.translation.x ||
+                             sent_place_->translation.y != place_tf.transform.translation.y ||
+                             sent_place_->rotation.z != place_tf.transform.rotation.z))
+  {
+    place_broadcaster_->sendTransform(place_tf);
+    sent_place_ = place_tf.transform;
+  }
 }
 
 void TopoSlamRos::mapTimer(const ros::SteadyTimerEvent&)

@@ -95,6 +95,29 @@ geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place)
   return p;
 }
 
+geometry_msgs::TransformStamped placeTransform(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                               const std::string& parent, const std::string& child,
+                                               const ros::Time& stamp)
+{
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = stamp;
+  t.header.frame_id = parent.empty() ? kDefaultMarkerFrame : parent;
+  t.child_frame_id = child;
+  t.transform.rotation.w = 1.0;
+  const omni_topo_slam::PlaceRecord* place = map.findPlace(current);
+  if (!place)
+    return t;
+  const geometry_msgs::Point p = placePosition(*place);
+  t.transform.translation.x = p.x;
+  t.transform.translation.y = p.y;
+  if (place->pose)
+  {
+    t.transform.rotation.z = std::sin(0.5 * place->pose->yaw);
+    t.transform.rotation.w = std::cos(0.5 * place->pose->yaw);
+  }
+  return t;
+}
+
 int edgeWidthClass(int traversals)
 {
   int width_class = 0;

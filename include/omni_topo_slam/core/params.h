@@ -65,6 +65,7 @@ struct RuntimeParams
   std::string map_frame = "";         ///< tf frame of poses ("" = no tf lookups)
   std::string base_frame = "";        ///< robot frame looked up in map_frame
   double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
+  std::string place_frame = "topo_slam_place";  ///< tf frame broadcast at the current place ("" = none)
   std::string database = "";          ///< SQLite map file ("" = memory only)
   bool read_only = false;             ///< localise on the database without writing it
   double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
@@ -194,6 +195,10 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "base_frame", "text", "robot frame looked up in map_frame" }, p.runtime.base_frame);
   visit(ParamInfo{ "tf_timeout", "s", "wait for a transform at a frame's stamp", 0.0, 10.0 },
         p.runtime.tf_timeout);
+  visit(ParamInfo{ "place_frame", "text",
+                   "tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' "
+                   "without tf, for rviz to follow (empty = none)" },
+        p.runtime.place_frame);
   visit(ParamInfo{ "database", "text", "SQLite map file (empty = memory only)" }, p.runtime.database);
   visit(ParamInfo{ "read_only", "bool", "localise on the database without writing it" }, p.runtime.read_only);
   visit(ParamInfo{ "database_max_mb", "MB",

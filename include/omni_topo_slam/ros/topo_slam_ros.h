@@ -52,6 +52,7 @@
 #include <sensor_msgs/Image.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/buffer.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
 #include "omni_topo_slam/core/params.h"
@@ -187,6 +188,9 @@ private:
   std::vector<ros::ServiceServer> services_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  /// ~place_frame at the current place, latched on /tf_static (null: ~place_frame is empty).
+  std::unique_ptr<tf2_ros::StaticTransformBroadcaster> place_broadcaster_;
+  std::optional<geometry_msgs::Transform> sent_place_;  ///< last broadcast (guarded by publish_mutex_)
   diagnostic_updater::Updater diagnostics_;
   ros::SteadyTimer map_timer_;
   ros::SteadyTimer diagnostics_timer_;

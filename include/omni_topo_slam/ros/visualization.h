@@ -7,6 +7,7 @@
 #include <string>
 
 #include <geometry_msgs/Point.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <opencv2/core.hpp>
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -24,6 +25,16 @@ constexpr const char* kDefaultMarkerFrame = "map";
  * by id (place k at radius ~sqrt(k), golden-angle steps), so places never move between frames.
  */
 geometry_msgs::Point placePosition(const omni_topo_slam::PlaceRecord& place);
+
+/**
+ * @brief The transform `parent` -> `child` that puts `child` where the current place is drawn
+ * (placePosition; the representative's yaw when its pose is known), at the origin when there is
+ * no current place. The node broadcasts it as ~place_frame, which rviz/topo_slam.rviz follows.
+ * @param parent the markers' frame (empty: kDefaultMarkerFrame)
+ */
+geometry_msgs::TransformStamped placeTransform(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                               const std::string& parent, const std::string& child,
+                                               const ros::Time& stamp);
 
 /// Width class of an edge marker: floor(log2(traversals)), at most 4 (16+ traversals).
 int edgeWidthClass(int traversals);
