@@ -97,8 +97,10 @@ base_frame: ""
 tf_timeout: 0.1
 # tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' without tf, for rviz to follow (empty = none)
 place_frame: "topo_slam_place"
-# SQLite map file (empty = memory only)
-database: ""
+# SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)
+database: "$ROS_HOME/omni_topo_slam/map.db"
+# start a new map: an existing database is renamed to <name>-<UTC time>.db beside it, nothing is deleted
+new_map: false
 # localise on the database without writing it
 read_only: false
 # size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09

@@ -7,7 +7,8 @@
   <arg name="quit_at_end" default="false" doc="true: the whole launch ends when the bag has been played"/>
   <arg name="image" default="/camera/image_raw" doc="image topic in the bag"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
-  <arg name="database" default="" doc="SQLite map file (empty: the config's value)"/>
+  <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
   <arg name="map_frame" default="" doc="tf frame of place poses, e.g. map for make_synthetic_bag bags (empty: the config's value)"/>
   <arg name="base_frame" default="" doc="robot frame, e.g. base_link for make_synthetic_bag bags (empty: the config's value)"/>
   <arg name="node_name" default="topo_slam" doc="name of the node"/>
@@ -19,6 +20,7 @@
     <arg name="image" value="$(arg image)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="database" value="$(arg database)"/>
+    <arg name="new_map" value="$(arg new_map)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
     <arg name="node_name" value="$(arg node_name)"/>

@@ -3,7 +3,8 @@
 <launch>
   <arg name="bag" doc="bag file to play (absolute path), e.g. one written by make_synthetic_bag"/>
   <arg name="rate" default="1" doc="playback speed factor"/>
-  <arg name="database" default="" doc="SQLite map file (empty: memory only, save it with the ~save_map service)"/>
+  <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
   <arg name="map_frame" default="map" doc="tf frame of place poses (make_synthetic_bag: map; empty: no tf)"/>
   <arg name="base_frame" default="base_link" doc="robot frame (make_synthetic_bag: base_link)"/>
@@ -15,6 +16,7 @@
     <arg name="bag" value="$(arg bag)"/>
     <arg name="rate" value="$(arg rate)"/>
     <arg name="database" value="$(arg database)"/>
+    <arg name="new_map" value="$(arg new_map)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>

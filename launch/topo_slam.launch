@@ -1,12 +1,15 @@
 <!-- The online topological SLAM node on a live image topic.
-     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw database:=$HOME/maps/lab.db -->
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw            (map in $ROS_HOME/omni_topo_slam/map.db)
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw new_map:=true   (the old map set aside) -->
 <launch>
   <arg name="image" default="/camera/image_raw"
        doc="input topic: sensor_msgs/Image (mono8/bgr8/rgb8/bgra8/rgba8/mono16); with transport: compressed in the config, its '/compressed' sub-topic is read"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml"
        doc="parameter file (every key of config/default.yaml) loaded into the node's private namespace"/>
   <arg name="database" default=""
-       doc="SQLite map file: continued if it exists, created otherwise; empty keeps the config's value (by default: memory only)"/>
+       doc="SQLite map file: continued if it exists, created otherwise; empty keeps the config's value (by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="new_map" default="false"
+       doc="true: start a new map; the old database is renamed to map-UTC-TIME.db beside it (nothing is deleted)"/>
   <arg name="map_frame" default=""
        doc="tf frame of place poses (with base_frame); empty keeps the config's value (by default: no tf)"/>
   <arg name="base_frame" default=""
@@ -18,6 +21,7 @@
     <remap from="image" to="$(arg image)"/>
     <rosparam command="load" file="$(arg config)"/>
     <param name="database" type="str" value="$(arg database)" unless="$(eval arg('database') == '')"/>
+    <param name="new_map" value="$(arg new_map)"/>
     <param name="map_frame" type="str" value="$(arg map_frame)" unless="$(eval arg('map_frame') == '')"/>
     <param name="base_frame" type="str" value="$(arg base_frame)" unless="$(eval arg('base_frame') == '')"/>
   </node>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -12,6 +13,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/ros/map_files.h"
 #include "omni_topo_slam/ros/param_loader.h"
 #include "omni_topo_slam/ros/visualization.h"
 
@@ -150,7 +152,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   publishMap();
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
            params_.runtime.transport.c_str(),
-           store_ ? concat("database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
+           store_ ? concat("map database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
                     "no database (map in memory only)");
 }
 
@@ -206,16 +208,36 @@ TopoSlamRos::~TopoSlamRos()
 
 void TopoSlamRos::openDatabase()
 {
-  const std::string& path = params_.runtime.database;
+  const std::string path = expandPath(params_.runtime.database);
   if (path.empty())
+  {
+    ROS_WARN("%s: no database (~database is empty): the map is kept in memory only and lost when the node "
+             "stops; ~save_map saves it",
+             pnh_.getNamespace().c_str());
     return;
+  }
   const bool read_only = params_.runtime.read_only;
   try
   {
     std::error_code ec;
+    if (params_.runtime.new_map && read_only)
+      throw std::runtime_error("new_map and read_only are both set: a new map needs a database to write");
+    if (params_.runtime.new_map && fs::exists(path, ec))
+    {
+      const std::string aside = setDatabaseAside(path, std::time(nullptr));
+      ROS_INFO("%s: new_map: moved the old database '%s' aside to '%s'", pnh_.getNamespace().c_str(), path.c_str(),
+               aside.c_str());
+    }
     const bool exists = fs::exists(path, ec);
     if (!exists && read_only)
       throw std::runtime_error("read_only is set but the database does not exist");
+    const fs::path folder = fs::path(path).parent_path();
+    if (!exists && !folder.empty() && !fs::exists(folder, ec))
+    {
+      fs::create_directories(folder, ec);
+      if (ec)
+        throw std::runtime_error(concat("cannot create its folder '", folder.string(), "': ", ec.message()));
+    }
     store_ = std::make_unique<omni_topo_slam::MapStore>(path, read_only, params_.matching);
     limitDatabase();
     if (exists)
@@ -227,6 +249,7 @@ void TopoSlamRos::openDatabase()
       if (!read_only)
         store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
       continueFrameIndices();
+      source_ = path;
       ROS_INFO("%s: continuing the map of '%s': %zu places, %zu frames", pnh_.getNamespace().c_str(), path.c_str(),
                pipeline_->map().numPlaces(), pipeline_->map().numFrames());
     }
@@ -670,6 +693,9 @@ bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMa
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.map = mapMsg(pipeline_->snapshot(), pipeline_->map().currentPlace());
+  res.database = store_ ? store_->path() : "";
+  res.read_only = store_ ? store_->readOnly() : !source_.empty();
+  res.source = source_;
   return true;
 }
 
@@ -758,6 +784,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   ++generation_;
   ++map_version_;
   continueFrameIndices();
+  source_ = req.path;
   map_dirty_ = true;
   res.success = true;
   res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
@@ -805,6 +832,7 @@ bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response
   std::lock_guard<std::mutex> lock(map_mutex_);
   const std::size_t places = pipeline_->map().numPlaces();
   pipeline_->reset();
+  source_.clear();
   ++map_version_;
   map_dirty_ = true;
   const std::string error = persistAll();

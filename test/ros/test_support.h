@@ -33,6 +33,7 @@
 #include <ros/service.h>
 
 #include "omni_topo_slam/core/types.h"
+#include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
 
 extern char** environ;
@@ -299,6 +300,40 @@ private:
   ros::Subscriber sub_;
   std::vector<omni_topo_slam::PlaceEvent> events_;
 };
+
+/**
+ * @brief Publishes texturedImage(width, height, seed) for each of `seeds` on `topic` (bgr8,
+ * stamps `period_s` apart after `t0`) into the node `node` ("/name"), waiting for the event of
+ * each; the k-th is expected as frame `first + k`. Returns the events, or an empty list after
+ * adding a test failure when the node does not connect or an event does not come.
+ */
+inline std::vector<omni_topo_slam::PlaceEvent> playScenes(const std::string& node, const std::string& topic,
+                                                           const std::vector<unsigned>& seeds,
+                                                           omni_topo_slam::FrameIndex first, double t0 = 100.0,
+                                                           double period_s = 1.0, int width = 512, int height = 155)
+{
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<sensor_msgs::Image>(topic, 10);
+  EventLog events(nh, node + "/place");
+  if (!spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)))
+  {
+    ADD_FAILURE() << node << " did not connect to " << topic;
+    return {};
+  }
+  std_msgs::Header header;
+  header.frame_id = "camera";
+  for (std::size_t k = 0; k < seeds.size(); ++k)
+  {
+    header.stamp = ros::Time(t0 + period_s * static_cast<double>(k));
+    pub.publish(omni_topo_slam_ros::imageFromCv(texturedImage(width, height, seeds[k]), header));
+    if (!events.waitFor(first + static_cast<omni_topo_slam::FrameIndex>(k), 60.0))
+    {
+      ADD_FAILURE() << node << ": no event for frame " << first + static_cast<omni_topo_slam::FrameIndex>(k);
+      return {};
+    }
+  }
+  return events.events();
+}
 
 /// Calls a service, failing the test (false) if the call itself fails. A call whose connection
 /// fails is tried once more after a second: on a loaded 2-core machine a connection to the

@@ -66,7 +66,8 @@ struct RuntimeParams
   std::string base_frame = "";        ///< robot frame looked up in map_frame
   double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
   std::string place_frame = "topo_slam_place";  ///< tf frame broadcast at the current place ("" = none)
-  std::string database = "";          ///< SQLite map file ("" = memory only)
+  std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< SQLite map file ("" = memory only)
+  bool new_map = false;               ///< start a new map: an existing database is moved aside first
   bool read_only = false;             ///< localise on the database without writing it
   double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
 };
@@ -199,7 +200,14 @@ void visitParams(P& p, Visitor&& visit)
                    "tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' "
                    "without tf, for rviz to follow (empty = none)" },
         p.runtime.place_frame);
-  visit(ParamInfo{ "database", "text", "SQLite map file (empty = memory only)" }, p.runtime.database);
+  visit(ParamInfo{ "database", "text",
+                   "SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros "
+                   "in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)" },
+        p.runtime.database);
+  visit(ParamInfo{ "new_map", "bool",
+                   "start a new map: an existing database is renamed to <name>-<UTC time>.db beside it, "
+                   "nothing is deleted" },
+        p.runtime.new_map);
   visit(ParamInfo{ "read_only", "bool", "localise on the database without writing it" }, p.runtime.read_only);
   visit(ParamInfo{ "database_max_mb", "MB",
                    "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },

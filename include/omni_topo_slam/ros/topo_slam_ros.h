@@ -151,6 +151,7 @@ private:
   std::int64_t unsaved_frames_ = 0;                  ///< frames processed since the last good write
   FrameIndex first_unsaved_ = -1;                    ///< the first of them
   std::string store_error_;                          ///< the last write error ("" if none)
+  std::string source_;  ///< the file the map in memory was read from ("" if started here)
   std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
 
   // Input state.
