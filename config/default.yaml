@@ -83,10 +83,12 @@ revisit_candidates: 2
 panorama_wrap: true
 
 # --- Runtime: input, tf, persistence
-# image transport of the input; one of: raw, compressed
-transport: "raw"
+# input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on image/compressed (formerly 'transport', still read); one of: raw, compressed
+image_transport: "raw"
 # process one frame in n [count]; range 1 .. 1e+06
 process_every_n: 1
+# process at most this many frames per second of image stamps, skipping the others (0 = no bound) [Hz]; range 0 .. 1000
+max_rate_hz: 0
 # frames waiting for the worker; the oldest is dropped [count]; range 1 .. 1000
 queue_size: 5
 # tf frame of place poses (empty = no tf)

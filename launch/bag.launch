@@ -5,7 +5,8 @@
   <arg name="rate" default="1" doc="playback speed factor (the node drops the oldest queued frames if it cannot keep up)"/>
   <arg name="start_delay" default="2" doc="seconds rosbag waits after advertising, so the node is subscribed before the first frame"/>
   <arg name="quit_at_end" default="false" doc="true: the whole launch ends when the bag has been played"/>
-  <arg name="image" default="/camera/image_raw" doc="image topic in the bag"/>
+  <arg name="image" default="/camera/image_raw" doc="image topic in the bag (for a sensor_msgs/CompressedImage topic T/compressed: T, with image_transport:=compressed)"/>
+  <arg name="image_transport" default="" doc="raw or compressed (empty: the config's value, raw)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
@@ -18,6 +19,7 @@
 
   <include file="$(find omni_topo_slam)/launch/topo_slam.launch">
     <arg name="image" value="$(arg image)"/>
+    <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="database" value="$(arg database)"/>
     <arg name="new_map" value="$(arg new_map)"/>

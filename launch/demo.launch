@@ -3,6 +3,8 @@
 <launch>
   <arg name="bag" doc="bag file to play (absolute path), e.g. one written by make_synthetic_bag"/>
   <arg name="rate" default="1" doc="playback speed factor"/>
+  <arg name="image" default="/camera/image_raw" doc="image topic in the bag (for a sensor_msgs/CompressedImage topic T/compressed: T, with image_transport:=compressed)"/>
+  <arg name="image_transport" default="" doc="raw or compressed (empty: the config's value, raw)"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
@@ -15,6 +17,8 @@
   <include file="$(find omni_topo_slam)/launch/bag.launch">
     <arg name="bag" value="$(arg bag)"/>
     <arg name="rate" value="$(arg rate)"/>
+    <arg name="image" value="$(arg image)"/>
+    <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="database" value="$(arg database)"/>
     <arg name="new_map" value="$(arg new_map)"/>
     <arg name="config" value="$(arg config)"/>

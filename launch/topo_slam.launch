@@ -1,9 +1,12 @@
 <!-- The online topological SLAM node on a live image topic.
      roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw            (map in $ROS_HOME/omni_topo_slam/map.db)
-     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw new_map:=true   (the old map set aside) -->
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw new_map:=true   (the old map set aside)
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image image_transport:=compressed   (reads /camera/image/compressed) -->
 <launch>
   <arg name="image" default="/camera/image_raw"
-       doc="input topic: sensor_msgs/Image (mono8/bgr8/rgb8/bgra8/rgba8/mono16); with transport: compressed in the config, its '/compressed' sub-topic is read"/>
+       doc="input topic: sensor_msgs/Image (mono8/bgr8/rgb8/bgra8/rgba8/mono16); with image_transport compressed, its '/compressed' sub-topic (sensor_msgs/CompressedImage, JPEG or PNG) is read"/>
+  <arg name="image_transport" default=""
+       doc="raw or compressed (image/compressed, decoded by the node); empty keeps the config's value (raw)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml"
        doc="parameter file (every key of config/default.yaml) loaded into the node's private namespace"/>
   <arg name="database" default=""
@@ -20,6 +23,7 @@
   <node pkg="omni_topo_slam" type="topo_slam_node" name="$(arg node_name)" output="$(arg output)">
     <remap from="image" to="$(arg image)"/>
     <rosparam command="load" file="$(arg config)"/>
+    <param name="image_transport" type="str" value="$(arg image_transport)" unless="$(eval arg('image_transport') == '')"/>
     <param name="database" type="str" value="$(arg database)" unless="$(eval arg('database') == '')"/>
     <param name="new_map" value="$(arg new_map)"/>
     <param name="map_frame" type="str" value="$(arg map_frame)" unless="$(eval arg('map_frame') == '')"/>

@@ -9,6 +9,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "omni_topo_slam/core/log.h"
+
 namespace omni_topo_slam
 {
 std::string paramToString(bool v)
@@ -214,7 +216,7 @@ void writeParamsYaml(const Params& params, std::ostream& os)
     { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
     { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },
     { "join_threshold", "Topological map (Valgren's representatives)" },
-    { "transport", "Runtime: input, tf, persistence" },
+    { "image_transport", "Runtime: input, tf, persistence" },
   };
   os << "# omni_topo_slam parameters: every key, its default, unit and meaning.\n"
         "# Load into the node's private namespace (launch/topo_slam.launch does) or pass to\n"
@@ -237,6 +239,12 @@ void writeParamsYaml(const Params& params, std::ostream& os)
   });
 }
 
+const std::vector<RenamedParam>& renamedParams()
+{
+  static const std::vector<RenamedParam> renamed = { { "transport", "image_transport" } };
+  return renamed;
+}
+
 void loadParamsYaml(const std::string& path, Params& params)
 {
   YAML::Node root;
@@ -252,6 +260,22 @@ void loadParamsYaml(const std::string& path, Params& params)
     return;
   if (!root.IsMap())
     throw std::invalid_argument("parameter file '" + path + "' is not a map of key: value");
+  for (const RenamedParam& r : renamedParams())
+  {
+    const YAML::Node old_node = root[r.old_key];
+    if (!old_node)
+      continue;
+    const YAML::Node new_node = root[r.new_key];
+    if (new_node && !(new_node.IsScalar() && old_node.IsScalar() && new_node.Scalar() == old_node.Scalar()))
+      throw std::invalid_argument(std::string("parameters '") + r.old_key + "' and '" + r.new_key + "' in '" + path +
+                                  "' disagree: '" + r.old_key + "' is the old name of '" + r.new_key +
+                                  "', remove it");
+    log(LogLevel::Warn, std::string("parameter '") + r.old_key + "' in '" + path + "' is deprecated: it is read as '" +
+                            r.new_key + "', rename it");
+    if (!new_node)
+      root[r.new_key] = old_node;
+    root.remove(r.old_key);
+  }
   Params updated = params;
   std::size_t known = 0;
   visitParams(updated, [&](const ParamInfo& info, auto& value) {

@@ -55,4 +55,18 @@ std::size_t FrameQueue::size() const
   return frames_.size();
 }
 
+bool StampThrottle::admit(double stamp)
+{
+  if (period_ <= 0.0)
+    return true;
+  const double slack = 0.1 * period_;
+  const bool restart = !started_ || stamp < last_ || stamp - due_ > period_;
+  last_ = stamp;
+  if (!restart && stamp + slack < due_)
+    return false;
+  due_ = restart ? stamp + period_ : due_ + period_;
+  started_ = true;
+  return true;
+}
+
 }  // namespace omni_topo_slam_ros

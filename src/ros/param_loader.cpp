@@ -34,12 +34,44 @@ std::string xmlRpcToString(const std::string& key, const XmlRpc::XmlRpcValue& va
   }
 }
 
-omni_topo_slam::Params readParams(const ros::NodeHandle& pnh)
+namespace
+{
+/// The old key of a renamed parameter, or nullptr.
+const char* oldKeyOf(const std::string& key)
+{
+  for (const auto& r : omni_topo_slam::renamedParams())
+    if (key == r.new_key)
+      return r.old_key;
+  return nullptr;
+}
+}  // namespace
+
+omni_topo_slam::Params readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated)
 {
   omni_topo_slam::Params params;
-  omni_topo_slam::visitParams(params, [&pnh](const omni_topo_slam::ParamInfo& info, auto& field) {
+  omni_topo_slam::visitParams(params, [&](const omni_topo_slam::ParamInfo& info, auto& field) {
     XmlRpc::XmlRpcValue value;
-    if (!pnh.getParam(info.key, value))
+    const bool has_new = pnh.getParam(info.key, value);
+    if (const char* old_key = oldKeyOf(info.key))
+    {
+      XmlRpc::XmlRpcValue old_value;
+      if (pnh.getParam(old_key, old_value))
+      {
+        const std::string old_text = xmlRpcToString(old_key, old_value);
+        if (has_new && xmlRpcToString(info.key, value) != old_text)
+          throw std::invalid_argument(std::string("parameters '") + old_key + "' (" + old_text + ") and '" + info.key +
+                                      "' (" + xmlRpcToString(info.key, value) + ") disagree: '" + old_key +
+                                      "' is the old name of '" + info.key + "', remove it");
+        if (deprecated)
+          deprecated->push_back(old_key);
+        if (!has_new)
+        {
+          omni_topo_slam::paramFromString(info.key, old_text, field);
+          return;
+        }
+      }
+    }
+    if (!has_new)
       return;  // keeps the struct default
     omni_topo_slam::paramFromString(info.key, xmlRpcToString(info.key, value), field);
   });
@@ -62,7 +94,9 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
     const std::string key = name.substr(prefix.size());
     if (key.find('/') != std::string::npos)
       continue;  // a nested namespace
-    if (std::find(keys.begin(), keys.end(), key) == keys.end())
+    const auto& renamed = omni_topo_slam::renamedParams();
+    if (std::find(keys.begin(), keys.end(), key) == keys.end() &&
+        std::none_of(renamed.begin(), renamed.end(), [&](const auto& r) { return key == r.old_key; }))
       unknown.push_back(name);
   }
   return unknown;
@@ -71,9 +105,10 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
 omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh)
 {
   omni_topo_slam::Params params;
+  std::vector<std::string> deprecated;
   try
   {
-    params = readParams(pnh);
+    params = readParams(pnh, &deprecated);
   }
   catch (const std::invalid_argument& e)
   {
@@ -83,6 +118,11 @@ omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh)
   std::ostringstream echo;
   omni_topo_slam::printParams(params, echo);
   ROS_INFO("%s: parameters in effect:\n%s", pnh.getNamespace().c_str(), echo.str().c_str());
+  for (const auto& old_key : deprecated)
+    for (const auto& r : omni_topo_slam::renamedParams())
+      if (old_key == r.old_key)
+        ROS_WARN("%s: parameter '%s' is deprecated and read as '%s': rename it (launch argument %s:=...)",
+                 pnh.getNamespace().c_str(), r.old_key, r.new_key, r.new_key);
   for (const auto& name : unknownParams(pnh))
     ROS_WARN("%s: unknown parameter '%s' is ignored (see config/default.yaml for the known keys)",
              pnh.getNamespace().c_str(), name.c_str());

@@ -28,6 +28,8 @@ namespace
 constexpr double kWarnPeriod = 5.0;
 /// Seconds without an image before the node warns, naming the topic.
 constexpr double kNoImageTimeout = 5.0;
+/// Seconds without an image before the node asks the master what the input topic carries.
+constexpr double kInputCheckAfter = 2.0;
 /// Least seconds between two map publications when the place did not change.
 constexpr double kMapPeriod = 0.5;
 /// Seconds between diagnostics.
@@ -108,7 +110,7 @@ void routeCoreLogToRosconsole()
 std::string inputTopic(const ros::NodeHandle& nh, const omni_topo_slam::Params& params)
 {
   const std::string base = nh.resolveName("image");
-  return params.runtime.transport == "compressed" ? base + "/compressed" : base;
+  return params.runtime.image_transport == "compressed" ? base + "/compressed" : base;
 }
 }  // namespace
 
@@ -121,6 +123,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   , pnh_(pnh)
   , params_(loadParams(pnh))
   , image_topic_(inputTopic(nh, params_))
+  , rate_throttle_(params_.runtime.max_rate_hz)
   , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
   , warnings_(kWarnPeriod)
   , it_(nh)
@@ -151,7 +154,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   worker_ = std::thread(&TopoSlamRos::workerLoop, this);
   publishMap();
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
-           params_.runtime.transport.c_str(),
+           params_.runtime.image_transport.c_str(),
            store_ ? concat("map database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
                     "no database (map in memory only)");
 }
@@ -292,7 +295,7 @@ void TopoSlamRos::advertise()
   diagnostics_timer_ =
       nh_.createSteadyTimer(ros::WallDuration(kDiagnosticsPeriod), &TopoSlamRos::diagnosticsTimer, this);
 
-  if (params_.runtime.transport == "compressed")
+  if (params_.runtime.image_transport == "compressed")
     compressed_sub_ = nh_.subscribe(image_topic_, kSubscriberQueue, &TopoSlamRos::compressedCallback, this);
   else
     image_sub_ = it_.subscribe("image", kSubscriberQueue, &TopoSlamRos::imageCallback, this,
@@ -343,6 +346,11 @@ std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header
     return std::nullopt;
   if (frame % params_.runtime.process_every_n != 0)
     return std::nullopt;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    if (!rate_throttle_.admit(stamp))
+      return std::nullopt;
+  }
   return frame;
 }
 
@@ -863,6 +871,50 @@ bool TopoSlamRos::resume(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
 // Diagnostics
 // ---------------------------------------------------------------------------------------------
 
+std::string TopoSlamRos::inputProblem() const
+{
+  ros::master::V_TopicInfo topics;
+  if (!ros::master::getTopics(topics))
+    return "";
+  const auto typeOf = [&topics](const std::string& name) -> std::string {
+    for (const auto& t : topics)
+      if (t.name == name)
+        return t.datatype;
+    return "";
+  };
+  const std::string kImage = "sensor_msgs/Image";
+  const std::string kCompressed = "sensor_msgs/CompressedImage";
+  const std::string suffix = "/compressed";
+  const bool compressed = params_.runtime.image_transport == "compressed";
+  const std::string base = compressed ? image_topic_.substr(0, image_topic_.size() - suffix.size()) : image_topic_;
+  const std::string wanted = compressed ? kCompressed : kImage;
+  const std::string type = typeOf(image_topic_);
+  const bool base_is_compressed_topic =
+      base.size() > suffix.size() && base.compare(base.size() - suffix.size(), suffix.size(), suffix) == 0;
+  if (type == wanted)
+    return "";
+  if (!compressed && type == kCompressed)
+    return concat(image_topic_, " carries ", kCompressed, ", but the node reads ", kImage,
+                  " with image_transport raw: set image_transport:=compressed (launch argument; parameter ~image_transport)",
+                  base_is_compressed_topic ? concat(" and remap image to ", base.substr(0, base.size() - suffix.size()),
+                                                    " (the node adds /compressed)") :
+                                             std::string());
+  if (!compressed && type.empty() && typeOf(image_topic_ + suffix) == kCompressed)
+    return concat("nothing is published on ", image_topic_, ", but ", image_topic_, suffix, " carries ", kCompressed,
+                  ": set image_transport:=compressed (launch argument; parameter ~image_transport)");
+  if (compressed && type.empty() && base_is_compressed_topic && typeOf(base) == kCompressed)
+    return concat("nothing is published on ", image_topic_, ", but ", base, " carries ", kCompressed,
+                  ": remap image to ", base.substr(0, base.size() - suffix.size()),
+                  " (with image_transport compressed the node reads <image>/compressed)");
+  if (compressed && (type.empty() || type == kImage) && typeOf(base) == kImage)
+    return concat("nothing ", type.empty() ? "is published" : "compressed is published", " on ", image_topic_, ", but ",
+                  base, " carries ", kImage,
+                  ": set image_transport:=raw (launch argument; parameter ~image_transport)");
+  if (!type.empty())
+    return concat(image_topic_, " carries ", type, ", not ", wanted, ": remap image to a topic of panoramas");
+  return "";
+}
+
 void TopoSlamRos::diagnosticsTimer(const ros::SteadyTimerEvent&)
 {
   double silent_s = 0.0;
@@ -870,7 +922,17 @@ void TopoSlamRos::diagnosticsTimer(const ros::SteadyTimerEvent&)
     std::lock_guard<std::mutex> lock(input_mutex_);
     silent_s = msBetween(last_image_time_, Clock::now()) / 1e3;
   }
-  if (silent_s >= kNoImageTimeout)
+  // A topic of the wrong type connects no publisher: say what to set instead of "no image".
+  std::string problem;
+  if (silent_s >= kInputCheckAfter)
+    problem = inputProblem();
+  {
+    std::lock_guard<std::mutex> lock(figures_mutex_);
+    input_problem_ = problem;
+  }
+  if (!problem.empty())
+    warnThrottled(true, "input type", problem);
+  else if (silent_s >= kNoImageTimeout)
     warnThrottled(false, "no image", concat("no image on ", image_topic_, " for ", std::lround(silent_s), " s"));
   diagnostics_.force_update();
 }
@@ -887,6 +949,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   double latency = 0.0;
   double latency_max = 0.0;
   double processing = 0.0;
+  std::string input_problem;
   {
     std::lock_guard<std::mutex> lock(figures_mutex_);
     const double elapsed_s = msBetween(last_diagnostics_time_, now) / 1e3;
@@ -895,6 +958,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
       rate_hz = (received - received_at_last_diagnostics_) / elapsed_s;
     received_at_last_diagnostics_ = received;
     last_diagnostics_time_ = now;
+    input_problem = input_problem_;
     latency = mean(latency_ms_);
     latency_max = latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end());
     processing = mean(processing_ms_);
@@ -917,6 +981,8 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   if (!store_error.empty())
     status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "database write failing (%ld frames not stored): %s",
                     static_cast<long>(unsaved_frames), store_error.c_str());
+  else if (!input_problem.empty())
+    status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, input_problem);
   else if (silent_s >= kNoImageTimeout)
     status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no image on %s for %.0f s", image_topic_.c_str(),
                     silent_s);

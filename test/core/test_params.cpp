@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
 
 using namespace omni_topo_slam;
@@ -40,7 +41,7 @@ TEST(Params, DefaultYamlValuesAreTheStructDefaults)
   from_yaml.features.width = 333;
   from_yaml.map.join_threshold = 0.99;
   from_yaml.gtm.threshold = GtmThreshold::Mean;
-  from_yaml.runtime.transport = "compressed";
+  from_yaml.runtime.image_transport = "compressed";
   loadParamsYaml(kDefaultYaml, from_yaml);
   EXPECT_EQ(printed(from_yaml), printed(Params{}));
 }
@@ -69,7 +70,7 @@ TEST(Params, OutOfRangeValueNamesParameterAndRange)
   p.gtm.k = 0;
   EXPECT_THROW(validate(p), std::invalid_argument);
   p = Params{};
-  p.runtime.transport = "theora";
+  p.runtime.image_transport = "theora";
   EXPECT_THROW(validate(p), std::invalid_argument);
   p = Params{};
   p.runtime.map_frame = "map";  // without base_frame
@@ -87,6 +88,38 @@ TEST(Params, YamlWithUnknownKeyOrBadValueIsRefusedAndLeavesParamsUnchanged)
   loadParamsYaml(writeTemp("good.yaml", "join_threshold: 0.2\ngtm_threshold: mean\n"), p);
   EXPECT_DOUBLE_EQ(p.map.join_threshold, 0.2);
   EXPECT_EQ(p.gtm.threshold, GtmThreshold::Mean);
+}
+
+TEST(Params, TheOldTransportKeyIsReadAsImageTransportWithAWarning)
+{
+  std::vector<std::string> warnings;
+  setLogSink([&warnings](LogLevel level, const std::string& message) {
+    if (level == LogLevel::Warn)
+      warnings.push_back(message);
+  });
+  Params p;
+  loadParamsYaml(writeTemp("old_key.yaml", "transport: compressed\n"), p);
+  EXPECT_EQ(p.runtime.image_transport, "compressed");
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("'transport'"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("deprecated"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("image_transport"), std::string::npos) << warnings[0];
+  // Both keys: the same value is accepted, two values are refused naming both.
+  Params same;
+  loadParamsYaml(writeTemp("both_same.yaml", "transport: compressed\nimage_transport: compressed\n"), same);
+  EXPECT_EQ(same.runtime.image_transport, "compressed");
+  Params both;
+  try
+  {
+    loadParamsYaml(writeTemp("both_differ.yaml", "transport: compressed\nimage_transport: raw\n"), both);
+    ADD_FAILURE() << "two values for one parameter were accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("'transport'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'image_transport'"), std::string::npos) << e.what();
+  }
+  setLogSink(nullptr);
 }
 
 TEST(Params, WrittenYamlReadsBackIdentically)

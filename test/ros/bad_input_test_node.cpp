@@ -1,6 +1,6 @@
 // Malformed input into topo_slam_node (run by bad_input.test): every bad frame is rejected and
 // counted, the node keeps running and its map holds exactly the good frames. Two nodes run: one
-// on raw images (/bad_raw), one with ~transport compressed (/bad_compressed).
+// on raw images (/bad_raw), one with ~image_transport compressed (/bad_compressed).
 #include <cstring>
 
 #include <gtest/gtest.h>

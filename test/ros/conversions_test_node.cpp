@@ -775,6 +775,43 @@ TEST(LogThrottle, KindsChosenByTheInputStayFew)
   EXPECT_TRUE(throttle.allow("kind 0", suppressed, now + std::chrono::milliseconds(1000)));  // forgotten
 }
 
+TEST(StampThrottle, AdmitsAtMostTheRateOnAverageAndEveryFrameOfAJitteryCameraAtThatRate)
+{
+  // A 5 Hz camera whose stamps come up to 10 ms early, bounded to 5 Hz: every frame.
+  StampThrottle at_rate(5.0);
+  int admitted = 0;
+  for (int i = 0; i < 50; ++i)
+    admitted += at_rate.admit(10.0 + 0.2 * i - (i % 3 == 1 ? 0.01 : 0.0)) ? 1 : 0;
+  EXPECT_EQ(admitted, 50);
+  // 5.5 Hz into 5 Hz: no more than 5 per second over 10 s (plus the first frame).
+  StampThrottle faster(5.0);
+  admitted = 0;
+  for (int i = 0; i < 55; ++i)
+    admitted += faster.admit(10.0 + i / 5.5) ? 1 : 0;
+  EXPECT_LE(admitted, 51);
+  EXPECT_GE(admitted, 45);
+  // 0 admits everything.
+  StampThrottle off(0.0);
+  for (int i = 0; i < 10; ++i)
+    EXPECT_TRUE(off.admit(1.0));
+}
+
+TEST(StampThrottle, APauseIsNotMadeUpByABurstAndALoopedBagRestartsTheSchedule)
+{
+  StampThrottle throttle(2.0);  // one frame per 0.5 s
+  EXPECT_TRUE(throttle.admit(0.0));
+  EXPECT_FALSE(throttle.admit(0.1));
+  EXPECT_TRUE(throttle.admit(0.5));
+  // 10 s of silence, then 30 Hz: the first frame, then one per 0.5 s again.
+  EXPECT_TRUE(throttle.admit(10.5));
+  EXPECT_FALSE(throttle.admit(10.5 + 1.0 / 30));
+  EXPECT_FALSE(throttle.admit(10.5 + 10.0 / 30));
+  EXPECT_TRUE(throttle.admit(11.0));
+  // Stamps jump back (a looped bag): admitted at once.
+  EXPECT_TRUE(throttle.admit(0.2));
+  EXPECT_FALSE(throttle.admit(0.3));
+}
+
 int main(int argc, char** argv)
 {
   testing::InitGoogleTest(&argc, argv);

@@ -59,7 +59,7 @@ TEST(ReadParams, EveryScalarTypeIsAccepted)
   pnh.setParam("panorama_wrap", false);         // bool
   pnh.setParam("feature_equalize", 0);          // 0/1 for a bool
   pnh.setParam("gtm_threshold", "mean");        // text choice
-  pnh.setParam("transport", "compressed");
+  pnh.setParam("image_transport", "compressed");
   pnh.setParam("database", "maps/lab.db");
   pnh.setParam("join_threshold", 0.1);          // not exact in binary: must survive the text form
   pnh.setParam("recompute_threshold", 0.1);
@@ -69,7 +69,7 @@ TEST(ReadParams, EveryScalarTypeIsAccepted)
   EXPECT_FALSE(p.map.wrap);
   EXPECT_FALSE(p.features.equalize);
   EXPECT_EQ(p.gtm.threshold, omni_topo_slam::GtmThreshold::Mean);
-  EXPECT_EQ(p.runtime.transport, "compressed");
+  EXPECT_EQ(p.runtime.image_transport, "compressed");
   EXPECT_EQ(p.runtime.database, "maps/lab.db");
   EXPECT_EQ(p.map.join_threshold, 0.1);
   EXPECT_EQ(p.map.recompute_threshold, 0.1);
@@ -95,9 +95,9 @@ TEST(ReadParams, WrongTypesAndChoicesNameTheParameter)
   EXPECT_NE(error.find("integer"), std::string::npos) << error;
 
   pnh = freshNamespace("choice_error");
-  pnh.setParam("transport", "theora");
+  pnh.setParam("image_transport", "theora");
   error = readError(pnh);
-  EXPECT_NE(error.find("transport"), std::string::npos) << error;
+  EXPECT_NE(error.find("image_transport"), std::string::npos) << error;
   EXPECT_NE(error.find("raw"), std::string::npos) << error;
 
   pnh = freshNamespace("list_error");
@@ -118,6 +118,23 @@ TEST(ReadParams, CrossParameterRulesAreChecked)
   pnh.setParam("map_frame", "map");  // base_frame missing
   const std::string error = readError(pnh);
   EXPECT_NE(error.find("base_frame"), std::string::npos) << error;
+}
+
+TEST(ReadParams, TheOldTransportKeyIsReadAsImageTransportAndReported)
+{
+  ros::NodeHandle pnh = freshNamespace("renamed");
+  pnh.setParam("transport", "compressed");
+  std::vector<std::string> deprecated;
+  EXPECT_EQ(readParams(pnh, &deprecated).runtime.image_transport, "compressed");
+  EXPECT_EQ(deprecated, std::vector<std::string>{ "transport" });
+  EXPECT_TRUE(unknownParams(pnh).empty());
+  // Beside the new key: the same value is fine, another one is refused naming both keys.
+  pnh.setParam("image_transport", "compressed");
+  EXPECT_EQ(readParams(pnh).runtime.image_transport, "compressed");
+  pnh.setParam("image_transport", "raw");
+  const std::string error = readError(pnh);
+  EXPECT_NE(error.find("'transport'"), std::string::npos) << error;
+  EXPECT_NE(error.find("'image_transport'"), std::string::npos) << error;
 }
 
 TEST(UnknownParams, ListsTyposButNotKnownKeysOrNestedNamespaces)

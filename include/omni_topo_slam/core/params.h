@@ -59,8 +59,9 @@ struct MapParams
 /** @brief How frames reach the pipeline and where the map is kept. */
 struct RuntimeParams
 {
-  std::string transport = "raw";      ///< "raw" (sensor_msgs/Image) or "compressed"
+  std::string image_transport = "raw";  ///< "raw" (sensor_msgs/Image) or "compressed" (<image>/compressed)
   int process_every_n = 1;            ///< process one frame in n (1 = every frame)
+  double max_rate_hz = 0.0;           ///< Hz: frames closer in stamp to the last processed one are skipped (0 = all)
   int queue_size = 5;                 ///< frames waiting for the worker; the oldest is dropped
   std::string map_frame = "";         ///< tf frame of poses ("" = no tf lookups)
   std::string base_frame = "";        ///< robot frame looked up in map_frame
@@ -187,9 +188,16 @@ void visitParams(P& p, Visitor&& visit)
         p.map.revisit_candidates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
-  visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },
-        p.runtime.transport);
+  visit(ParamInfo{ "image_transport", "text",
+                   "input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on "
+                   "image/compressed (formerly 'transport', still read)",
+                   -inf, inf, { "raw", "compressed" } },
+        p.runtime.image_transport);
   visit(ParamInfo{ "process_every_n", "count", "process one frame in n", 1, 1e6 }, p.runtime.process_every_n);
+  visit(ParamInfo{ "max_rate_hz", "Hz",
+                   "process at most this many frames per second of image stamps, skipping the others (0 = no bound)",
+                   0.0, 1000.0 },
+        p.runtime.max_rate_hz);
   visit(ParamInfo{ "queue_size", "count", "frames waiting for the worker; the oldest is dropped", 1, 1000 },
         p.runtime.queue_size);
   visit(ParamInfo{ "map_frame", "text", "tf frame of place poses (empty = no tf)" }, p.runtime.map_frame);
@@ -213,6 +221,16 @@ void visitParams(P& p, Visitor&& visit)
                    "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },
         p.runtime.database_max_mb);
 }
+
+/** @brief A parameter that was renamed: its old key is still read, with a warning, unless the new key is set too. */
+struct RenamedParam
+{
+  const char* old_key;
+  const char* new_key;
+};
+
+/** @brief Every renamed parameter ("transport" is now "image_transport"). */
+const std::vector<RenamedParam>& renamedParams();
 
 /// Text form of a value (as in YAML).
 std::string paramToString(bool v);
@@ -244,8 +262,10 @@ void printParams(const Params& params, std::ostream& os);
 /// Writes a commented flat YAML file of every parameter (how config/default.yaml is made).
 void writeParamsYaml(const Params& params, std::ostream& os);
 
-/// Applies a flat YAML file over `params` (keys absent from the file keep their value).
-/// @throws std::invalid_argument for unknown keys or bad values, std::runtime_error for I/O.
+/// Applies a flat YAML file over `params` (keys absent from the file keep their value). A renamed
+/// key is read as its new key, with a warning through the core's log.
+/// @throws std::invalid_argument for unknown keys, bad values or a renamed key given beside its
+/// new key with another value; std::runtime_error for I/O.
 void loadParamsYaml(const std::string& path, Params& params);
 
 /// The keys present in a YAML file (for the consistency test).

@@ -60,4 +60,29 @@ private:
   bool closed_ = false;
 };
 
+/**
+ * @brief ~max_rate_hz: admits frames at most `rate_hz` times per second of image stamps.
+ *
+ * A frame is due one period after the last admitted one was due, less a tenth of a period for
+ * jitter, so a 5 Hz camera with stamps a little early still gives every frame at max_rate_hz 5,
+ * and a faster one gives no more than `rate_hz` on average. After a gap longer than a period (or
+ * stamps going backwards: a looped bag) the next frame is admitted and the schedule restarts from
+ * it, so a pause is never made up for by a burst. Stamps, not arrival times, so a bag played at
+ * any speed gives the same frames. Not thread-safe (the node calls it under its input lock).
+ */
+class StampThrottle
+{
+public:
+  /// @param rate_hz most frames per second (0 = admit all)
+  explicit StampThrottle(double rate_hz) : period_(rate_hz > 0.0 ? 1.0 / rate_hz : 0.0) {}
+  /// True if the frame stamped `stamp` (s) is to be processed; it then counts as admitted.
+  bool admit(double stamp);
+
+private:
+  double period_;
+  bool started_ = false;
+  double due_ = 0.0;
+  double last_ = 0.0;
+};
+
 }  // namespace omni_topo_slam_ros

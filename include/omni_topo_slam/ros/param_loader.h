@@ -24,10 +24,13 @@ std::string xmlRpcToString(const std::string& key, const XmlRpc::XmlRpcValue& va
 /**
  * @brief Reads every registry parameter present in `pnh`'s namespace over the struct defaults
  * (any scalar type: an integer for a double parameter, 0/1 for a boolean ...) and validates the
- * result. Nothing is printed.
- * @throws std::invalid_argument naming the parameter and its allowed range or type.
+ * result. A renamed parameter's old key (omni_topo_slam::renamedParams) is read as its new key
+ * when that is not set. Nothing is printed.
+ * @param deprecated if given, receives the old keys that were found
+ * @throws std::invalid_argument naming the parameter and its allowed range or type, or an old key
+ * and its new key set to different values.
  */
-omni_topo_slam::Params readParams(const ros::NodeHandle& pnh);
+omni_topo_slam::Params readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated = nullptr);
 
 /**
  * @brief Parameters in `pnh`'s namespace that the registry does not know (typos), as resolved
@@ -36,8 +39,8 @@ omni_topo_slam::Params readParams(const ros::NodeHandle& pnh);
 std::vector<std::string> unknownParams(const ros::NodeHandle& pnh);
 
 /**
- * @brief readParams(), then a ROS_INFO echo of every value in effect and a ROS_WARN per unknown
- * parameter. On an invalid value: ROS_FATAL naming it and its allowed range, then rethrows.
+ * @brief readParams(), then a ROS_INFO echo of every value in effect, a ROS_WARN per deprecated
+ * key and one per unknown parameter. On an invalid value: ROS_FATAL naming it and its allowed range, then rethrows.
  * @throws std::invalid_argument as readParams()
  */
 omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh);

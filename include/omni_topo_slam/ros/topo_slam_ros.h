@@ -136,6 +136,9 @@ private:
 
   // --- diagnostics
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  /// What is wrong with the input topic according to the master (a wrong type, the image
+  /// transport to set), or "" if nothing is known to be wrong.
+  std::string inputProblem() const;
   void diagnosticsTimer(const ros::SteadyTimerEvent&);
 
   ros::NodeHandle nh_;
@@ -162,6 +165,7 @@ private:
   std::mutex input_mutex_;  ///< guards the two fields below
   double last_stamp_ = 0.0;
   Clock::time_point last_image_time_;
+  StampThrottle rate_throttle_;  ///< ~max_rate_hz (guarded by input_mutex_)
   FrameQueue queue_;
   std::thread worker_;
   std::atomic<bool> stopping_{ false };
@@ -176,6 +180,7 @@ private:
   std::deque<double> latency_ms_;     ///< arrival to publication, recent frames
   std::deque<double> processing_ms_;  ///< pipeline time, recent frames
   std::int64_t received_at_last_diagnostics_ = 0;
+  std::string input_problem_;  ///< inputProblem() at the last diagnostics tick
   Clock::time_point last_diagnostics_time_;
 
   // ROS interface.
