@@ -107,3 +107,9 @@ new_map: false
 read_only: false
 # size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09
 database_max_mb: 0
+# /diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound) [Hz]; range 0 .. 1000
+diagnostics_min_rate_hz: 1
+# /diagnostics is WARN while images arrive faster than this (0 = no bound) [Hz]; range 0 .. 1e+06
+diagnostics_max_rate_hz: 0
+# /diagnostics is WARN when a frame is processed more than this after its stamp (the node lags) [s]; range 0.01 .. 3600
+diagnostics_max_delay: 2

@@ -185,6 +185,12 @@ void validate(const Params& params)
                                 paramToString(params.map.recompute_threshold) +
                                 ") must not exceed 'join_threshold' (" +
                                 paramToString(params.map.join_threshold) + ")");
+  if (params.runtime.diagnostics_max_rate_hz > 0.0 &&
+      params.runtime.diagnostics_max_rate_hz < params.runtime.diagnostics_min_rate_hz)
+    throw std::invalid_argument("parameter 'diagnostics_max_rate_hz' (" +
+                                paramToString(params.runtime.diagnostics_max_rate_hz) +
+                                ") must not be below 'diagnostics_min_rate_hz' (" +
+                                paramToString(params.runtime.diagnostics_min_rate_hz) + ") unless it is 0");
   if (params.runtime.map_frame.empty() != params.runtime.base_frame.empty())
     throw std::invalid_argument("parameters 'map_frame' and 'base_frame' must be set together");
 }

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <system_error>
@@ -79,6 +82,33 @@ bool sameFile(const std::string& a, const std::string& b)
   return fs::equivalent(a, b, ec) && !ec;
 }
 
+/// Bytes of a database and its write-ahead log (0 for "" or a missing file).
+double databaseBytes(const std::string& path)
+{
+  if (path.empty())
+    return 0.0;
+  double bytes = 0.0;
+  for (const std::string& file : { path, path + "-wal" })
+  {
+    std::error_code ec;
+    const auto size = fs::file_size(file, ec);
+    if (!ec)
+      bytes += static_cast<double>(size);
+  }
+  return bytes;
+}
+
+/// This process's resident memory (VmRSS of /proc/self/status), bytes; 0 if unknown.
+double residentBytes()
+{
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.compare(0, 6, "VmRSS:") == 0)
+      return std::atof(line.c_str() + 6) * 1024.0;  // "VmRSS:   123456 kB"
+  return 0.0;
+}
+
 bool isDatabasePath(const std::string& path)
 {
   return fs::path(path).extension() == ".db";
@@ -124,6 +154,11 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   , params_(loadParams(pnh))
   , image_topic_(inputTopic(nh, params_))
   , rate_throttle_(params_.runtime.max_rate_hz)
+  , diagnostics_min_rate_(params_.runtime.diagnostics_min_rate_hz)
+  , diagnostics_max_rate_(params_.runtime.diagnostics_max_rate_hz > 0.0 ? params_.runtime.diagnostics_max_rate_hz :
+                                                                          std::numeric_limits<double>::infinity())
+  , input_rate_(diagnostic_updater::FrequencyStatusParam(&diagnostics_min_rate_, &diagnostics_max_rate_), "input rate")
+  , frame_delay_(diagnostic_updater::TimeStampStatusParam(-1.0, params_.runtime.diagnostics_max_delay), "frame delay")
   , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
   , warnings_(kWarnPeriod)
   , it_(nh)
@@ -150,7 +185,6 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     place_broadcaster_ = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
   advertise();
   last_image_time_ = Clock::now();
-  last_diagnostics_time_ = last_image_time_;
   worker_ = std::thread(&TopoSlamRos::workerLoop, this);
   publishMap();
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
@@ -322,6 +356,7 @@ std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header
 {
   const FrameIndex frame = next_frame_++;
   ++received_;
+  input_rate_.tick();
   const double stamp = header.stamp.toSec();
   bool backwards = false;
   double previous = 0.0;
@@ -476,6 +511,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
     return;
   }
   ++processed_;
+  frame_delay_.tick(frame.header.stamp);
   // After ros::shutdown() (a signal) the frame is committed; its publishers are gone.
   if (!ros::ok())
     return;
@@ -939,35 +975,34 @@ void TopoSlamRos::diagnosticsTimer(const ros::SteadyTimerEvent&)
 
 void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
 {
+  using diagnostic_msgs::DiagnosticStatus;
   const auto now = Clock::now();
   double silent_s = 0.0;
   {
     std::lock_guard<std::mutex> lock(input_mutex_);
     silent_s = msBetween(last_image_time_, now) / 1e3;
   }
-  double rate_hz = 0.0;
   double latency = 0.0;
   double latency_max = 0.0;
   double processing = 0.0;
   std::string input_problem;
+  std::int64_t dropped_since = 0;
   {
     std::lock_guard<std::mutex> lock(figures_mutex_);
-    const double elapsed_s = msBetween(last_diagnostics_time_, now) / 1e3;
-    const std::int64_t received = received_;
-    if (elapsed_s > 0.0)
-      rate_hz = (received - received_at_last_diagnostics_) / elapsed_s;
-    received_at_last_diagnostics_ = received;
-    last_diagnostics_time_ = now;
     input_problem = input_problem_;
     latency = mean(latency_ms_);
     latency_max = latency_ms_.empty() ? 0.0 : *std::max_element(latency_ms_.begin(), latency_ms_.end());
     processing = mean(processing_ms_);
+    const std::int64_t dropped = dropped_;
+    dropped_since = dropped - dropped_at_last_diagnostics_;
+    dropped_at_last_diagnostics_ = dropped;
   }
   std::size_t places = 0;
   std::size_t frames = 0;
   std::string store_error;
   std::int64_t unsaved_frames = 0;
   std::string database = "none (memory only)";
+  std::string database_path;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     places = pipeline_->map().numPlaces();
@@ -975,35 +1010,75 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
     store_error = store_error_;
     unsaved_frames = unsaved_frames_;
     if (store_)
+    {
       database = store_->path() + (store_->readOnly() ? " (read-only)" : "");
+      database_path = store_->path();
+    }
   }
 
   if (!store_error.empty())
-    status.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "database write failing (%ld frames not stored): %s",
+    status.summaryf(DiagnosticStatus::ERROR, "database write failing (%ld frames not stored): %s",
                     static_cast<long>(unsaved_frames), store_error.c_str());
   else if (!input_problem.empty())
-    status.summary(diagnostic_msgs::DiagnosticStatus::ERROR, input_problem);
+    status.summary(DiagnosticStatus::ERROR, input_problem);
   else if (silent_s >= kNoImageTimeout)
-    status.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "no image on %s for %.0f s", image_topic_.c_str(),
-                    silent_s);
+    status.summaryf(DiagnosticStatus::WARN, "no image on %s for %.0f s", image_topic_.c_str(), silent_s);
   else if (paused_)
-    status.summary(diagnostic_msgs::DiagnosticStatus::OK, "paused");
+    status.summary(DiagnosticStatus::OK, "paused");
   else
-    status.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "mapping: %zu places", places);
+    status.summaryf(DiagnosticStatus::OK, "mapping: %zu places", places);
+
+  // diagnostic_updater's frequency check of the input (received images, by ROS time) and stamp
+  // check of the processed frames (now - stamp). Their "no data" outcomes are left to the
+  // "no image" warning above: a node waiting for a bag is not failing.
+  diagnostic_updater::DiagnosticStatusWrapper rate;
+  input_rate_.run(rate);
+  if (rate.level == DiagnosticStatus::WARN)
+    status.mergeSummaryf(DiagnosticStatus::WARN, "input rate %s on %s (diagnostics_min_rate_hz %g, diagnostics_max_rate_hz %g)",
+                         rate.message == "Frequency too high." ? "too high" : "too low", image_topic_.c_str(),
+                         params_.runtime.diagnostics_min_rate_hz, params_.runtime.diagnostics_max_rate_hz);
+  std::string rate_hz = "0";
+  for (const auto& kv : rate.values)
+    if (kv.key == "Actual frequency (Hz)")
+      rate_hz = kv.value;
+  diagnostic_updater::DiagnosticStatusWrapper delay;
+  frame_delay_.run(delay);
+  if (delay.level > DiagnosticStatus::OK && delay.message != "No data since last update.")
+    status.mergeSummaryf(DiagnosticStatus::WARN, "frame stamps: %s (diagnostics_max_delay %g s)%s",
+                         delay.message.c_str(), params_.runtime.diagnostics_max_delay,
+                         delay.message.find("past") != std::string::npos ? ": the node lags its input" : "");
+  // Frames lost or waiting: the input outruns the pipeline.
+  if (dropped_since > 0)
+    status.mergeSummaryf(DiagnosticStatus::WARN,
+                         "%ld frames dropped since the last update (queue full): the input is faster than the "
+                         "pipeline; set ~max_rate_hz or ~process_every_n",
+                         static_cast<long>(dropped_since));
+  const std::size_t waiting = queue_.size();
+  if (queue_.capacity() > 1 && 2 * waiting >= queue_.capacity())
+    status.mergeSummaryf(DiagnosticStatus::WARN, "backlog: %zu of %zu queue places taken", waiting,
+                         queue_.capacity());
+
   status.add("input topic", image_topic_);
-  status.addf("input rate [Hz]", "%.2f", rate_hz);
+  status.add("input rate [Hz]", rate_hz);
+  for (const auto& kv : rate.values)
+    status.add("input rate: " + kv.key, kv.value);
+  for (const auto& kv : delay.values)
+    status.add("frame delay: " + kv.key, kv.value);
   status.add("frames received", received_.load());
   status.add("frames processed", processed_.load());
   status.add("frames rejected", rejected_.load());
   status.add("frames dropped (queue full)", dropped_.load());
-  status.add("queue", concat(queue_.size(), " / ", queue_.capacity()));
+  status.add("frames dropped since the last update", dropped_since);
+  status.add("queue", concat(waiting, " / ", queue_.capacity()));
   status.addf("latency mean [ms]", "%.1f", latency);
   status.addf("latency max [ms]", "%.1f", latency_max);
   status.addf("processing mean [ms]", "%.1f", processing);
   status.add("places", places);
   status.add("frames in map", frames);
   status.add("database", database);
+  status.addf("database size [MB]", "%.3f", databaseBytes(database_path) / 1e6);
   status.add("frames not stored (database write failing)", unsaved_frames);
+  status.addf("resident memory [MB]", "%.1f", residentBytes() / 1e6);
   status.add("paused", paused_ ? "true" : "false");
 }
 

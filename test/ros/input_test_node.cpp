@@ -5,7 +5,6 @@
 #include <csignal>
 #include <set>
 
-#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <sensor_msgs/CompressedImage.h>
@@ -26,49 +25,6 @@ sensor_msgs::CompressedImage jpeg(unsigned seed, double stamp)
   cv::imencode(".jpg", texturedImage(512, 155, seed), msg.data);
   return msg;
 }
-
-/** @brief The last diagnostic status of each node's "topological SLAM" task, by node name. */
-class DiagnosticsLog
-{
-public:
-  explicit DiagnosticsLog(ros::NodeHandle& nh)
-    : sub_(nh.subscribe("/diagnostics", 100, &DiagnosticsLog::callback, this))
-  {
-  }
-  /// Waits for a status of `node` at `level` whose message holds every one of `words`.
-  bool waitFor(const std::string& node, std::uint8_t level, const std::vector<std::string>& words, double timeout_s)
-  {
-    return spinUntil(
-        [&] {
-          for (const auto& s : statuses_)
-            if (s.name.find(node) != std::string::npos && s.level == level &&
-                std::all_of(words.begin(), words.end(),
-                            [&](const std::string& w) { return s.message.find(w) != std::string::npos; }))
-              return true;
-          return false;
-        },
-        std::chrono::duration<double>(timeout_s));
-  }
-  std::string all() const
-  {
-    std::string text;
-    for (const auto& s : statuses_)
-      text += s.name + " [" + std::to_string(s.level) + "] " + s.message + "\n";
-    return text;
-  }
-
-private:
-  void callback(const diagnostic_msgs::DiagnosticArray::ConstPtr& msg)
-  {
-    for (const auto& s : msg->status)
-      statuses_.push_back(s);
-    if (statuses_.size() > 2000)
-      statuses_.erase(statuses_.begin(), statuses_.begin() + 1000);
-  }
-
-  ros::Subscriber sub_;
-  std::vector<diagnostic_msgs::DiagnosticStatus> statuses_;
-};
 
 void stop(NodeProcess& node, const std::string& log)
 {

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <sstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -25,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <rosgraph_msgs/Log.h>
 #include <opencv2/core.hpp>
@@ -333,6 +335,66 @@ inline std::vector<omni_topo_slam::PlaceEvent> playScenes(const std::string& nod
     }
   }
   return events.events();
+}
+
+/** @brief Every diagnostic status published on /diagnostics (the latest 1000 at least). */
+class DiagnosticsLog
+{
+public:
+  explicit DiagnosticsLog(ros::NodeHandle& nh)
+    : sub_(nh.subscribe("/diagnostics", 100, &DiagnosticsLog::callback, this))
+  {
+  }
+  /// Waits for a status of `node` at `level` whose message holds every one of `words`.
+  bool waitFor(const std::string& node, std::uint8_t level, const std::vector<std::string>& words, double timeout_s)
+  {
+    return spinUntil(
+        [&] {
+          for (const auto& s : statuses_)
+            if (s.name.find(node) != std::string::npos && s.level == level &&
+                std::all_of(words.begin(), words.end(),
+                            [&](const std::string& w) { return s.message.find(w) != std::string::npos; }))
+              return true;
+          return false;
+        },
+        std::chrono::duration<double>(timeout_s));
+  }
+  /// The latest status of `node`, or nullptr.
+  const diagnostic_msgs::DiagnosticStatus* last(const std::string& node) const
+  {
+    for (auto it = statuses_.rbegin(); it != statuses_.rend(); ++it)
+      if (it->name.find(node) != std::string::npos)
+        return &*it;
+    return nullptr;
+  }
+  std::string all() const
+  {
+    std::string text;
+    for (const auto& s : statuses_)
+      text += s.name + " [" + std::to_string(s.level) + "] " + s.message + "\n";
+    return text;
+  }
+
+private:
+  void callback(const diagnostic_msgs::DiagnosticArray::ConstPtr& msg)
+  {
+    for (const auto& s : msg->status)
+      statuses_.push_back(s);
+    if (statuses_.size() > 2000)
+      statuses_.erase(statuses_.begin(), statuses_.begin() + 1000);
+  }
+
+  ros::Subscriber sub_;
+  std::vector<diagnostic_msgs::DiagnosticStatus> statuses_;
+};
+
+/// The values of a diagnostic status, by key.
+inline std::map<std::string, std::string> valuesOf(const diagnostic_msgs::DiagnosticStatus& status)
+{
+  std::map<std::string, std::string> values;
+  for (const auto& kv : status.values)
+    values[kv.key] = kv.value;
+  return values;
 }
 
 /// Calls a service, failing the test (false) if the call itself fails. A call whose connection

@@ -71,6 +71,9 @@ struct RuntimeParams
   bool new_map = false;               ///< start a new map: an existing database is moved aside first
   bool read_only = false;             ///< localise on the database without writing it
   double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
+  double diagnostics_min_rate_hz = 1.0;  ///< Hz: a slower input is WARN on /diagnostics (0 = no bound)
+  double diagnostics_max_rate_hz = 0.0;  ///< Hz: a faster input is WARN on /diagnostics (0 = no bound)
+  double diagnostics_max_delay = 2.0;    ///< s from a frame's stamp to its processing beyond which /diagnostics WARN
 };
 
 /** @brief All parameters. */
@@ -220,6 +223,16 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "database_max_mb", "MB",
                    "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },
         p.runtime.database_max_mb);
+  visit(ParamInfo{ "diagnostics_min_rate_hz", "Hz",
+                   "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0, 1000.0 },
+        p.runtime.diagnostics_min_rate_hz);
+  visit(ParamInfo{ "diagnostics_max_rate_hz", "Hz",
+                   "/diagnostics is WARN while images arrive faster than this (0 = no bound)", 0.0, 1e6 },
+        p.runtime.diagnostics_max_rate_hz);
+  visit(ParamInfo{ "diagnostics_max_delay", "s",
+                   "/diagnostics is WARN when a frame is processed more than this after its stamp (the node lags)",
+                   0.01, 3600.0 },
+        p.runtime.diagnostics_max_delay);
 }
 
 /** @brief A parameter that was renamed: its old key is still read, with a warning, unless the new key is set too. */

@@ -46,6 +46,7 @@
 #include <vector>
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
 #include <image_transport/image_transport.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CompressedImage.h>
@@ -166,6 +167,12 @@ private:
   double last_stamp_ = 0.0;
   Clock::time_point last_image_time_;
   StampThrottle rate_throttle_;  ///< ~max_rate_hz (guarded by input_mutex_)
+  // diagnostic_updater's checks: input frequency (ticked per received image, bounds
+  // ~diagnostics_min/max_rate_hz) and stamp delay (ticked per processed frame, ~diagnostics_max_delay).
+  double diagnostics_min_rate_;
+  double diagnostics_max_rate_;
+  diagnostic_updater::FrequencyStatus input_rate_;
+  diagnostic_updater::TimeStampStatus frame_delay_;
   FrameQueue queue_;
   std::thread worker_;
   std::atomic<bool> stopping_{ false };
@@ -179,9 +186,8 @@ private:
   std::mutex figures_mutex_;  ///< guards the fields below
   std::deque<double> latency_ms_;     ///< arrival to publication, recent frames
   std::deque<double> processing_ms_;  ///< pipeline time, recent frames
-  std::int64_t received_at_last_diagnostics_ = 0;
+  std::int64_t dropped_at_last_diagnostics_ = 0;
   std::string input_problem_;  ///< inputProblem() at the last diagnostics tick
-  Clock::time_point last_diagnostics_time_;
 
   // ROS interface.
   image_transport::ImageTransport it_;
