@@ -107,6 +107,10 @@ new_map: false
 read_only: false
 # size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09
 database_max_mb: 0
+# ~save_map and ~load_map read and write only in this folder (relative paths are taken in it); $ROS_HOME and ~ as for database
+map_folder: "$ROS_HOME/omni_topo_slam"
+# ~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)
+allow_any_path: false
 # /diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound) [Hz]; range 0 .. 1000
 diagnostics_min_rate_hz: 1
 # /diagnostics is WARN while images arrive faster than this (0 = no bound) [Hz]; range 0 .. 1e+06

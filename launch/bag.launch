@@ -10,6 +10,7 @@
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
+  <arg name="map_folder" default="" doc="folder of ~save_map and ~load_map (empty: the config's value, $ROS_HOME/omni_topo_slam)"/>
   <arg name="map_frame" default="" doc="tf frame of place poses, e.g. map for make_synthetic_bag bags (empty: the config's value)"/>
   <arg name="base_frame" default="" doc="robot frame, e.g. base_link for make_synthetic_bag bags (empty: the config's value)"/>
   <arg name="node_name" default="topo_slam" doc="name of the node"/>
@@ -23,6 +24,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="database" value="$(arg database)"/>
     <arg name="new_map" value="$(arg new_map)"/>
+    <arg name="map_folder" value="$(arg map_folder)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
     <arg name="node_name" value="$(arg node_name)"/>

@@ -7,6 +7,7 @@
   <arg name="image_transport" default="" doc="raw or compressed (empty: the config's value, raw)"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
+  <arg name="map_folder" default="" doc="folder of ~save_map and ~load_map (empty: the config's value, $ROS_HOME/omni_topo_slam)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
   <arg name="map_frame" default="map" doc="tf frame of place poses (make_synthetic_bag: map; empty: no tf)"/>
   <arg name="base_frame" default="base_link" doc="robot frame (make_synthetic_bag: base_link)"/>
@@ -21,6 +22,7 @@
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="database" value="$(arg database)"/>
     <arg name="new_map" value="$(arg new_map)"/>
+    <arg name="map_folder" value="$(arg map_folder)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>

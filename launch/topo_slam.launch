@@ -13,6 +13,8 @@
        doc="SQLite map file: continued if it exists, created otherwise; empty keeps the config's value (by default $ROS_HOME/omni_topo_slam/map.db)"/>
   <arg name="new_map" default="false"
        doc="true: start a new map; the old database is renamed to map-UTC-TIME.db beside it (nothing is deleted)"/>
+  <arg name="map_folder" default=""
+       doc="folder ~save_map and ~load_map use (file names are taken in it); empty keeps the config's value ($ROS_HOME/omni_topo_slam)"/>
   <arg name="map_frame" default=""
        doc="tf frame of place poses (with base_frame); empty keeps the config's value (by default: no tf)"/>
   <arg name="base_frame" default=""
@@ -26,6 +28,7 @@
     <param name="image_transport" type="str" value="$(arg image_transport)" unless="$(eval arg('image_transport') == '')"/>
     <param name="database" type="str" value="$(arg database)" unless="$(eval arg('database') == '')"/>
     <param name="new_map" value="$(arg new_map)"/>
+    <param name="map_folder" type="str" value="$(arg map_folder)" unless="$(eval arg('map_folder') == '')"/>
     <param name="map_frame" type="str" value="$(arg map_frame)" unless="$(eval arg('map_frame') == '')"/>
     <param name="base_frame" type="str" value="$(arg base_frame)" unless="$(eval arg('base_frame') == '')"/>
   </node>

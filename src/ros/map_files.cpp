@@ -89,4 +89,52 @@ std::string setDatabaseAside(const std::string& path, std::time_t now)
   return target;
 }
 
+std::string labelProblem(const std::string& label)
+{
+  if (label.size() > kMaxLabelBytes)
+    return concat("the label is ", label.size(), " bytes long, more than the ", kMaxLabelBytes, " a label may have");
+  for (const char c : label)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      return concat("the label holds a control character (code ", static_cast<int>(static_cast<unsigned char>(c)),
+                    "): labels are one line of text");
+  return "";
+}
+
+std::string resolveMapPath(const std::string& path, const std::string& folder, bool allow_any, std::string& problem)
+{
+  problem.clear();
+  if (path.empty())
+  {
+    problem = "empty path";
+    return "";
+  }
+  std::error_code ec;
+  fs::path requested(path);
+  if (requested.is_relative())
+    requested = fs::path(folder) / requested;
+  const fs::path resolved = fs::weakly_canonical(fs::absolute(requested, ec), ec);
+  if (ec)
+  {
+    problem = concat("cannot resolve '", path, "': ", ec.message());
+    return "";
+  }
+  if (allow_any)
+    return resolved.string();
+  const fs::path root = fs::weakly_canonical(fs::absolute(folder, ec), ec);
+  // Inside: every component of the folder, then at least one more.
+  auto r = root.begin();
+  auto p = resolved.begin();
+  for (; r != root.end() && p != resolved.end() && *r == *p; ++r, ++p)
+  {
+  }
+  const bool inside = r == root.end() && p != resolved.end() && !p->empty();
+  if (ec || !inside)
+  {
+    problem = concat("'", path, "' is outside the map folder '", root.string(),
+                     "' (~map_folder): give a file name in it, or set ~allow_any_path to use any path");
+    return "";
+  }
+  return resolved.string();
+}
+
 }  // namespace omni_topo_slam_ros

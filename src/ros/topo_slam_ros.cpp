@@ -152,6 +152,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   : nh_(nh)
   , pnh_(pnh)
   , params_(loadParams(pnh))
+  , map_folder_(expandPath(params_.runtime.map_folder))
   , image_topic_(inputTopic(nh, params_))
   , rate_throttle_(params_.runtime.max_rate_hz)
   , diagnostics_min_rate_(params_.runtime.diagnostics_min_rate_hz)
@@ -287,6 +288,9 @@ void TopoSlamRos::openDatabase()
         store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
       continueFrameIndices();
       source_ = path;
+      source_read_only_ = read_only;
+      if (read_only)
+        read_only_files_.push_back(path);
       ROS_INFO("%s: continuing the map of '%s': %zu places, %zu frames", pnh_.getNamespace().c_str(), path.c_str(),
                pipeline_->map().numPlaces(), pipeline_->map().numFrames());
     }
@@ -738,7 +742,7 @@ bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMa
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.map = mapMsg(pipeline_->snapshot(), pipeline_->map().currentPlace());
   res.database = store_ ? store_->path() : "";
-  res.read_only = store_ ? store_->readOnly() : !source_.empty();
+  res.read_only = store_ ? store_->readOnly() : source_read_only_;
   res.source = source_;
   return true;
 }
@@ -746,24 +750,39 @@ bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMa
 bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam::SaveMap::Response& res)
 {
   res.success = false;
-  if (const std::string problem = pathProblem(req.path, false); !problem.empty())
+  std::string problem;
+  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  if (problem.empty())
+    problem = pathProblem(path, false);
+  if (!problem.empty())
   {
     res.message = problem;
     return true;
   }
   std::lock_guard<std::mutex> lock(map_mutex_);
-  if (store_ && sameFile(store_->path(), req.path))
+  if (store_ && sameFile(store_->path(), path))
   {
     // Renaming a new file over the open database would detach this node from it.
-    res.message = concat("'", req.path, "' is the live database (always up to date); save to another path to copy it");
+    res.message = store_->readOnly() ?
+                      concat("'", path, "' is the read-only database this map came from: it is never written; save to another path") :
+                      concat("'", path, "' is the live database (always up to date); save to another path to copy it");
     return true;
   }
+  for (const auto& file : read_only_files_)
+    if (sameFile(file, path))
+    {
+      res.message = concat("'", path, "' is a map this node loaded read-only: it is never overwritten; save to another path");
+      return true;
+    }
+  std::error_code ec;
+  if (fs::path(path).parent_path() == fs::path(map_folder_) && !fs::exists(map_folder_, ec))
+    fs::create_directories(map_folder_, ec);
   try
   {
-    omni_topo_slam::saveMapFile(*pipeline_, req.path);
+    omni_topo_slam::saveMapFile(*pipeline_, path);
     res.success = true;
     res.message = concat("saved ", pipeline_->map().numPlaces(), " places and ", pipeline_->map().numFrames(),
-                         " frames to '", req.path, "'");
+                         " frames to '", path, "'");
     ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   }
   catch (const std::exception& e)
@@ -778,25 +797,29 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   res.success = false;
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
-  if (const std::string problem = pathProblem(req.path, true); !problem.empty())
+  std::string problem;
+  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  if (problem.empty())
+    problem = pathProblem(path, true);
+  if (!problem.empty())
   {
     res.message = problem + " (the map in memory is kept)";
     return true;
   }
   const bool read_only = req.read_only || params_.runtime.read_only;
-  if (store_ && sameFile(store_->path(), req.path))
+  if (store_ && sameFile(store_->path(), path))
   {
     res.success = true;
-    res.message = concat("'", req.path, "' is the live database: the map in memory is its content");
+    res.message = concat("'", path, "' is the live database: the map in memory is its content");
     return true;
   }
   // Writable: mapping continues into that database (loadMapFile hands back the open store).
-  const bool continue_into = isDatabasePath(req.path) && !read_only;
+  const bool continue_into = isDatabasePath(path) && !read_only;
   std::unique_ptr<omni_topo_slam::MapStore> store;
   try
   {
     // Throws (foreign, corrupt, locked, a .json without features) before touching the pipeline.
-    store = omni_topo_slam::loadMapFile(req.path, !continue_into, *pipeline_);
+    store = omni_topo_slam::loadMapFile(path, !continue_into, *pipeline_);
   }
   catch (const std::exception& e)
   {
@@ -822,24 +845,33 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
     catch (const std::exception& e)
     {
       ROS_WARN("%s: cannot set up '%s' for writing (size bound, session start): %s", pnh_.getNamespace().c_str(),
-               req.path.c_str(), e.what());
+               path.c_str(), e.what());
     }
   }
   ++generation_;
   ++map_version_;
   continueFrameIndices();
-  source_ = req.path;
+  source_ = path;
+  source_read_only_ = !store_;
+  if (source_read_only_)
+    read_only_files_.push_back(path);
   map_dirty_ = true;
   res.success = true;
   res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
   res.message = concat("loaded ", res.places, " places and ", pipeline_->map().numFrames(), " frames from '",
-                       req.path, "'", store_ ? " (mapping continues into it)" : " (read-only)", detached);
+                       path, "'", store_ ? " (mapping continues into it)" : " (read-only)", detached);
   ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   return true;
 }
 
 bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res)
 {
+  if (const std::string problem = labelProblem(req.label); !problem.empty())
+  {
+    res.success = false;
+    res.message = problem + " (nothing changed)";
+    return true;
+  }
   std::lock_guard<std::mutex> lock(map_mutex_);
   if (!pipeline_->setLabel(req.place, req.label))
   {
@@ -877,6 +909,7 @@ bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response
   const std::size_t places = pipeline_->map().numPlaces();
   pipeline_->reset();
   source_.clear();
+  source_read_only_ = false;
   ++map_version_;
   map_dirty_ = true;
   const std::string error = persistAll();

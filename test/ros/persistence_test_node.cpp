@@ -512,7 +512,8 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   ros::NodeHandle nh;
   RosoutLog rosout(nh);
   {
-    NodeProcess node(name, kImageTopic, { "database:=" + db, "database_max_mb:=0.08" }, dir.file("full.log"));
+    NodeProcess node(name, kImageTopic, { "database:=" + db, "database_max_mb:=0.08", "allow_any_path:=true" },
+                     dir.file("full.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("full.log"));
     ASSERT_TRUE(play(node, images, range(0, kFrames), 0, &events)) << readText(dir.file("full.log"));
     ASSERT_EQ(events.size(), static_cast<std::size_t>(kFrames));
@@ -555,7 +556,8 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   // Both files load as maps: a node continues the database (no bound now) where it stopped.
   const std::size_t stored_frames = storedAssignment(db).size();
   {
-    NodeProcess node("persist_full_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
+    NodeProcess node("persist_full_resume", kImageTopic, { "database:=" + db, "allow_any_path:=true" },
+                     dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
     EXPECT_EQ(framesOf(getMap(node)).size(), stored_frames);
     omni_topo_slam::LoadMap load;

@@ -71,6 +71,8 @@ struct RuntimeParams
   bool new_map = false;               ///< start a new map: an existing database is moved aside first
   bool read_only = false;             ///< localise on the database without writing it
   double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
+  std::string map_folder = "$ROS_HOME/omni_topo_slam";  ///< the only folder ~save_map / ~load_map use
+  bool allow_any_path = false;        ///< ~save_map / ~load_map may use paths outside map_folder
   double diagnostics_min_rate_hz = 1.0;  ///< Hz: a slower input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_rate_hz = 0.0;  ///< Hz: a faster input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_delay = 2.0;    ///< s from a frame's stamp to its processing beyond which /diagnostics WARN
@@ -223,6 +225,13 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "database_max_mb", "MB",
                    "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },
         p.runtime.database_max_mb);
+  visit(ParamInfo{ "map_folder", "text",
+                   "~save_map and ~load_map read and write only in this folder (relative paths are taken in it); "
+                   "$ROS_HOME and ~ as for database" },
+        p.runtime.map_folder);
+  visit(ParamInfo{ "allow_any_path", "bool",
+                   "~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)" },
+        p.runtime.allow_any_path);
   visit(ParamInfo{ "diagnostics_min_rate_hz", "Hz",
                    "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0, 1000.0 },
         p.runtime.diagnostics_min_rate_hz);

@@ -5,6 +5,7 @@
  */
 #pragma once
 
+#include <cstddef>
 #include <ctime>
 #include <string>
 
@@ -28,5 +29,23 @@ std::string expandPath(const std::string& text);
  * @throws std::runtime_error naming the file if it cannot be renamed (nothing is moved then)
  */
 std::string setDatabaseAside(const std::string& path, std::time_t now);
+
+/** @brief Longest label ~set_label accepts (bytes of UTF-8). */
+constexpr std::size_t kMaxLabelBytes = 100;
+
+/**
+ * @brief Why `label` is refused as a place label, or "" if it is fine: longer than
+ * kMaxLabelBytes, or holding a control character (a newline would break logs and tables).
+ */
+std::string labelProblem(const std::string& label);
+
+/**
+ * @brief The file a map service is to use for the requested `path`: a relative path is taken in
+ * `folder`; the result is absolute, with `..` and symbolic links resolved. Unless `allow_any`,
+ * it must lie inside `folder` (after the same resolution, so neither `..` nor a link leads out).
+ * @param[out] problem why the path is refused ("" if it is not)
+ * @return the resolved path, "" when refused
+ */
+std::string resolveMapPath(const std::string& path, const std::string& folder, bool allow_any, std::string& problem);
 
 }  // namespace omni_topo_slam_ros

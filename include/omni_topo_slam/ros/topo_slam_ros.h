@@ -145,6 +145,7 @@ private:
   ros::NodeHandle nh_;
   ros::NodeHandle pnh_;
   omni_topo_slam::Params params_;
+  std::string map_folder_;  ///< ~map_folder, expanded: where the map services may read and write
   std::string image_topic_;  ///< resolved input topic, for messages
 
   // The map: pipeline and database, guarded by map_mutex_ (worker and services).
@@ -156,6 +157,8 @@ private:
   FrameIndex first_unsaved_ = -1;                    ///< the first of them
   std::string store_error_;                          ///< the last write error ("" if none)
   std::string source_;  ///< the file the map in memory was read from ("" if started here)
+  bool source_read_only_ = false;  ///< source_ was opened read-only
+  std::vector<std::string> read_only_files_;  ///< every file opened read-only: ~save_map never overwrites them
   std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
 
   // Input state.
