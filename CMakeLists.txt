@@ -91,10 +91,14 @@ target_link_libraries(topo_slam_node omni_topo_slam_ros)
 add_library(omni_topo_slam_nodelet src/nodelets/topo_slam_nodelet.cpp)
 target_link_libraries(omni_topo_slam_nodelet omni_topo_slam_ros)
 
-# Tools: ROS-free pipeline, rosbag only for reading/writing bags (no master needed).
-foreach(tool topo_slam_offline make_synthetic_bag evaluate_map)
+# Tools: ROS-free pipeline, rosbag only for reading/writing bags (no master needed), and
+# query_place, a service client. One command line for all (src/tools/command_line.cpp).
+add_library(omni_topo_slam_tools STATIC src/tools/command_line.cpp)
+target_include_directories(omni_topo_slam_tools PUBLIC include ${Boost_INCLUDE_DIRS})
+target_link_libraries(omni_topo_slam_tools PUBLIC Boost::program_options)
+foreach(tool topo_slam_offline make_synthetic_bag evaluate_map query_place)
   add_executable(${tool} src/tools/${tool}.cpp)
-  target_link_libraries(${tool} omni_topo_slam_ros)
+  target_link_libraries(${tool} omni_topo_slam_ros omni_topo_slam_tools)
 endforeach()
 
 # The parameter-selection harness: generated worlds in memory, no ROS at all.
@@ -102,7 +106,7 @@ add_executable(tune_defaults src/tools/tune_defaults.cpp)
 target_link_libraries(tune_defaults omni_topo_slam_core)
 
 install(TARGETS omni_topo_slam_core omni_topo_slam_ros omni_topo_slam_nodelet topo_slam_node
-                topo_slam_offline make_synthetic_bag evaluate_map tune_defaults
+                topo_slam_offline make_synthetic_bag evaluate_map query_place tune_defaults
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -133,7 +137,8 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   file(GLOB ROS_TESTS CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ROS_TESTS})
-    add_rostest(${t} DEPENDENCIES topo_slam_node omni_topo_slam_nodelet topo_slam_offline make_synthetic_bag)
+    add_rostest(${t} DEPENDENCIES topo_slam_node omni_topo_slam_nodelet topo_slam_offline make_synthetic_bag
+                                  evaluate_map query_place)
   endforeach()
 
   # Every launch file: its packages, node types, included files and arguments. The `bag`

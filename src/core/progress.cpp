@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <unistd.h>
+
 namespace omni_topo_slam
 {
 namespace
@@ -12,7 +14,10 @@ constexpr auto kRedrawPeriod = std::chrono::milliseconds(200);
 }  // namespace
 
 ProgressBar::ProgressBar(std::size_t total, bool enabled)
-  : total_(total), enabled_(enabled), start_(std::chrono::steady_clock::now()), last_draw_(start_ - kRedrawPeriod)
+  : total_(total)
+  , enabled_(enabled && ::isatty(::fileno(stderr)) == 1)
+  , start_(std::chrono::steady_clock::now())
+  , last_draw_(start_ - kRedrawPeriod)
 {
 }
 

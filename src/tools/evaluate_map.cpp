@@ -1,8 +1,9 @@
-// evaluate_map: scores a map JSON against ground truth (a CSV, or a bag's odometry), prints a
+// evaluate_map: scores a map (JSON or database) against ground truth (a CSV, or a bag's odometry), prints a
 // table, writes metrics.json, and draws the map over the trajectory.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -21,49 +22,18 @@
 #include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/storage/atomic_file.h"
 #include "omni_topo_slam/core/storage/map_json.h"
+#include "omni_topo_slam/core/storage/map_store.h"
+#include "omni_topo_slam/tools/command_line.h"
 
 namespace
 {
 using namespace omni_topo_slam;
 
-constexpr int kExitRuntimeError = 1;
-constexpr int kExitUsageError = 2;
 constexpr const char* kDefaultOdomTopic = "/ground_truth/odom";
 /// A frame whose nearest odometry message is further away than this has no ground truth.
 constexpr double kDefaultMaxOdomGap = 0.5;  // s
 
-const char* const kUsage = R"(usage: evaluate_map --map MAP.json (--gt GT.csv | --bag FILE.bag [--odom-topic TOPIC])
-                    [--radius R] [--min-gap T] [--out metrics.json] [--png map.png]
-                    [--sweep pr.png] [--oracle oracle_map.json] [--loop-closures lc.csv]
-
-Scores a topological map against ground truth with the metrics of interface.md and prints a
-table (overall and per lap when the ground truth names laps).
-
-  --map FILE            map JSON ("omni_topo_slam/map", version 1) to score
-  --gt FILE             ground truth CSV: frame,stamp_sec,x,y,yaw[,lap]
-  --bag FILE            ground truth from a bag's nav_msgs/Odometry: each map frame takes the
-                        message whose stamp is nearest the frame's stamp
-  --odom-topic TOPIC    odometry topic in the bag (default /ground_truth/odom)
-  --max-odom-gap S      frames further than S seconds from every odometry message get no
-                        ground truth (default 0.5)
-  --radius R            R in metres: frames within R show the same place (default 5)
-  --min-gap T           T in seconds: a revisit is at least T after the earlier visit (default 30)
-  --out FILE            write the figures as JSON (keys revisit_precision, node_precision, ...)
-  --png FILE            draw the map over the trajectory
-  --sweep FILE          draw the precision-recall curve of the similarity sweep (and of the
-                        loop-closure scores when --loop-closures has them)
-  --oracle FILE         write the oracle map (the ground-truth partition) as map JSON
-  --loop-closures FILE  also score a detector's lines query_frame,match_frame[,score]
-  --help                show this text
-
-Exit status: 0 on success, 1 on runtime errors (unreadable files...), 2 on usage errors.
-)";
-
-/** Thrown for bad command lines: reported with the usage hint, exit status 2. */
-struct UsageError : std::runtime_error
-{
-  using std::runtime_error::runtime_error;
-};
+using omni_topo_slam_tools::UsageError;
 
 struct Options
 {
@@ -80,81 +50,60 @@ struct Options
   std::string loop_closures_path;
 };
 
-double parseNumber(const std::string& option, const std::string& text)
+void declareOptions(omni_topo_slam_tools::CommandLine& cli, Options& o)
 {
-  std::size_t used = 0;
-  double value = 0.0;
-  try
-  {
-    value = std::stod(text, &used);
-  }
-  catch (const std::exception&)
-  {
-    used = 0;
-  }
-  if (used != text.size() || text.empty() || !std::isfinite(value))
-    throw UsageError(option + " needs a number, got \"" + text + "\"");
-  return value;
+  namespace po = omni_topo_slam_tools::po;
+  cli.options().add_options()
+    ("map", po::value(&o.map_path)->value_name("FILE"),
+     "the map to score: a map JSON (\"omni_topo_slam/map\", version 1) or a map database (.db)")
+    ("gt", po::value(&o.gt_path)->value_name("FILE"), "ground truth CSV: frame,stamp_sec,x,y,yaw[,lap]")
+    ("bag", po::value(&o.bag_path)->value_name("FILE"),
+     "ground truth from a bag's nav_msgs/Odometry: each map frame takes the message whose stamp is nearest")
+    ("odom-topic", po::value(&o.odom_topic)->value_name("TOPIC")->default_value(o.odom_topic), "odometry topic in the bag")
+    ("max-odom-gap", po::value(&o.max_odom_gap)->value_name("S")->default_value(o.max_odom_gap),
+     "frames further than S seconds from every odometry message get no ground truth")
+    ("radius", po::value(&o.params.radius)->value_name("R")->default_value(o.params.radius),
+     "R in metres: frames within R show the same place")
+    ("min-gap", po::value(&o.params.min_gap)->value_name("T")->default_value(o.params.min_gap),
+     "T in seconds: a revisit is at least T after the earlier visit")
+    ("out", po::value(&o.out_path)->value_name("FILE"), "write the figures as JSON (revisit_precision, node_precision, ...)")
+    ("png", po::value(&o.png_path)->value_name("FILE"), "draw the map over the trajectory")
+    ("sweep", po::value(&o.sweep_path)->value_name("FILE"),
+     "draw the precision-recall curve of the similarity sweep (and of the loop-closure scores of --loop-closures)")
+    ("oracle", po::value(&o.oracle_path)->value_name("FILE"), "write the oracle map (the ground-truth partition) as map JSON")
+    ("loop-closures", po::value(&o.loop_closures_path)->value_name("FILE"),
+     "also score a detector's lines query_frame,match_frame[,score]");
 }
 
-/// Parses the command line; returns nullopt for --help.
-std::optional<Options> parseArguments(int argc, char** argv)
+void checkOptions(Options& o, const omni_topo_slam_tools::po::variables_map& vm)
 {
-  Options options;
-  const std::map<std::string, std::string*> paths = {
-    { "--map", &options.map_path },       { "--gt", &options.gt_path },
-    { "--bag", &options.bag_path },       { "--odom-topic", &options.odom_topic },
-    { "--out", &options.out_path },       { "--png", &options.png_path },
-    { "--sweep", &options.sweep_path },   { "--oracle", &options.oracle_path },
-    { "--loop-closures", &options.loop_closures_path },
-  };
-  const std::map<std::string, double*> numbers = {
-    { "--radius", &options.params.radius },
-    { "--min-gap", &options.params.min_gap },
-    { "--max-odom-gap", &options.max_odom_gap },
-  };
-  std::set<std::string> seen;
-  for (int i = 1; i < argc; ++i)
-  {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h")
-      return std::nullopt;
-    const bool is_path = paths.count(arg) > 0;
-    if (!is_path && !numbers.count(arg))
-      throw UsageError("unknown argument \"" + arg + "\"");
-    if (!seen.insert(arg).second)
-      throw UsageError(arg + " given twice");
-    if (i + 1 >= argc)
-      throw UsageError(arg + " needs a value");
-    const std::string value = argv[++i];
-    if (is_path)
-    {
-      if (value.empty())
-        throw UsageError(arg + " needs a non-empty value");
-      *paths.at(arg) = value;
-    }
-    else
-    {
-      *numbers.at(arg) = parseNumber(arg, value);
-    }
-  }
-  if (options.map_path.empty())
+  using omni_topo_slam_tools::given;
+  if (o.map_path.empty())
     throw UsageError("--map is required");
-  if (options.gt_path.empty() == options.bag_path.empty())
+  if (o.gt_path.empty() == o.bag_path.empty())
     throw UsageError("give exactly one of --gt and --bag");
-  if (!options.gt_path.empty() && (seen.count("--odom-topic") || seen.count("--max-odom-gap")))
+  if (!o.gt_path.empty() && (given(vm, "odom-topic") || given(vm, "max-odom-gap")))
     throw UsageError("--odom-topic and --max-odom-gap only apply with --bag");
+  if (!std::isfinite(o.params.radius) || !std::isfinite(o.params.min_gap))
+    throw UsageError("--radius and --min-gap need finite numbers");
   try
   {
-    options.params.validate();
+    o.params.validate();
   }
   catch (const std::invalid_argument& e)
   {
     throw UsageError(std::string("--radius/--min-gap: ") + e.what());
   }
-  if (!(options.max_odom_gap >= 0.0))
+  if (!(o.max_odom_gap >= 0.0))
     throw UsageError("--max-odom-gap must be >= 0 s");
-  return options;
+}
+
+/// A map JSON, or the map of a map database (opened read-only; its features are not needed).
+MapSnapshot readMap(const std::string& path)
+{
+  if (std::filesystem::path(path).extension() == ".db")
+    return MapStore(path, true, MatchParams{}).load().snapshot;
+  return readMapJson(path);
 }
 
 double yawOf(const geometry_msgs::Quaternion& q)
@@ -275,7 +224,7 @@ std::vector<std::string> legendLines(const MetricsReport& report)
 
 int run(const Options& options)
 {
-  const MapSnapshot map = readMapJson(options.map_path);
+  const MapSnapshot map = readMap(options.map_path);
   const std::vector<GroundTruthFrame> truth = loadGroundTruth(options, map);
   checkOverlap(map, truth);
 
@@ -323,28 +272,16 @@ int run(const Options& options)
 
 int main(int argc, char** argv)
 {
-  std::optional<Options> options;
-  try
-  {
-    options = parseArguments(argc, argv);
-  }
-  catch (const UsageError& e)
-  {
-    std::cerr << "evaluate_map: " << e.what() << "\n(run evaluate_map --help for the usage)\n";
-    return kExitUsageError;
-  }
-  if (!options)
-  {
-    std::cout << kUsage;
-    return EXIT_SUCCESS;
-  }
-  try
-  {
-    return run(*options);
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "evaluate_map: error: " << e.what() << "\n";
-    return kExitRuntimeError;
-  }
+  Options options;
+  omni_topo_slam_tools::CommandLine cli(
+      "evaluate_map", "--map MAP.json|MAP.db (--gt GT.csv | --bag FILE.bag) [options]",
+      "Scores a topological map against ground truth with the metrics of the project's contract (revisit\n"
+      "precision/recall/F1, node precision/recall, edge precision, nodes per place, per lap when the ground\n"
+      "truth names laps), prints a table and writes the figures, the map picture and the oracle on request.");
+  declareOptions(cli, options);
+  cli.setEpilogue("Exit status: 0 on success, 1 on runtime errors (unreadable files ...), 2 on usage errors.");
+  return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
+    checkOptions(options, vm);
+    return run(options);
+  });
 }

@@ -32,6 +32,7 @@
 #include "omni_topo_slam/core/eval/ground_truth.h"
 #include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/tools/command_line.h"
 
 namespace fs = std::filesystem;
 using omni_topo_slam::GroundTruthFrame;
@@ -41,9 +42,6 @@ using omni_topo_slam::synth::SynthOptions;
 
 namespace
 {
-constexpr int kExitRuntime = 1;
-constexpr int kExitUsage = 2;
-
 const char* const kImageTopic = "/camera/image_raw";
 const char* const kOdomTopic = "/ground_truth/odom";
 const char* const kTfTopic = "/tf";
@@ -52,11 +50,7 @@ const char* const kMapFrame = "map";
 const char* const kBaseFrame = "base_link";
 const char* const kCameraFrame = "camera";
 
-/** A problem with the command line: reported with a hint to --help, exit code 2. */
-struct UsageError : std::runtime_error
-{
-  using std::runtime_error::runtime_error;
-};
+using omni_topo_slam_tools::UsageError;
 
 struct Args
 {
@@ -65,7 +59,7 @@ struct Args
   std::string png_dir;
   std::string gt_csv;
   std::string compression = "none";
-  bool help = false;
+  long long seed = 0;  ///< read signed, so that a negative seed is refused instead of wrapped
 };
 
 std::string worldList()
@@ -76,147 +70,42 @@ std::string worldList()
   return s;
 }
 
-void printUsage(std::ostream& os)
+/// Declares every option on `cli`, bound to `a`.
+void declareOptions(omni_topo_slam_tools::CommandLine& cli, Args& a)
 {
+  namespace po = omni_topo_slam_tools::po;
   const SynthOptions d;
-  os << "Usage: make_synthetic_bag --out FILE.bag [options]\n"
-        "\n"
-        "Renders a deterministic synthetic sequence of 360-degree panoramas with ground truth\n"
-        "and writes it to a rosbag (no ROS master needed).\n"
-        "\n"
-        "Options:\n"
-        "  --world "
-     << worldList() << "   world to drive through (default " << d.world << ")\n"
-     << "  --seed N               details, walkers, noise and later laps' lighting (default " << d.seed
-     << ")\n"
-        "  --laps N               laps of the route; every 3rd lap (2, 5, ...) is driven in reverse\n"
-        "                         (default "
-     << d.laps
-     << ")\n"
-        "  --width W              panorama width in px, even (default "
-     << d.width << ")\n"
-     << "  --height H             panorama height in px (default " << d.height << ")\n"
-     << "  --frames N             write at most N frames, 0 = all (default 0)\n"
-        "  --rate HZ              frame rate (default "
-     << d.rate_hz
-     << ")\n"
-        "  --noise SIGMA          sensor noise in grey levels (default "
-     << d.noise_sigma
-     << ")\n"
-        "  --no-occluders         no walking people\n"
-        "  --textures DIR         folder of photographs (default "
-     << d.texture_dir << ",\n"
-     << "                         from the Debian package mate-backgrounds)\n"
-        "  --out FILE.bag         the bag to write (required)\n"
-        "  --gt-csv FILE.csv      ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)\n"
-        "  --png-dir DIR          also write every frame as DIR/frame_%06d.png\n"
-        "  --compression none|lz4|bz2   bag chunk compression (default none:\n"
-        "                         the sensor noise leaves little to compress)\n"
-        "  --help                 this text\n"
-        "\n"
-        "Topics: /camera/image_raw (sensor_msgs/Image, bgr8, frame_id camera, seq = frame index),\n"
-        "/ground_truth/odom (nav_msgs/Odometry, map -> base_link), /tf (map -> base_link),\n"
-        "/tf_static (base_link -> camera). Message time = header stamp; frame 0 is stamped\n"
-        "1290000000.0 s. Ground truth CSV columns: frame,stamp_sec,x,y,yaw,lap.\n"
-        "Exit codes: 0 ok, 2 usage error, 1 runtime error.\n";
+  cli.options().add_options()
+    ("world", po::value(&a.synth.world)->value_name(worldList())->default_value(d.world), "world to drive through")
+    ("seed", po::value(&a.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)),
+     "details, walkers, noise and later laps' lighting")
+    ("laps", po::value(&a.synth.laps)->value_name("N")->default_value(d.laps),
+     "laps of the route; every 3rd lap (2, 5, ...) is driven in reverse")
+    ("width", po::value(&a.synth.width)->value_name("W")->default_value(d.width), "panorama width in px, even")
+    ("height", po::value(&a.synth.height)->value_name("H")->default_value(d.height), "panorama height in px")
+    ("frames", po::value(&a.synth.max_frames)->value_name("N")->default_value(0), "write at most N frames, 0 = all")
+    ("rate", po::value(&a.synth.rate_hz)->value_name("HZ")->default_value(d.rate_hz), "frame rate")
+    ("noise", po::value(&a.synth.noise_sigma)->value_name("SIGMA")->default_value(d.noise_sigma),
+     "sensor noise in grey levels")
+    ("no-occluders", "no walking people")
+    ("textures", po::value(&a.synth.texture_dir)->value_name("DIR")->default_value(d.texture_dir),
+     "folder of photographs (from the Debian package mate-backgrounds)")
+    ("out", po::value(&a.out)->value_name("FILE.bag"), "the bag to write (required)")
+    ("gt-csv", po::value(&a.gt_csv)->value_name("FILE.csv"),
+     "ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)")
+    ("png-dir", po::value(&a.png_dir)->value_name("DIR"), "also write every frame as DIR/frame_%06d.png")
+    ("compression", po::value(&a.compression)->value_name("none|lz4|bz2")->default_value(a.compression),
+     "bag chunk compression (none: the sensor noise leaves little to compress)");
 }
 
-long long parseInteger(const std::string& flag, const std::string& text)
+/// Checks the parsed values; @throws UsageError.
+void checkArgs(Args& a, const omni_topo_slam_tools::po::variables_map& vm)
 {
-  std::size_t used = 0;
-  long long v = 0;
-  try
-  {
-    v = std::stoll(text, &used);
-  }
-  catch (const std::exception&)
-  {
-    used = 0;
-  }
-  if (used == 0 || used != text.size())
-    throw UsageError(flag + " expects an integer, got '" + text + "'");
-  return v;
-}
-
-double parseNumber(const std::string& flag, const std::string& text)
-{
-  std::size_t used = 0;
-  double v = 0.0;
-  try
-  {
-    v = std::stod(text, &used);
-  }
-  catch (const std::exception&)
-  {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw UsageError(flag + " expects a number, got '" + text + "'");
-  return v;
-}
-
-Args parseArgs(int argc, char** argv)
-{
-  Args a;
-  for (int i = 1; i < argc; ++i)
-  {
-    std::string flag = argv[i];
-    std::string value;
-    bool has_value = false;
-    const std::size_t eq = flag.find('=');
-    if (flag.rfind("--", 0) == 0 && eq != std::string::npos)
-    {
-      value = flag.substr(eq + 1);
-      flag = flag.substr(0, eq);
-      has_value = true;
-    }
-    auto next = [&]() -> std::string {
-      if (has_value)
-        return value;
-      if (i + 1 >= argc)
-        throw UsageError(flag + " needs a value");
-      return argv[++i];
-    };
-    if (flag == "--help" || flag == "-h")
-      a.help = true;
-    else if (flag == "--world")
-      a.synth.world = next();
-    else if (flag == "--seed")
-    {
-      const long long s = parseInteger(flag, next());
-      if (s < 0)
-        throw UsageError("--seed must be >= 0");
-      a.synth.seed = static_cast<std::uint64_t>(s);
-    }
-    else if (flag == "--laps")
-      a.synth.laps = static_cast<int>(parseInteger(flag, next()));
-    else if (flag == "--width")
-      a.synth.width = static_cast<int>(parseInteger(flag, next()));
-    else if (flag == "--height")
-      a.synth.height = static_cast<int>(parseInteger(flag, next()));
-    else if (flag == "--frames")
-      a.synth.max_frames = parseInteger(flag, next());
-    else if (flag == "--rate")
-      a.synth.rate_hz = parseNumber(flag, next());
-    else if (flag == "--noise")
-      a.synth.noise_sigma = parseNumber(flag, next());
-    else if (flag == "--no-occluders")
-      a.synth.occluders = false;
-    else if (flag == "--textures")
-      a.synth.texture_dir = next();
-    else if (flag == "--out")
-      a.out = next();
-    else if (flag == "--gt-csv")
-      a.gt_csv = next();
-    else if (flag == "--png-dir")
-      a.png_dir = next();
-    else if (flag == "--compression")
-      a.compression = next();
-    else
-      throw UsageError("unknown argument '" + std::string(argv[i]) + "'");
-  }
-  if (a.help)
-    return a;
+  if (vm.count("no-occluders"))
+    a.synth.occluders = false;
+  if (a.seed < 0)
+    throw UsageError("--seed must be >= 0");
+  a.synth.seed = static_cast<std::uint64_t>(a.seed);
   if (a.out.empty())
     throw UsageError("--out FILE.bag is required");
   if (a.synth.width <= 0 || a.synth.height <= 0)
@@ -239,7 +128,6 @@ Args parseArgs(int argc, char** argv)
     const fs::path bag(a.out);
     a.gt_csv = (bag.parent_path() / (bag.stem().string() + "_groundtruth.csv")).string();
   }
-  return a;
 }
 
 geometry_msgs::Quaternion yawQuaternion(double yaw)
@@ -438,25 +326,19 @@ int run(const Args& a)
 int main(int argc, char** argv)
 {
   Args args;
-  try
-  {
-    args = parseArgs(argc, argv);
-    if (args.help)
-    {
-      printUsage(std::cout);
-      return 0;
-    }
+  omni_topo_slam_tools::CommandLine cli(
+      "make_synthetic_bag", "--out FILE.bag [options]",
+      "Renders a deterministic synthetic sequence of 360-degree panoramas with ground truth and writes it to\n"
+      "a rosbag (no ROS master needed).");
+  declareOptions(cli, args);
+  cli.setEpilogue(
+      "Topics: /camera/image_raw (sensor_msgs/Image, bgr8, frame_id camera, seq = frame index),\n"
+      "/ground_truth/odom (nav_msgs/Odometry, map -> base_link), /tf (map -> base_link),\n"
+      "/tf_static (base_link -> camera). Message time = header stamp; frame 0 is stamped\n"
+      "1290000000.0 s. Ground truth CSV columns: frame,stamp_sec,x,y,yaw,lap.\n"
+      "Exit status: 0 on success, 1 on runtime errors, 2 on usage errors.");
+  return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
+    checkArgs(args, vm);
     return run(args);
-  }
-  catch (const UsageError& e)
-  {
-    std::cerr << "make_synthetic_bag: error: " << e.what() << "\n(see make_synthetic_bag --help)"
-              << std::endl;
-    return kExitUsage;
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "\nmake_synthetic_bag: failed: " << e.what() << std::endl;
-    return kExitRuntime;
-  }
+  });
 }

@@ -22,6 +22,9 @@
 #include <rosbag/view.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <tf2/buffer_core.h>
+#include <tf2/exceptions.h>
+#include <tf2_msgs/TFMessage.h>
 
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
@@ -33,45 +36,18 @@
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
+#include "omni_topo_slam/tools/command_line.h"
 
 namespace fs = std::filesystem;
 using namespace omni_topo_slam;
 
 namespace
 {
-const char* const kUsage = R"(usage: topo_slam_offline (--bag FILE --topic TOPIC | --images DIR | --synthetic WORLD) [options]
-
-Runs the topological SLAM pipeline on every frame of a bag, an image folder (sorted by name) or
-a generated world rendered in memory.
-  --bag FILE          input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)
-  --topic TOPIC       image topic in the bag (default /camera/image_raw)
-  --images DIR        input folder of images (png, jpg, ...), processed in name order
-  --synthetic WORLD   frames of make_synthetic_bag's WORLD (campus, corridors), rendered in memory
-                      and handed over as sensor_msgs/Image bgr8 messages, as from a raw bag
-  --seed N --laps N --width W --height H
-                      the generated sequence (defaults as make_synthetic_bag: 1, 3, 2048, 618)
-  --rate HZ           stamps for --images: frame i gets i / HZ seconds (default 5)
-  --config FILE       parameters (flat YAML, see config/default.yaml)
-  --every N           process one frame in N (default: the config's process_every_n)
-  --max-frames N      stop after N input frames (0 = all)
-  --out-map FILE      map JSON (default map.json)
-  --db FILE           SQLite map database; an existing one is continued in a new session
-  --frames-csv FILE   one line per processed frame: decision, counts, ms per stage
-  --debug-dir DIR     write a segmentation/features picture of every N-th processed frame
-  --debug-every N     (default 25)
-  --reference-mser N  every N-th processed frame, also time one cv::MSER::detectRegions (OpenCV's
-                      defaults) on the full grey frame, and print the ratio of the median frame
-                      time to it (0 = off, the default; not counted in the frame times)
-  --quiet             no progress bar
-  --dump-config       print every parameter with its default as YAML and exit
-  --help              this text
-)";
-
 /** @brief Command-line options. */
 struct Options
 {
   std::string bag, topic = "/camera/image_raw", images, synthetic, config, out_map = "map.json", db, frames_csv,
-      debug_dir;
+      debug_dir, map_frame, base_frame;
   synth::SynthOptions synth;
   double rate = 5.0;
   int every = 0;
@@ -79,95 +55,59 @@ struct Options
   int debug_every = 25;
   int reference_mser = 0;
   bool quiet = false;
+  long long seed = 1;  ///< read signed, so that a negative seed is refused instead of wrapped
 };
 
-[[noreturn]] void usageError(const std::string& message)
+/// Declares every option of the tool on `cli`, bound to `o`.
+void declareOptions(omni_topo_slam_tools::CommandLine& cli, Options& o)
 {
-  std::cerr << "topo_slam_offline: " << message << "\n\n" << kUsage;
-  std::exit(2);
+  namespace po = omni_topo_slam_tools::po;
+  const synth::SynthOptions d;
+  cli.options().add_options()
+    ("bag", po::value(&o.bag)->value_name("FILE"), "input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)")
+    ("topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")
+    ("map-frame", po::value(&o.map_frame)->value_name("FRAME"),
+     "with --bag: each frame's pose is looked up in the bag's /tf and /tf_static, --base-frame in FRAME, "
+     "at the frame's stamp (default: the config's map_frame)")
+    ("base-frame", po::value(&o.base_frame)->value_name("FRAME"), "the robot's frame (default: the config's base_frame)")
+    ("images", po::value(&o.images)->value_name("DIR"), "input folder of images (png, jpg, ...), processed in name order")
+    ("synthetic", po::value(&o.synthetic)->value_name("WORLD"),
+     "frames of make_synthetic_bag's WORLD (campus, corridors), rendered in memory and handed over as "
+     "sensor_msgs/Image bgr8 messages, as from a raw bag")
+    ("seed", po::value(&o.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)), "--synthetic: seed")
+    ("laps", po::value(&o.synth.laps)->value_name("N")->default_value(d.laps), "--synthetic: laps")
+    ("width", po::value(&o.synth.width)->value_name("W")->default_value(d.width), "--synthetic: panorama width (px)")
+    ("height", po::value(&o.synth.height)->value_name("H")->default_value(d.height), "--synthetic: panorama height (px)")
+    ("rate", po::value(&o.rate)->value_name("HZ")->default_value(o.rate),
+     "stamps for --images (frame i at i / HZ s) and the frame rate of --synthetic")
+    ("config", po::value(&o.config)->value_name("FILE"), "parameters (flat YAML, see config/default.yaml)")
+    ("every", po::value(&o.every)->value_name("N"), "process one frame in N (default: the config's process_every_n)")
+    ("max-frames", po::value(&o.max_frames)->value_name("N")->default_value(0), "stop after N input frames (0 = all)")
+    ("out-map", po::value(&o.out_map)->value_name("FILE")->default_value(o.out_map), "map JSON to write")
+    ("db", po::value(&o.db)->value_name("FILE"), "SQLite map database; an existing one is continued in a new session")
+    ("frames-csv", po::value(&o.frames_csv)->value_name("FILE"), "one line per processed frame: decision, counts, ms per stage")
+    ("debug-dir", po::value(&o.debug_dir)->value_name("DIR"), "write a segmentation/features picture of every N-th processed frame")
+    ("debug-every", po::value(&o.debug_every)->value_name("N")->default_value(o.debug_every), "N of --debug-dir")
+    ("reference-mser", po::value(&o.reference_mser)->value_name("N")->default_value(0),
+     "every N-th processed frame, also time one cv::MSER::detectRegions (OpenCV's defaults) on the full grey "
+     "frame and print the ratio of the median frame time to it (0 = off; not counted in the frame times)")
+    ("quiet", po::bool_switch(&o.quiet), "no progress bar (there is none when stderr is not a terminal)")
+    ("dump-config", "print every parameter with its default as YAML and exit");
 }
 
-Options parseArgs(int argc, char** argv)
+/// Checks the parsed options (exactly one input, ranges); @throws UsageError.
+void checkOptions(Options& o, const omni_topo_slam_tools::po::variables_map& vm)
 {
-  Options o;
-  const auto value = [&](int& i) -> std::string {
-    if (i + 1 >= argc)
-      usageError(std::string(argv[i]) + " needs a value");
-    return argv[++i];
-  };
-  const auto number = [&](int& i) -> double {
-    const std::string name = argv[i];
-    const std::string text = value(i);
-    try
-    {
-      std::size_t used = 0;
-      const double v = std::stod(text, &used);
-      if (used == text.size())
-        return v;
-    }
-    catch (const std::exception&)
-    {
-    }
-    usageError(name + ": '" + text + "' is not a number");
-  };
-  for (int i = 1; i < argc; ++i)
-  {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h")
-    {
-      std::cout << kUsage;
-      std::exit(0);
-    }
-    else if (a == "--dump-config")
-    {
-      writeParamsYaml(Params{}, std::cout);
-      std::exit(0);
-    }
-    else if (a == "--bag")
-      o.bag = value(i);
-    else if (a == "--topic")
-      o.topic = value(i);
-    else if (a == "--images")
-      o.images = value(i);
-    else if (a == "--synthetic")
-      o.synthetic = value(i);
-    else if (a == "--seed")
-      o.synth.seed = static_cast<std::uint64_t>(number(i));
-    else if (a == "--laps")
-      o.synth.laps = static_cast<int>(number(i));
-    else if (a == "--width")
-      o.synth.width = static_cast<int>(number(i));
-    else if (a == "--height")
-      o.synth.height = static_cast<int>(number(i));
-    else if (a == "--rate")
-      o.rate = number(i);
-    else if (a == "--config")
-      o.config = value(i);
-    else if (a == "--every")
-      o.every = static_cast<int>(number(i));
-    else if (a == "--max-frames")
-      o.max_frames = static_cast<long>(number(i));
-    else if (a == "--out-map")
-      o.out_map = value(i);
-    else if (a == "--db")
-      o.db = value(i);
-    else if (a == "--frames-csv")
-      o.frames_csv = value(i);
-    else if (a == "--debug-dir")
-      o.debug_dir = value(i);
-    else if (a == "--debug-every")
-      o.debug_every = static_cast<int>(number(i));
-    else if (a == "--reference-mser")
-      o.reference_mser = static_cast<int>(number(i));
-    else if (a == "--quiet")
-      o.quiet = true;
-    else
-      usageError("unknown argument '" + a + "'");
-  }
+  using omni_topo_slam_tools::UsageError;
   if (int(!o.bag.empty()) + int(!o.images.empty()) + int(!o.synthetic.empty()) != 1)
-    usageError("give exactly one of --bag, --images or --synthetic");
+    throw UsageError("give exactly one of --bag, --images or --synthetic");
   if (o.rate <= 0 || o.every < 0 || o.max_frames < 0 || o.debug_every < 1 || o.reference_mser < 0)
-    usageError("--rate must be > 0; --every, --max-frames, --reference-mser >= 0; --debug-every >= 1");
+    throw UsageError("--rate must be > 0; --every, --max-frames, --reference-mser >= 0; --debug-every >= 1");
+  if (o.bag.empty() && (vm.count("map-frame") || vm.count("base-frame")))
+    throw UsageError("--map-frame and --base-frame apply to --bag only");
+  if (o.seed < 0)
+    throw UsageError("--seed must be >= 0");
+  o.synth.seed = static_cast<std::uint64_t>(o.seed);
   if (!o.synthetic.empty())
   {
     o.synth.world = o.synthetic;
@@ -178,10 +118,9 @@ Options parseArgs(int argc, char** argv)
     }
     catch (const std::invalid_argument& e)
     {
-      usageError(e.what());
+      throw UsageError(e.what());
     }
   }
-  return o;
 }
 
 /** @brief A source of frames: a bag topic or an image folder, in order. */
@@ -249,6 +188,60 @@ private:
   std::unique_ptr<rosbag::View> view_;
   rosbag::View::iterator it_;
 };
+
+/**
+ * @brief Poses from a bag's tf: every /tf and /tf_static message of the bag in one buffer that
+ * spans the whole bag, so a frame's pose is interpolated between the transforms around its stamp
+ * (the later one may come after the image in the bag).
+ */
+class BagPoses
+{
+public:
+  BagPoses(const std::string& path, std::string map_frame, std::string base_frame)
+    : map_frame_(std::move(map_frame)), base_frame_(std::move(base_frame))
+  {
+    rosbag::Bag bag(path, rosbag::bagmode::Read);
+    rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{ "/tf", "/tf_static" }));
+    const double span = view.size() > 0 ? (view.getEndTime() - view.getBeginTime()).toSec() : 0.0;
+    buffer_ = std::make_unique<tf2::BufferCore>(ros::Duration(span + kCacheMargin));
+    for (const rosbag::MessageInstance& m : view)
+      if (const auto tf = m.instantiate<tf2_msgs::TFMessage>())
+        for (const auto& t : tf->transforms)
+        {
+          buffer_->setTransform(t, "bag", m.getTopic() == "/tf_static");
+          ++transforms_;
+        }
+  }
+  std::size_t transforms() const { return transforms_; }
+  /// The pose of base_frame in map_frame at `stamp`, or nullopt (with `error` set).
+  std::optional<Pose2D> at(double stamp, std::string& error) const
+  {
+    try
+    {
+      return omni_topo_slam_ros::poseFromTransform(
+          buffer_->lookupTransform(map_frame_, base_frame_, omni_topo_slam_ros::timeToMsg(stamp)).transform);
+    }
+    catch (const tf2::TransformException& e)
+    {
+      error = e.what();
+      return std::nullopt;
+    }
+  }
+
+private:
+  /// Seconds of tf kept beyond the bag's span.
+  static constexpr double kCacheMargin = 60.0;
+  std::string map_frame_;
+  std::string base_frame_;
+  std::unique_ptr<tf2::BufferCore> buffer_;
+  std::size_t transforms_ = 0;
+};
+
+bool bagHasTf(const std::string& path)
+{
+  rosbag::Bag bag(path, rosbag::bagmode::Read);
+  return rosbag::View(bag, rosbag::TopicQuery(std::vector<std::string>{ "/tf", "/tf_static" })).size() > 0;
+}
 
 class FolderSource : public FrameSource
 {
@@ -401,8 +394,27 @@ int run(const Options& o)
     fs::create_directories(o.debug_dir);
 
   std::unique_ptr<FrameSource> source;
+  std::unique_ptr<BagPoses> poses;
   if (!o.bag.empty())
+  {
     source = std::make_unique<BagSource>(o.bag, o.topic);
+    const std::string map_frame = o.map_frame.empty() ? params.runtime.map_frame : o.map_frame;
+    const std::string base_frame = o.base_frame.empty() ? params.runtime.base_frame : o.base_frame;
+    if (map_frame.empty() != base_frame.empty())
+      throw omni_topo_slam_tools::UsageError("give both --map-frame and --base-frame (or neither)");
+    if (!map_frame.empty())
+    {
+      poses = std::make_unique<BagPoses>(o.bag, map_frame, base_frame);
+      if (poses->transforms() == 0)
+        throw std::runtime_error("bag '" + o.bag + "' has no /tf or /tf_static: no poses for " + map_frame + " -> " +
+                                 base_frame + " (drop --map-frame and --base-frame)");
+    }
+    else if (bagHasTf(o.bag))
+    {
+      std::cerr << "topo_slam_offline: the bag has tf; give --map-frame and --base-frame (e.g. map, base_link) "
+                   "for place poses\n";
+    }
+  }
   else if (!o.images.empty())
     source = std::make_unique<FolderSource>(o.images, o.rate);
   else
@@ -420,6 +432,7 @@ int run(const Options& o)
   std::string error;
   double decode_ms = 0.0;
   long rejected = 0;
+  long without_pose = 0;
   std::vector<double> reference_ms;
   for (FrameIndex i = 0; (o.max_frames == 0 || i < o.max_frames) && source->next(image, stamp, error, decode_ms); ++i)
   {
@@ -435,7 +448,15 @@ int run(const Options& o)
     }
     // Wall time of the frame: decoding, the pipeline and the database commit.
     const auto start = std::chrono::steady_clock::now();
-    const FrameResult r = pipeline.process(FrameInput{ image, stamp, frame, std::nullopt });
+    std::optional<Pose2D> pose;
+    if (poses)
+    {
+      std::string tf_error;
+      pose = poses->at(stamp, tf_error);
+      if (!pose && ++without_pose == 1)
+        log(LogLevel::Warn, concat("frame ", frame, " has no pose in the bag's tf: ", tf_error));
+    }
+    const FrameResult r = pipeline.process(FrameInput{ image, stamp, frame, pose });
     if (!r.accepted)
     {
       ++rejected;
@@ -482,6 +503,8 @@ int run(const Options& o)
   std::cout << "processed " << timing.frames() << " frames (" << rejected << " rejected): " << map.nodes.size()
             << " places, " << map.edges.size() << " edges, " << loops << " loop-closure frames\n"
             << "map: " << o.out_map << "\n";
+  if (poses)
+    std::cout << "poses: from the bag's tf; " << without_pose << " processed frames without one\n";
   if (store)
     std::cout << "database: " << o.db << "\n";
   if (!o.frames_csv.empty())
@@ -501,14 +524,22 @@ int run(const Options& o)
 
 int main(int argc, char** argv)
 {
-  const Options options = parseArgs(argc, argv);
-  try
-  {
+  Options options;
+  omni_topo_slam_tools::CommandLine cli(
+      "topo_slam_offline", "(--bag FILE [--topic TOPIC] | --images DIR | --synthetic WORLD) [options]",
+      "Runs the topological SLAM pipeline on every frame of a bag, an image folder (sorted by name) or a\n"
+      "generated world rendered in memory, as fast as the machine allows, without a ROS master. Writes the\n"
+      "map JSON, optionally the SQLite database and a per-frame CSV; shows a progress bar on a terminal and\n"
+      "prints a timing summary per stage at the end.");
+  declareOptions(cli, options);
+  cli.setEpilogue("Exit status: 0 on success, 1 on runtime errors (unreadable files ...), 2 on usage errors.");
+  return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
+    if (vm.count("dump-config"))
+    {
+      writeParamsYaml(Params{}, std::cout);
+      return 0;
+    }
+    checkOptions(options, vm);
     return run(options);
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "\ntopo_slam_offline: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }
