@@ -104,9 +104,9 @@ void printUsage(std::ostream& os)
      << d.noise_sigma
      << ")\n"
         "  --no-occluders         no walking people\n"
-        "  --textures DIR         folder of photographs (default "
-     << d.texture_dir << ",\n"
-     << "                         from the Debian package mate-backgrounds)\n"
+        "  --textures DIR         folder of photographs (default: the world's own, from the Debian\n"
+        "                         package mate-backgrounds for campus and corridors, from\n"
+        "                         lomiri-wallpapers-16.04 for museum)\n"
         "  --out FILE.bag         the bag to write (required)\n"
         "  --gt-csv FILE.csv      ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)\n"
         "  --png-dir DIR          also write every frame as DIR/frame_%06d.png\n"

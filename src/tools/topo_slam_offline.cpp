@@ -46,7 +46,7 @@ a generated world rendered in memory.
   --bag FILE          input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)
   --topic TOPIC       image topic in the bag (default /camera/image_raw)
   --images DIR        input folder of images (png, jpg, ...), processed in name order
-  --synthetic WORLD   frames of make_synthetic_bag's WORLD (campus, corridors), rendered in memory
+  --synthetic WORLD   frames of make_synthetic_bag's WORLD (campus, corridors, museum), rendered in memory
                       and handed over as sensor_msgs/Image bgr8 messages, as from a raw bag
   --seed N --laps N --width W --height H
                       the generated sequence (defaults as make_synthetic_bag: 1, 3, 2048, 618)

@@ -1,14 +1,17 @@
 /**
  * Tests of the synthetic world renderer (include/omni_topo_slam/core/synth/): the camera model on
  * a hand-built world with known geometry, the circular-shift property of yaw, determinism, the
- * trajectory and its ground truth, and the required features of the two worlds (reverse lap,
- * dark tunnel, aliased facades, lighting changes, walkers).
+ * trajectory and its ground truth, and the required features of the three worlds (reverse lap,
+ * dark tunnel, aliased facades, lighting changes, walkers), the museum's own (a route that crosses
+ * itself, low-texture corridors, no collisions, its photographs and its sensor model).
  *
- * The world-level tests need the photographs of the Debian package mate-backgrounds; without it
- * they are skipped (with a message), the others still run. Images are small (256 x 78).
+ * The world-level tests need the photographs of the Debian packages mate-backgrounds (campus,
+ * corridors) and lomiri-wallpapers-16.04 (museum); without them they are skipped (with a
+ * message), the others still run. Images are small (256 x 78).
  */
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -17,6 +20,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "omni_topo_slam/core/synth/renderer.h"
+#include "omni_topo_slam/core/synth/sensor.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 #include "omni_topo_slam/core/synth/texture.h"
 #include "omni_topo_slam/core/synth/world.h"
@@ -34,9 +38,26 @@ bool photosInstalled()
   return std::filesystem::is_directory(kDefaultTextureDir);
 }
 
+/// Whether every photograph the museum uses is installed (lomiri-wallpapers-16.04).
+bool museumPhotosInstalled()
+{
+  const PhotoPackage p = worldPhotos("museum");
+  for (const std::string& f : p.files)
+    if (!std::filesystem::is_regular_file(std::filesystem::path(p.dir) / f))
+      return false;
+  return true;
+}
+
 #define REQUIRE_PHOTOS()                                                                                     \
   if (!photosInstalled())                                                                                    \
   GTEST_SKIP() << "no photographs in " << kDefaultTextureDir << " (install mate-backgrounds)"
+#define REQUIRE_MUSEUM_PHOTOS()                                                                              \
+  if (!museumPhotosInstalled())                                                                              \
+  GTEST_SKIP() << "the museum's photographs are missing (install lomiri-wallpapers-16.04)"
+/// For the tests over all three worlds.
+#define REQUIRE_ALL_PHOTOS()                                                                                 \
+  REQUIRE_PHOTOS();                                                                                          \
+  REQUIRE_MUSEUM_PHOTOS()
 
 SynthOptions smallOptions(const std::string& world)
 {
@@ -122,25 +143,31 @@ class SynthWorlds : public ::testing::Test
 protected:
   static void SetUpTestSuite()
   {
-    if (!photosInstalled())
-      return;
-    campus_ = std::make_unique<SyntheticSequence>(smallOptions("campus"));
-    corridors_ = std::make_unique<SyntheticSequence>(smallOptions("corridors"));
+    if (photosInstalled())
+    {
+      campus_ = std::make_unique<SyntheticSequence>(smallOptions("campus"));
+      corridors_ = std::make_unique<SyntheticSequence>(smallOptions("corridors"));
+    }
+    if (museumPhotosInstalled())
+      museum_ = std::make_unique<SyntheticSequence>(smallOptions("museum"));
   }
   static void TearDownTestSuite()
   {
     campus_.reset();
     corridors_.reset();
+    museum_.reset();
   }
   static const SyntheticSequence& seq(const std::string& world)
   {
-    return world == "campus" ? *campus_ : *corridors_;
+    return world == "campus" ? *campus_ : world == "corridors" ? *corridors_ : *museum_;
   }
   static std::unique_ptr<SyntheticSequence> campus_;
   static std::unique_ptr<SyntheticSequence> corridors_;
+  static std::unique_ptr<SyntheticSequence> museum_;
 };
 std::unique_ptr<SyntheticSequence> SynthWorlds::campus_;
 std::unique_ptr<SyntheticSequence> SynthWorlds::corridors_;
+std::unique_ptr<SyntheticSequence> SynthWorlds::museum_;
 }  // namespace
 
 // ---- camera model and renderer on a hand-built world -------------------------------------------
@@ -304,6 +331,114 @@ TEST(Route, RoundedRectangleIsClosedSmoothAndHasTheRightLength)
   EXPECT_THROW(Route::roundedRectangle({ 0, 0 }, { 10, 4 }, 2.5), std::invalid_argument);
 }
 
+TEST(Route, FromCornersIsClosedSmoothAndCanCrossItself)
+{
+  // A 10 x 6 rectangle from corners, radius 1: the same length as the rounded rectangle.
+  const Route rect = Route::fromCorners({ { 0, 0 }, { 10, 0 }, { 10, 6 }, { 0, 6 } }, 1.0);
+  EXPECT_NEAR(rect.length(), Route::roundedRectangle({ 0, 0 }, { 10, 6 }, 1.0).length(), 1e-9);
+  EXPECT_NEAR(cv::norm(rect.point(0.0) - cv::Point2d(5, 0)), 0.0, 1e-12);
+  // A figure of eight: left turns round the east square, right turns round the west one.
+  const std::vector<cv::Point2d> eight = { { -6, 0 }, { 6, 0 }, { 6, 6 }, { 0, 6 }, { 0, -6 }, { -6, -6 } };
+  const Route r = Route::fromCorners(eight, 1.0);
+  // Six corners of 90 degrees: the polygon's length less (2 - pi / 2) r per corner.
+  EXPECT_NEAR(r.length(), 12 + 6 + 6 + 12 + 6 + 6 - 6 * (2.0 - M_PI / 2), 1e-9);
+  EXPECT_NEAR(cv::norm(r.point(r.length()) - r.point(0.0)), 0.0, 1e-9);
+  int left = 0, right = 0;
+  for (double s = 0.0; s < r.length(); s += 0.01)
+  {
+    EXPECT_LT(cv::norm(r.point(s + 0.01) - r.point(s)), 0.0101);
+    EXPECT_LT(std::abs(angleDiff(r.heading(s + 0.01), r.heading(s))), 0.0101 + 1e-9);
+    left += r.curvature(s) > 0.0 ? 1 : 0;
+    right += r.curvature(s) < 0.0 ? 1 : 0;
+  }
+  EXPECT_NEAR(left, right, 2);  // three left and three right corners of the same radius
+  // It starts at the origin (the middle of side 0) heading east and passes it again heading south.
+  EXPECT_NEAR(cv::norm(r.point(0.0)), 0.0, 1e-12);
+  EXPECT_NEAR(r.heading(0.0), 0.0, 1e-12);
+  constexpr double kAway = 6.0;  // m of arc length on either side of the start
+  double second = -1.0;
+  for (double s = kAway; s < r.length() - kAway; s += 0.001)
+    if (cv::norm(r.point(s)) < 0.002)
+      second = s;
+  ASSERT_GT(second, 0.0);
+  EXPECT_NEAR(r.heading(second), -M_PI / 2, 1e-6);
+  EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 1, 0 } }, 1.0), std::invalid_argument);
+  EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 3, 0 }, { 3, 3 } }, 2.0), std::invalid_argument);  // no room
+  EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 5, 0 }, { 0, 0.01 } }, 0.1), std::invalid_argument);  // U-turn
+}
+
+TEST(SensorModel, DefaultChangesNothingOtherwiseVignettesAddsNoiseAndCompresses)
+{
+  cv::Mat flat(78, 250, CV_8UC3, cv::Scalar(160, 160, 160));
+  cv::Mat same = flat.clone();
+  applySensorModel(SensorModel{}, same, 3);
+  EXPECT_EQ(cv::norm(same, flat, cv::NORM_INF), 0.0);
+
+  // Five cameras: darkest at the seams (columns 25 + 50 k), unchanged at the centres.
+  SensorModel v;
+  v.cameras = 5;
+  v.vignetting = 0.2;
+  v.vertical_vignetting = 0.1;
+  cv::Mat vig = flat.clone();
+  applySensorModel(v, vig, 3);
+  const int mid = 39;  // the horizon row
+  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 125)[0], 160, 1);        // straight ahead: a camera's centre
+  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 150)[0], 160 * 0.8, 1.5);  // a seam
+  EXPECT_LT(vig.at<cv::Vec3b>(0, 125)[0], vig.at<cv::Vec3b>(mid, 125)[0]);  // top row darker
+  EXPECT_EQ(cv::norm(vig.col(125 - 50), vig.col(125), cv::NORM_INF), 0.0);  // the next camera alike
+
+  // Shot noise: grows with the level (sigma 8 * sqrt(level / 255)), seeded.
+  SensorModel n;
+  n.shot_noise = 8.0;
+  cv::Mat ramp(78, 250, CV_8UC3, cv::Scalar(0, 0, 0));
+  ramp.colRange(125, 250).setTo(cv::Scalar(230, 230, 230));
+  ramp.colRange(0, 125).setTo(cv::Scalar(30, 30, 30));
+  cv::Mat a = ramp.clone(), b = ramp.clone(), c = ramp.clone();
+  applySensorModel(n, a, 5);
+  applySensorModel(n, b, 5);
+  applySensorModel(n, c, 6);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a, c, cv::NORM_L1), 0.0);
+  cv::Scalar m_dark, s_dark, m_bright, s_bright;
+  cv::meanStdDev(a.colRange(0, 125), m_dark, s_dark);
+  cv::meanStdDev(a.colRange(125, 250), m_bright, s_bright);
+  EXPECT_NEAR(s_bright[0], 8.0 * std::sqrt(230.0 / 255.0), 0.6);
+  EXPECT_NEAR(s_dark[0], 8.0 * std::sqrt(30.0 / 255.0), 0.4);
+
+  // JPEG: a smooth diagonal ramp comes back with steps at the 8 x 8 block borders.
+  SensorModel j;
+  j.jpeg_quality = 40;
+  cv::Mat smooth(80, 256, CV_8UC3);
+  for (int y = 0; y < smooth.rows; ++y)
+    for (int x = 0; x < smooth.cols; ++x)
+      smooth.at<cv::Vec3b>(y, x) = cv::Vec3b::all(cv::saturate_cast<uchar>(40 + 0.5 * x + 0.3 * y));
+  cv::Mat jpeg = smooth.clone();
+  applySensorModel(j, jpeg, 1);
+  cv::Mat err;
+  cv::absdiff(jpeg, smooth, err);
+  EXPECT_GT(cv::mean(err)[0], 0.2);
+  // Column steps across block borders (x = 8k - 1 | 8k) against steps inside blocks.
+  double border = 0.0, inside = 0.0;
+  int nb = 0, ni = 0;
+  cv::Mat g;
+  cv::cvtColor(jpeg, g, cv::COLOR_BGR2GRAY);
+  cv::Mat gs;
+  cv::cvtColor(smooth, gs, cv::COLOR_BGR2GRAY);
+  for (int y = 0; y < g.rows; ++y)
+    for (int x = 1; x < g.cols; ++x)
+    {
+      const double step = std::abs(static_cast<double>(g.at<uchar>(y, x)) - g.at<uchar>(y, x - 1) -
+                                   (static_cast<double>(gs.at<uchar>(y, x)) - gs.at<uchar>(y, x - 1)));
+      if (x % 8 == 0)
+        border += step, ++nb;
+      else
+        inside += step, ++ni;
+    }
+  EXPECT_GT(border / nb, 1.3 * inside / ni);
+  cv::Mat grey(4, 4, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(applySensorModel(j, grey, 1), std::invalid_argument);
+}
+
 TEST(Billboard, WalkersPaceBackAndForthAlongTheirPath)
 {
   Billboard b;
@@ -398,7 +533,7 @@ TEST(SynthOptions, ValidationNamesTheBadField)
   {
     EXPECT_NE(std::string(e.what()).find("texture_dir"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(worldNames(), (std::vector<std::string>{ "campus", "corridors" }));
+  EXPECT_EQ(worldNames(), (std::vector<std::string>{ "campus", "corridors", "museum" }));
 }
 
 // ---- the worlds and their sequences ----------------------------------------------------------------
@@ -428,8 +563,8 @@ TEST_F(SynthWorlds, SameSeedGivesIdenticalFramesOtherSeedsDiffer)
 
 TEST_F(SynthWorlds, GroundTruthLapsStampsAndClosure)
 {
-  REQUIRE_PHOTOS();
-  for (const std::string name : { "campus", "corridors" })
+  REQUIRE_ALL_PHOTOS();
+  for (const std::string name : { "campus", "corridors", "museum" })
   {
     SCOPED_TRACE(name);
     const SyntheticSequence& s = seq(name);
@@ -487,6 +622,20 @@ TEST_F(SynthWorlds, GroundTruthLapsStampsAndClosure)
       for (int i = first_of_lap[lap] + 60; i < last_of_lap[lap]; i += 37)
       {
         const Pose2D& q = gt[static_cast<std::size_t>(i)].pose;
+        // Where the route passes the same spot twice (the museum's crossing) the nearest lap-0
+        // frame may belong to the other pass: skip frames near lap-0 frames of both passes.
+        double first_near = 1e18, last_near = -1e18;
+        for (int j = first_of_lap[0]; j <= last_of_lap[0]; ++j)
+        {
+          const GroundTruthFrame& p = gt[static_cast<std::size_t>(j)];
+          if (std::hypot(p.pose.x - q.x, p.pose.y - q.y) < 2.0)
+          {
+            first_near = std::min(first_near, p.stamp);
+            last_near = std::max(last_near, p.stamp);
+          }
+        }
+        if (last_near - first_near > 20.0)
+          continue;
         double best = 1e9;
         double best_yaw = 0.0;
         for (int j = first_of_lap[0]; j <= last_of_lap[0]; ++j)
@@ -535,8 +684,8 @@ TEST_F(SynthWorlds, MaxFramesCapsTheSequence)
 
 TEST_F(SynthWorlds, ReverseViewIsAHalfWidthCircularShift)
 {
-  REQUIRE_PHOTOS();
-  for (const std::string name : { "campus", "corridors" })
+  REQUIRE_ALL_PHOTOS();
+  for (const std::string name : { "campus", "corridors", "museum" })
   {
     SCOPED_TRACE(name);
     const SyntheticSequence& s = seq(name);
@@ -603,8 +752,8 @@ TEST_F(SynthWorlds, ReverseLapFramesAreShiftedByAboutHalfTheWidth)
 
 TEST_F(SynthWorlds, TunnelIsMuchDarkerThanTheRest)
 {
-  REQUIRE_PHOTOS();
-  for (const std::string name : { "campus", "corridors" })
+  REQUIRE_ALL_PHOTOS();
+  for (const std::string name : { "campus", "corridors", "museum" })
   {
     SCOPED_TRACE(name);
     const SyntheticSequence& s = seq(name);
@@ -630,8 +779,8 @@ TEST_F(SynthWorlds, TunnelIsMuchDarkerThanTheRest)
 
 TEST_F(SynthWorlds, AliasedFacadesLookAlikeFromCorrespondingPoses)
 {
-  REQUIRE_PHOTOS();
-  for (const std::string name : { "campus", "corridors" })
+  REQUIRE_ALL_PHOTOS();
+  for (const std::string name : { "campus", "corridors", "museum" })
   {
     SCOPED_TRACE(name);
     const SyntheticSequence& s = seq(name);
@@ -704,4 +853,264 @@ TEST_F(SynthWorlds, WalkersMoveThroughTheViews)
     any_visible = any_visible || cv::norm(s.renderPanorama(p, t, Lighting{}, clean()),
                                           s.renderPanorama(p, t, Lighting{}, with), cv::NORM_L1) > 0.0;
   EXPECT_TRUE(any_visible);
+}
+
+// ---- the museum: what makes it another world ------------------------------------------------------
+
+namespace
+{
+/// Distance from p to the segment a-b.
+double segmentDistance(const cv::Point2d& p, const cv::Point2d& a, const cv::Point2d& b)
+{
+  const cv::Point2d d = b - a;
+  const double t = std::clamp((p - a).dot(d) / std::max(1e-12, d.dot(d)), 0.0, 1.0);
+  return cv::norm(p - (a + t * d));
+}
+
+/// Mean gradient magnitude (Sobel, grey levels per pixel) of an image.
+double gradientEnergy(const cv::Mat& bgr)
+{
+  cv::Mat g, gx, gy, mag;
+  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  cv::Sobel(g, gx, CV_32F, 1, 0);
+  cv::Sobel(g, gy, CV_32F, 0, 1);
+  cv::magnitude(gx, gy, mag);
+  return cv::mean(mag)[0];
+}
+
+/**
+ * The side views (azimuth +-90 deg, +-30 deg around it), rows 15-77 % of the height: for a camera
+ * 1.5 m up and walls 1-2 m away, the wall between about 0.6 m and 2.6 m, without the floor,
+ * the ceiling and the edges between them.
+ */
+cv::Mat sideBands(const PanoramaRenderer& r, const cv::Mat& img)
+{
+  cv::Mat out;
+  const cv::Range rows(static_cast<int>(0.15 * img.rows), static_cast<int>(0.77 * img.rows));
+  for (double side : { M_PI / 2, -M_PI / 2 })
+  {
+    const int c0 = static_cast<int>(r.columnOfAzimuth(side + 0.52));
+    const int c1 = static_cast<int>(r.columnOfAzimuth(side - 0.52));
+    const cv::Mat band = img(rows, cv::Range(c0, c1));
+    if (out.empty())
+      out = band.clone();
+    else
+      cv::hconcat(out, band, out);
+  }
+  return out;
+}
+
+Pose2D routePose(const Route& route, double s)
+{
+  const cv::Point2d p = route.point(s);
+  return { p.x, p.y, route.heading(s) };
+}
+}  // namespace
+
+TEST_F(SynthWorlds, MuseumSameSeedGivesIdenticalFramesOtherSeedsDiffer)
+{
+  REQUIRE_MUSEUM_PHOTOS();
+  const SyntheticSequence& a = seq("museum");
+  const SyntheticSequence b(smallOptions("museum"));
+  for (std::size_t i : { 0u, 250u, 900u })
+    EXPECT_EQ(cv::norm(a.renderFrame(i), b.renderFrame(i), cv::NORM_INF), 0.0) << "frame " << i;
+  SynthOptions o = smallOptions("museum");
+  o.seed = 8;
+  const SyntheticSequence c(o);
+  // Another seed hangs other pictures: the same pose looks different even without noise.
+  const Pose2D p = a.world().alias_pairs.front().a;
+  const double diff = cv::norm(a.renderPanorama(p, 0.0, Lighting{}, clean()),
+                               c.renderPanorama(p, 0.0, Lighting{}, clean()), cv::NORM_L1) /
+                      (kW * kH * 3.0);
+  EXPECT_GT(diff, 2.0);
+}
+
+TEST_F(SynthWorlds, MuseumRouteIsAFigureOfEightUnlikeTheOthers)
+{
+  REQUIRE_ALL_PHOTOS();
+  const World& m = seq("museum").world();
+  const Route& r = m.route;
+  // It passes the same spot twice per lap, far apart in arc length, at right angles.
+  constexpr double kApart = 30.0;  // m of arc length either way round the loop
+  int crossings = 0;
+  for (double s1 = 0.0; s1 < r.length(); s1 += 0.05)
+    for (double s2 = s1 + kApart; s2 < s1 + r.length() - kApart; s2 += 0.05)
+      if (cv::norm(r.point(s1) - r.point(s2)) < 0.04)
+      {
+        ++crossings;
+        EXPECT_NEAR(std::abs(angleDiff(r.heading(s1), r.heading(s2))), M_PI / 2, 0.05);
+      }
+  EXPECT_GE(crossings, 1);
+  // Left and right turns (the others turn only left), and a camera height and speed of its own.
+  double left = 0.0, right = 0.0;
+  constexpr double kStep = 0.01;
+  for (double s = 0.0; s < r.length(); s += kStep)
+  {
+    left += std::max(0.0, r.curvature(s)) * kStep;
+    right += std::max(0.0, -r.curvature(s)) * kStep;
+  }
+  EXPECT_NEAR(left, 1.5 * M_PI, 0.05);   // the east loop: two right angles and two half ones
+  EXPECT_NEAR(right, 1.5 * M_PI, 0.05);  // the west loop: three right angles
+  for (const std::string other : { "campus", "corridors" })
+  {
+    EXPECT_NE(m.camera_height, seq(other).world().camera_height) << other;
+    EXPECT_NE(m.nominal_speed, seq(other).world().nominal_speed) << other;
+  }
+  // Its photographs come from another package than mate-backgrounds.
+  const PhotoPackage photos = worldPhotos("museum");
+  EXPECT_EQ(photos.package, "lomiri-wallpapers-16.04");
+  EXPECT_NE(photos.dir, kDefaultTextureDir);
+  EXPECT_GE(photos.files.size(), 10u);
+}
+
+TEST_F(SynthWorlds, MuseumRouteIsCollisionFreeWithWallsNearAndFar)
+{
+  REQUIRE_MUSEUM_PHOTOS();
+  const World& w = seq("museum").world();
+  // Every lateral offset a lap may use, plus the weave of the trajectory.
+  constexpr double kWeave = 0.08;
+  constexpr double kClearance = 0.35;  // m: the robot's half width
+  const double reach = w.max_lateral_offset + kWeave;
+  double nearest_overall = 1e9;
+  std::vector<double> nearest_per_point;
+  int collisions = 0;
+  std::string first;
+  for (double s = 0.0; s < w.route.length(); s += 0.1)
+  {
+    double nearest = 1e9;
+    for (double offset : { -reach, 0.0, reach })
+    {
+      const cv::Point2d p = w.route.offsetPoint(s, offset);
+      double d_min = 1e9;
+      for (const WallSegment& wall : w.walls)
+      {
+        if (wall.z0 > w.camera_height)
+          continue;  // lintels pass over the robot
+        d_min = std::min(d_min, segmentDistance(p, wall.a, wall.b));
+      }
+      for (const Billboard& b : w.billboards)
+        if (!b.moving)  // plants: their crowns are wider than their pots, so half the width counts
+          d_min = std::min(d_min, cv::norm(p - b.p0) - 0.25 * b.width);
+      if (d_min < kClearance && collisions++ == 0)
+        first = "s " + std::to_string(s) + " offset " + std::to_string(offset) + ": " + std::to_string(d_min) + " m";
+      if (offset == 0.0)
+        nearest = d_min;
+    }
+    nearest_per_point.push_back(nearest);
+    nearest_overall = std::min(nearest_overall, nearest);
+  }
+  EXPECT_EQ(collisions, 0) << "first at " << first;
+  // Walls 1-2 m away in places (the corridors), nothing within 2.8 m in others (the atrium, where
+  // the vitrines are the nearest).
+  const auto count = [&](double lo, double hi) {
+    return std::count_if(nearest_per_point.begin(), nearest_per_point.end(),
+                         [&](double d) { return d >= lo && d <= hi; });
+  };
+  EXPECT_GT(count(1.0, 2.0), 300);  // > 30 m of the route
+  EXPECT_GT(count(2.8, 1e9), 40);   // > 4 m of the route
+  EXPECT_GT(nearest_overall, 1.0);
+  // The ground truth stays on the route's band.
+  for (const GroundTruthFrame& f : seq("museum").groundTruth())
+  {
+    const double s = w.route.nearestArcLength({ f.pose.x, f.pose.y });
+    EXPECT_LT(cv::norm(cv::Point2d(f.pose.x, f.pose.y) - w.route.point(s)), reach + 0.02) << "frame " << f.frame;
+  }
+}
+
+TEST_F(SynthWorlds, MuseumPlainCorridorsHaveLittleTexture)
+{
+  REQUIRE_MUSEUM_PHOTOS();
+  const SyntheticSequence& s = seq("museum");
+  const World& w = s.world();
+  ASSERT_EQ(w.plain_stretches.size(), 2u);
+  // The side views of the galleries (pictures on coloured walls) as the reference.
+  const double gallery =
+      gradientEnergy(sideBands(s.renderer(), s.renderPanorama(w.alias_pairs.front().a, 0.0, Lighting{}, clean())));
+  for (const auto& [s0, s1] : w.plain_stretches)
+  {
+    ASSERT_GT(s1 - s0, 6.0);
+    for (double f : { 0.25, 0.5, 0.75 })
+    {
+      const Pose2D p = routePose(w.route, s0 + f * (s1 - s0));
+      const double plain = gradientEnergy(sideBands(s.renderer(), s.renderPanorama(p, 0.0, Lighting{}, clean())));
+      EXPECT_LT(plain, 0.35 * gallery) << "at " << p.x << ", " << p.y << ": plain " << plain << " gallery " << gallery;
+    }
+  }
+}
+
+TEST_F(SynthWorlds, MuseumFramesCarryItsSensorModelAndTheOthersDoNot)
+{
+  REQUIRE_ALL_PHOTOS();
+  EXPECT_GT(seq("museum").world().sensor.jpeg_quality, 0);
+  EXPECT_GT(seq("museum").world().sensor.cameras, 0);
+  for (const std::string other : { "campus", "corridors" })
+  {
+    // The old worlds' frames are what the renderer gives (their sensor model is the identity).
+    const SyntheticSequence& o = seq(other);
+    const SensorModel& m = o.world().sensor;
+    EXPECT_EQ(m.jpeg_quality, 0) << other;
+    EXPECT_EQ(m.cameras, 0) << other;
+    EXPECT_EQ(m.shot_noise, 0.0) << other;
+  }
+  // A museum frame against the same view without the sensor model: darker at the seams between
+  // the rig's cameras than at their centres.
+  const SyntheticSequence& s = seq("museum");
+  const std::size_t i = 420;
+  RenderFlags flags = clean();
+  flags.occluders = true;
+  const cv::Mat raw =
+      s.renderPanorama(s.frame(i).truth.pose, s.frame(i).time, s.lapLighting(s.frame(i).truth.lap), flags);
+  const cv::Mat frame = s.renderFrame(i);
+  cv::Mat rf, ff;
+  cv::cvtColor(raw, rf, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(frame, ff, cv::COLOR_BGR2GRAY);
+  const int cameras = s.world().sensor.cameras;
+  double centre_ratio = 0.0, seam_ratio = 0.0;
+  for (int k = 0; k < cameras; ++k)
+  {
+    const int centre = (kW / 2 + k * kW / cameras) % kW;
+    const int seam = (centre + kW / (2 * cameras)) % kW;
+    const auto ratio = [&](int col) {
+      return cv::mean(ff.col(col))[0] / std::max(1.0, cv::mean(rf.col(col))[0]);
+    };
+    centre_ratio += ratio(centre) / cameras;
+    seam_ratio += ratio(seam) / cameras;
+  }
+  EXPECT_LT(seam_ratio, centre_ratio - 0.1) << "seams " << seam_ratio << " centres " << centre_ratio;
+}
+
+TEST(MuseumPhotos, MissingPhotographsNameThePackage)
+{
+  PhotoPackage p = worldPhotos("museum");
+  p.dir = "/nonexistent/backgrounds";
+  for (const PhotoPackage& bad :
+       { p, PhotoPackage{ p.package, std::filesystem::temp_directory_path().string(), p.files } })
+  {
+    try
+    {
+      PhotoLibrary library(bad, 8);
+      ADD_FAILURE() << "missing photographs accepted in " << bad.dir;
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_NE(std::string(e.what()).find("lomiri-wallpapers-16.04"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("texture_dir"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(worldPhotos("moon"), std::invalid_argument);
+}
+
+TEST_F(SynthWorlds, MuseumAcceptsAnotherTextureFolder)
+{
+  REQUIRE_ALL_PHOTOS();
+  // texture_dir set: any folder of photographs, with stand-ins for the museum's own.
+  SynthOptions o = smallOptions("museum");
+  o.texture_dir = kDefaultTextureDir;
+  o.max_frames = 3;
+  const SyntheticSequence other(o);
+  EXPECT_EQ(other.size(), 3u);
+  const Pose2D p = seq("museum").world().alias_pairs.front().a;
+  EXPECT_GT(cv::norm(other.renderPanorama(p, 0.0, Lighting{}, clean()),
+                     seq("museum").renderPanorama(p, 0.0, Lighting{}, clean()), cv::NORM_L1),
+            0.0);
 }

@@ -14,6 +14,8 @@ namespace
 {
 /// Spacing of the samples nearestArcLength() searches (m).
 constexpr double kNearestSearchStep = 0.05;
+/// A corner of fromCorners() must turn by less than pi minus this (rad): no U-turns.
+constexpr double kMinCornerAngle = 0.05;
 }  // namespace
 
 Route Route::roundedRectangle(const cv::Point2d& min, const cv::Point2d& max, double radius)
@@ -62,6 +64,77 @@ Route Route::roundedRectangle(const cv::Point2d& min, const cv::Point2d& max, do
   return r;
 }
 
+Route Route::fromCorners(const std::vector<cv::Point2d>& corners, double radius)
+{
+  const std::size_t n = corners.size();
+  if (n < 3)
+    throw std::invalid_argument("Route::fromCorners: at least 3 corners required");
+  if (!(radius > 0.0))
+    throw std::invalid_argument("Route::fromCorners: radius must be > 0");
+  // Per corner: the turn angle (signed, left positive) and the tangent length of its arc.
+  std::vector<double> turn(n);
+  std::vector<double> tangent(n);
+  const auto side = [&](std::size_t i) { return corners[(i + 1) % n] - corners[i]; };
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const cv::Point2d in = side((i + n - 1) % n);
+    const cv::Point2d out = side(i);
+    if (cv::norm(in) <= 0.0 || cv::norm(out) <= 0.0)
+      throw std::invalid_argument("Route::fromCorners: repeated corner " + std::to_string(i));
+    turn[i] = std::remainder(std::atan2(out.y, out.x) - std::atan2(in.y, in.x), 2.0 * M_PI);
+    if (std::abs(turn[i]) > M_PI - kMinCornerAngle)
+      throw std::invalid_argument("Route::fromCorners: corner " + std::to_string(i) + " turns back");
+    tangent[i] = radius * std::tan(0.5 * std::abs(turn[i]));
+  }
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (tangent[i] + tangent[(i + 1) % n] > cv::norm(side(i)) + 1e-9)
+      throw std::invalid_argument("Route::fromCorners: the arcs at corners " + std::to_string(i) + " and " +
+                                  std::to_string((i + 1) % n) + " do not fit on the side between them");
+  }
+  const double half0 = 0.5 * cv::norm(side(0));
+  if (tangent[0] > half0 || tangent[1] > half0)
+    throw std::invalid_argument("Route::fromCorners: the arcs at corners 0 and 1 must each fit on half of side 0");
+  Route r;
+  cv::Point2d p = 0.5 * (corners[0] + corners[1]);
+  double heading = std::atan2(side(0).y, side(0).x);
+  auto add = [&](double len, double curvature) {
+    if (len <= 0.0)
+      return;
+    Piece piece;
+    piece.s0 = r.length_;
+    piece.len = len;
+    piece.start = p;
+    piece.heading0 = heading;
+    piece.curvature = curvature;
+    r.pieces_.push_back(piece);
+    r.length_ += len;
+    p = pointOn(piece, len);  // the end point, exactly as point() evaluates it
+    heading += len * curvature;
+  };
+  // Half of side 0, then (arc, side) per corner, ending with the first half of side 0.
+  add(half0 - tangent[1], 0.0);
+  for (std::size_t k = 1; k <= n; ++k)
+  {
+    const std::size_t i = k % n;
+    if (turn[i] != 0.0)
+      add(radius * std::abs(turn[i]), (turn[i] > 0.0 ? 1.0 : -1.0) / radius);
+    const double len = cv::norm(side(i)) - tangent[i] - tangent[(i + 1) % n];
+    add(i == 0 ? half0 - tangent[0] : len, 0.0);
+  }
+  return r;
+}
+
+cv::Point2d Route::pointOn(const Piece& p, double s)
+{
+  if (p.curvature == 0.0)
+    return p.start + s * cv::Point2d(std::cos(p.heading0), std::sin(p.heading0));
+  const double rad = 1.0 / p.curvature;
+  const cv::Point2d centre = p.start + rad * cv::Point2d(-std::sin(p.heading0), std::cos(p.heading0));
+  const double h = p.heading0 + s * p.curvature;
+  return centre + rad * cv::Point2d(std::sin(h), -std::cos(h));
+}
+
 const Route::Piece& Route::pieceAt(double& s) const
 {
   s = std::fmod(s, length_);
@@ -77,12 +150,7 @@ const Route::Piece& Route::pieceAt(double& s) const
 cv::Point2d Route::point(double s) const
 {
   const Piece& p = pieceAt(s);
-  if (p.curvature == 0.0)
-    return p.start + s * cv::Point2d(std::cos(p.heading0), std::sin(p.heading0));
-  const double rad = 1.0 / p.curvature;
-  const cv::Point2d centre = p.start + rad * cv::Point2d(-std::sin(p.heading0), std::cos(p.heading0));
-  const double h = p.heading0 + s * p.curvature;
-  return centre + rad * cv::Point2d(std::sin(h), -std::cos(h));
+  return pointOn(p, s);
 }
 
 double Route::heading(double s) const

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "omni_topo_slam/core/synth/sensor.h"
 #include "omni_topo_slam/core/synth/texture.h"
 #include "omni_topo_slam/core/synth/world_builder.h"
 
@@ -68,7 +69,9 @@ double detailFor(int width)
 
 World makeWorld(const SynthOptions& o)
 {
-  const PhotoLibrary photos(o.texture_dir, photoReduction(o.width));
+  // A folder the user names may hold any photographs; the world's own are a package's files.
+  const PhotoLibrary photos = o.texture_dir.empty() ? PhotoLibrary(worldPhotos(o.world), photoReduction(o.width)) :
+                                                      PhotoLibrary(o.texture_dir, photoReduction(o.width));
   return buildWorld(o.world, o.seed, detailFor(o.width), photos);
 }
 
@@ -83,6 +86,7 @@ constexpr std::uint64_t kTrajectoryStream = 0x7472616a;  // "traj"
 constexpr std::uint64_t kLightingStream = 0x6c696768;    // "ligh"
 constexpr std::uint64_t kOffsetStream = 0x6f666673;      // "offs"
 constexpr std::uint64_t kNoiseStream = 0x6e6f6973;       // "nois"
+constexpr std::uint64_t kSensorStream = 0x73656e73;      // "sens"
 }  // namespace
 
 void SynthOptions::validate() const
@@ -109,8 +113,6 @@ void SynthOptions::validate() const
   if (!(rate_hz > 0.0) || rate_hz > kMaxRateHz)
     throw std::invalid_argument("rate_hz: must be in (0, " + std::to_string(kMaxRateHz) + "] (got " +
                                 std::to_string(rate_hz) + ")");
-  if (texture_dir.empty())
-    throw std::invalid_argument("texture_dir: must not be empty");
   if (!(noise_sigma >= 0.0) || noise_sigma > kMaxNoiseSigma)
     throw std::invalid_argument("noise_sigma: must be in [0, " + std::to_string(kMaxNoiseSigma) + "] (got " +
                                 std::to_string(noise_sigma) + ")");
@@ -266,7 +268,10 @@ cv::Mat SyntheticSequence::renderFrame(std::size_t i) const
   flags.occluders = options_.occluders;
   flags.noise_sigma = options_.noise_sigma;
   flags.noise_seed = mixSeed(mixSeed(options_.seed ^ kNoiseStream) + static_cast<std::uint64_t>(i));
-  return renderer_.render(world_, f.truth.pose, f.time, lapLighting(f.truth.lap), flags);
+  cv::Mat image = renderer_.render(world_, f.truth.pose, f.time, lapLighting(f.truth.lap), flags);
+  applySensorModel(world_.sensor, image,
+                   mixSeed(mixSeed(options_.seed ^ kSensorStream) + static_cast<std::uint64_t>(i)));
+  return image;
 }
 
 cv::Mat SyntheticSequence::renderPanorama(const Pose2D& pose, double time, const Lighting& lighting,

@@ -36,6 +36,25 @@ std::uint64_t stableHash(const std::string& s)
   }
   return h;
 }
+
+/// The imread flag that decodes at 1/reduction of full size.
+int imreadFlag(int reduction)
+{
+  switch (reduction)
+  {
+    case 1:
+      return cv::IMREAD_COLOR;
+    case 2:
+      return cv::IMREAD_REDUCED_COLOR_2;
+    case 4:
+      return cv::IMREAD_REDUCED_COLOR_4;
+    case 8:
+      return cv::IMREAD_REDUCED_COLOR_8;
+    default:
+      throw std::invalid_argument("PhotoLibrary: reduction must be 1, 2, 4 or 8");
+  }
+}
+
 /// "Elephants_3840x2160" -> "Elephants"; other stems unchanged.
 std::string resolutionlessStem(const std::string& stem)
 {
@@ -97,32 +116,36 @@ Texture::Texture(const cv::Mat& image, double px_per_metre, bool wrap_u, bool wr
   }
 }
 
-PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction) : dir_(dir)
+PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction)
+  : PhotoLibrary(PhotoPackage{ "", dir, {} }, reduction)
+{
+}
+
+PhotoLibrary::PhotoLibrary(const PhotoPackage& package, int reduction) : dir_(package.dir)
 {
   namespace fs = std::filesystem;
-  int flag = cv::IMREAD_COLOR;
-  switch (reduction)
-  {
-    case 1:
-      flag = cv::IMREAD_COLOR;
-      break;
-    case 2:
-      flag = cv::IMREAD_REDUCED_COLOR_2;
-      break;
-    case 4:
-      flag = cv::IMREAD_REDUCED_COLOR_4;
-      break;
-    case 8:
-      flag = cv::IMREAD_REDUCED_COLOR_8;
-      break;
-    default:
-      throw std::invalid_argument("PhotoLibrary: reduction must be 1, 2, 4 or 8");
-  }
+  const int flag = imreadFlag(reduction);
+  const std::string& dir = package.dir;
+  const std::string hint = package.package.empty() ? "point texture_dir at a folder of photos" :
+                                                     "install the Debian package " + package.package +
+                                                         " or point texture_dir at a folder of photos";
   std::error_code ec;
   if (dir.empty() || !fs::is_directory(dir, ec))
-    throw std::invalid_argument("texture_dir: '" + dir +
-                                "' is not a directory (install the Debian package "
-                                "mate-backgrounds or point texture_dir at a folder of photos)");
+    throw std::invalid_argument("texture_dir: '" + dir + "' is not a directory (" + hint + ")");
+  if (!package.files.empty())
+  {
+    // A package's listed files, in the listed order: all of them or none.
+    for (const std::string& name : package.files)
+    {
+      const fs::path p = fs::path(dir) / name;
+      cv::Mat img = cv::imread(p.string(), flag);
+      if (img.empty())
+        throw std::invalid_argument("texture_dir: '" + p.string() + "' is missing or unreadable (" + hint + ")");
+      stems_.push_back(p.stem().string());
+      photos_.push_back(img);
+    }
+    return;
+  }
   std::vector<fs::path> jpegs;
   std::vector<fs::path> pngs;
   for (fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
@@ -151,7 +174,7 @@ PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction) : dir_(dir)
     photos_.push_back(img);
   }
   if (photos_.empty())
-    throw std::invalid_argument("texture_dir: no readable JPEG or PNG image under '" + dir + "'");
+    throw std::invalid_argument("texture_dir: no readable JPEG or PNG image under '" + dir + "' (" + hint + ")");
 }
 
 bool PhotoLibrary::has(const std::string& stem) const

@@ -12,12 +12,17 @@ namespace omni_topo_slam
 {
 namespace synth
 {
-// Defined in campus_world.cpp and corridors_world.cpp.
+// Defined in campus_world.cpp, corridors_world.cpp and museum_world.cpp.
 void buildCampus(WorldBuilder& builder);
 void buildCorridors(WorldBuilder& builder);
+void buildMuseum(WorldBuilder& builder);
+/// The museum's photographs (museum_world.cpp).
+PhotoPackage museumPhotos();
 
 namespace
 {
+constexpr const char* kMatePackage = "mate-backgrounds";
+
 /// FNV-1a of a purpose string, for independent random streams.
 std::uint64_t purposeHash(const std::string& s)
 {
@@ -56,8 +61,28 @@ cv::Point2d Billboard::positionAt(double time) const
 
 const std::vector<std::string>& worldNames()
 {
-  static const std::vector<std::string> names = { "campus", "corridors" };
+  static const std::vector<std::string> names = { "campus", "corridors", "museum" };
   return names;
+}
+
+namespace
+{
+[[noreturn]] void unknownWorld(const std::string& name)
+{
+  std::string known;
+  for (const std::string& n : worldNames())
+    known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("world: unknown world '" + name + "' (known: " + known + ")");
+}
+}  // namespace
+
+PhotoPackage worldPhotos(const std::string& name)
+{
+  if (name == "campus" || name == "corridors")
+    return PhotoPackage{ kMatePackage, kDefaultTextureDir, {} };
+  if (name == "museum")
+    return museumPhotos();
+  unknownWorld(name);
 }
 
 World buildWorld(const std::string& name, std::uint64_t seed, double detail, const PhotoLibrary& photos)
@@ -71,13 +96,10 @@ World buildWorld(const std::string& name, std::uint64_t seed, double detail, con
     buildCampus(builder);
   else if (name == "corridors")
     buildCorridors(builder);
+  else if (name == "museum")
+    buildMuseum(builder);
   else
-  {
-    std::string known;
-    for (const std::string& n : worldNames())
-      known += (known.empty() ? "" : ", ") + n;
-    throw std::invalid_argument("world: unknown world '" + name + "' (known: " + known + ")");
-  }
+    unknownWorld(name);
   return world;
 }
 
@@ -157,6 +179,18 @@ void WorldBuilder::rotatedCopy(std::size_t first_wall, const cv::Point2d& centre
     WallSegment w = world_.walls[i];
     w.a = 2.0 * centre - w.a;
     w.b = 2.0 * centre - w.b;
+    world_.walls.push_back(w);
+  }
+}
+
+void WorldBuilder::translatedCopy(std::size_t first_wall, const cv::Point2d& offset)
+{
+  const std::size_t end = world_.walls.size();
+  for (std::size_t i = first_wall; i < end; ++i)
+  {
+    WallSegment w = world_.walls[i];
+    w.a += offset;
+    w.b += offset;
     world_.walls.push_back(w);
   }
 }

@@ -16,8 +16,9 @@ namespace synth
 /**
  * @brief A closed, smooth (C1) planar curve made of line segments and circular arcs.
  *
- * Arc length s runs in the forward (counter-clockwise) direction from the start point; every
- * query wraps s into [0, length()). The left normal points into the loop.
+ * Arc length s runs in the forward direction from the start point; every query wraps s into
+ * [0, length()). On a rounded rectangle (driven counter-clockwise) the left normal points into
+ * the loop; a route from corners may turn either way and may cross itself.
  */
 class Route
 {
@@ -31,6 +32,16 @@ public:
    * shorter side].
    */
   static Route roundedRectangle(const cv::Point2d& min, const cv::Point2d& max, double radius);
+
+  /**
+   * @brief The closed polygon through `corners` (in driving order), each corner rounded by a
+   * circular arc of `radius` tangent to both sides, driven from the middle of the side
+   * corners[0] -> corners[1], heading along it. The polygon may turn either way at each corner
+   * and may cross itself (a figure of eight).
+   * @throws std::invalid_argument for fewer than 3 corners, repeated or U-turn corners, radius
+   * <= 0, or arcs that do not fit on their sides (on side 0, each arc within its half).
+   */
+  static Route fromCorners(const std::vector<cv::Point2d>& corners, double radius);
 
   double length() const { return length_; }
   /** @brief The point at arc length s (wrapped). */
@@ -58,6 +69,8 @@ private:
     double curvature = 0;  ///< 1/radius, > 0 turning left, 0 for a line
   };
   const Piece& pieceAt(double& s) const;
+  /// The point `s` metres into piece p.
+  static cv::Point2d pointOn(const Piece& p, double s);
 
   std::vector<Piece> pieces_;
   double length_ = 0.0;

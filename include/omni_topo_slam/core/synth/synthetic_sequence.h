@@ -34,9 +34,6 @@ namespace omni_topo_slam
 {
 namespace synth
 {
-/// Where the photographs come from by default (Debian package mate-backgrounds).
-constexpr const char* kDefaultTextureDir = "/usr/share/backgrounds/mate";
-
 /** @brief What to generate. */
 struct SynthOptions
 {
@@ -47,7 +44,9 @@ struct SynthOptions
   int height = 618;                              ///< panorama height (px), 8..8192
   std::int64_t max_frames = 0;                   ///< cap on the number of frames, 0 = all
   double rate_hz = 5.0;                          ///< frame rate (Hz), (0, 100]
-  std::string texture_dir = kDefaultTextureDir;  ///< folder of photographs
+  /// Folder of photographs; empty = the world's own (worldPhotos(): mate-backgrounds for campus
+  /// and corridors, lomiri-wallpapers-16.04 for the museum).
+  std::string texture_dir;
   double noise_sigma = 2.0;                      ///< sensor noise (grey levels), [0, 50]
   bool occluders = true;                         ///< walking people
 
@@ -80,9 +79,12 @@ public:
   std::vector<GroundTruthFrame> groundTruth() const;
   const SequenceFrame& frame(std::size_t i) const { return frames_.at(i); }
 
-  /** @brief Frame i as the camera sees it (bgr8): lap lighting, walkers, seeded noise. */
+  /**
+   * @brief Frame i as the camera sees it (bgr8): lap lighting, walkers, seeded noise, then the
+   * world's sensor model (applySensorModel(); nothing for campus and corridors).
+   */
   cv::Mat renderFrame(std::size_t i) const;
-  /** @brief Any pose/time/lighting, with the given flags (no noise unless asked). */
+  /** @brief Any pose/time/lighting, with the given flags (no noise unless asked, no sensor model). */
   cv::Mat renderPanorama(const Pose2D& pose, double time, const Lighting& lighting,
                          const RenderFlags& flags) const;
 

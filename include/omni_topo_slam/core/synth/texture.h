@@ -122,11 +122,22 @@ private:
 };
 
 /**
- * @brief The photographs the worlds are textured with (by default the Debian package
- * mate-backgrounds, /usr/share/backgrounds/mate).
+ * @brief Where a world's photographs come from by default: files that a Debian package installs.
+ */
+struct PhotoPackage
+{
+  std::string package;             ///< the Debian package, named when its photos are missing
+  std::string dir;                 ///< the folder it installs them in
+  std::vector<std::string> files;  ///< the files used (names in dir); empty: every photo under dir
+};
+
+/**
+ * @brief The photographs the worlds are textured with: a folder of photographs, or the files of
+ * a Debian package (mate-backgrounds for campus and corridors, lomiri-wallpapers-16.04 for the
+ * museum; see worldPhotos() in world.h).
  *
- * Every JPEG under the directory (recursively) is a candidate; PNGs are used only when there is
- * no JPEG (in mate-backgrounds the PNGs are abstract renderings, the JPEGs photographs). Files
+ * From a folder, every JPEG under it (recursively) is a candidate; PNGs are used only when there
+ * is no JPEG (in mate-backgrounds the PNGs are abstract renderings, the JPEGs photographs). Files
  * are taken in sorted path order, so the set is deterministic. A photo is requested by the stem
  * of its file name (e.g. "Wood"); when that file is absent (another directory), a stand-in is
  * chosen deterministically from the stem, so any folder of photographs works.
@@ -141,6 +152,14 @@ public:
    * readable image; for a bad `reduction`.
    */
   PhotoLibrary(const std::string& dir, int reduction);
+
+  /**
+   * @brief A package's photographs: its listed files (all must be there), or with no list every
+   * photo under its folder, as above.
+   * @throws std::invalid_argument naming `texture_dir` and the package when a file or the folder
+   * is missing; for a bad `reduction`.
+   */
+  PhotoLibrary(const PhotoPackage& package, int reduction);
 
   /** @brief The photo with this file stem, or its deterministic stand-in (CV_8UC3). */
   const cv::Mat& get(const std::string& stem) const;

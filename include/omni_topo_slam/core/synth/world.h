@@ -17,6 +17,16 @@
  *    a tiled floor and a ceiling with light panels. The east corridor has its lights off (the
  *    dark stretch); the middles of the south and north corridors are identical (aliasing).
  *    Camera 1.0 m above the floor, 1.0 m/s.
+ *  - `museum`: a ~140 m figure-of-eight through a museum, built another way than the two above:
+ *    an open atrium (14 x 14 m, a glazed roof 7 m up) where the route crosses itself at right
+ *    angles once per lap; from it a plain service corridor (bare painted walls and ceiling, the
+ *    low-texture stretch) to a gallery of framed pictures that bends by 45 degrees into a north
+ *    gallery; back through a narrow plain corridor (walls 1.1 m away) to a south gallery, a
+ *    gallery with its lights off (the dark stretch) and a corridor with windows. A 12 m section of
+ *    the north gallery is repeated, translated, in the south gallery (aliasing, passed in the same
+ *    direction). Photographs from lomiri-wallpapers-16.04, not mate-backgrounds. Visitors walk
+ *    through the atrium and the galleries. Its sensor differs too (see SensorModel): shot noise,
+ *    five-camera vignetting and JPEG compression. Camera 1.5 m above the floor, 1.2 m/s.
  */
 #pragma once
 
@@ -35,6 +45,9 @@ namespace omni_topo_slam
 {
 namespace synth
 {
+/// Where campus and corridors find their photographs (Debian package mate-backgrounds).
+constexpr const char* kDefaultTextureDir = "/usr/share/backgrounds/mate";
+
 /**
  * @brief A vertical textured rectangle standing on the segment a -> b between heights z0 and z1.
  *
@@ -115,6 +128,19 @@ struct AliasPair
   std::string what;  ///< e.g. "twin halls of residence"
 };
 
+/**
+ * @brief What a world's camera does to each frame after rendering (SyntheticSequence::renderFrame
+ * applies it; see applySensorModel() in sensor.h). The defaults change nothing.
+ */
+struct SensorModel
+{
+  double shot_noise = 0.0;           ///< photon noise: sigma (grey levels) at white, scaling with sqrt(level)
+  int cameras = 0;                   ///< cameras around the rig whose images are stitched; 0 = no vignetting
+  double vignetting = 0.0;           ///< relative darkening at the seams between cameras (0..1)
+  double vertical_vignetting = 0.0;  ///< relative darkening at the top and bottom rows (0..1)
+  int jpeg_quality = 0;              ///< JPEG-compress each frame at this quality (1..100); 0 = off
+};
+
 /** @brief Everything the renderer needs to draw a world, plus facts the tests rely on. */
 struct World
 {
@@ -134,8 +160,10 @@ struct World
   cv::Vec3f haze_colour{ 215.f, 205.f, 195.f };  ///< BGR the far distance fades to
   double haze_distance = 0.0;                    ///< e-folding distance of the haze (m), 0 = none
 
-  std::vector<std::pair<double, double>> dark_stretches;  ///< route arc-length intervals (m)
+  std::vector<std::pair<double, double>> dark_stretches;   ///< route arc-length intervals (m)
+  std::vector<std::pair<double, double>> plain_stretches;  ///< low-texture intervals (m): bare walls
   std::vector<AliasPair> alias_pairs;
+  SensorModel sensor;  ///< what the camera adds to each frame
 
   /** @brief Appends a texture and returns its index. */
   int addTexture(Texture texture)
@@ -145,8 +173,15 @@ struct World
   }
 };
 
-/** @brief The names buildWorld() accepts, for --help texts: {"campus", "corridors"}. */
+/** @brief The names buildWorld() accepts, for --help texts: {"campus", "corridors", "museum"}. */
 const std::vector<std::string>& worldNames();
+
+/**
+ * @brief Where a world's photographs come from by default: every photo of mate-backgrounds for
+ * campus and corridors, fourteen listed photographs of lomiri-wallpapers-16.04 for the museum.
+ * @throws std::invalid_argument for an unknown name.
+ */
+PhotoPackage worldPhotos(const std::string& name);
 
 /**
  * @brief Builds a world.

@@ -1,6 +1,6 @@
 /**
  * @file world_builder.h
- * @brief Helpers the world definitions (campus_world.cpp, corridors_world.cpp) share: adding
+ * @brief Helpers the world definitions (campus_world.cpp, corridors_world.cpp, museum_world.cpp) share: adding
  * walls, boxes, sprites and walkers, independent seeded random streams, and the ground raster.
  * Not needed by users of the synthetic data, who call buildWorld().
  */
@@ -64,6 +64,12 @@ public:
    * `centre` (same textures): the same facade layout seen from the mirrored poses.
    */
   void rotatedCopy(std::size_t first_wall, const cv::Point2d& centre);
+
+  /**
+   * @brief Adds copies of the walls added since `first_wall` moved by `offset` (same textures,
+   * same u): the same layout seen from poses moved by the same offset, heading the same way.
+   */
+  void translatedCopy(std::size_t first_wall, const cv::Point2d& offset);
 
   /**
    * @brief Allocates the ground raster covering `area` with cells of `cell` metres, filled with
