@@ -49,6 +49,10 @@ the --grid values and prints the metrics of each run (one line per run and world
                       (same lap and across laps), to see how well C separates places
   --holdout LIST      seeds kept apart: after the grid, the chosen parameters run on these
                       (same worlds) and their figures are printed; the choice never sees them
+  --leave-one-out     after the grid and its choice: for each world W of --worlds in turn, the
+                      choice made by the same rule on the other worlds only (W left out), and
+                      its figures on W (the --seeds runs, and the --holdout seeds, which run
+                      then); prints them as a Markdown table, with the point W alone would pick
   --precision-floor P the revisit precision a grid point needs in every run to be chosen
                       (default 0.9; see "The choice" below)
   --ablation          instead of the grid: the ablation rows, each adding one part of the
@@ -69,6 +73,8 @@ the quality issue. A grid point's score is its worst run (every world must work)
 the best-scoring point among those whose revisit precision reaches --precision-floor (default
 0.9) in every run, since a false loop closure costs a map more than a missed one; only when no
 point reaches it, the best-scoring point of all. Ties go to the earlier grid point.
+With --leave-one-out the same rule also chooses on every subset of all worlds but one, and the
+figures on the world left out tell how the choice fares on a world it never saw.
 )";
 
 struct Options
@@ -90,6 +96,7 @@ struct Options
   std::vector<std::size_t> rows;  ///< ablation rows to run (empty = all)
   std::vector<std::uint64_t> holdout;
   double precision_floor = 0.9;
+  bool leave_one_out = false;
 };
 
 std::vector<std::string> split(const std::string& text, char sep)
@@ -168,6 +175,8 @@ Options parseArgs(int argc, char** argv)
     }
     else if (a == "--precision-floor")
       o.precision_floor = std::stod(value());
+    else if (a == "--leave-one-out")
+      o.leave_one_out = true;
     else if (a == "--holdout")
     {
       for (const auto& s : split(value(), ','))
@@ -410,6 +419,75 @@ double score(const MapEvaluation& e)
          clip(std::min(npp / 0.7, 1.5 / npp));
 }
 
+/** @brief The figures of one grid point on one world and seed, what the choice is made from. */
+struct RunFigures
+{
+  std::string world;
+  std::uint64_t seed = 0;
+  double score = 0.0;
+  double precision = 0.0;  ///< revisit precision, 0 when nothing was predicted
+  MapScore overall;
+};
+
+RunFigures figuresOf(const std::string& world, std::uint64_t seed, const MapEvaluation& e)
+{
+  const double precision = e.overall.revisitPrecision();
+  return { world, seed, score(e), std::isfinite(precision) ? precision : 0.0, e.overall };
+}
+
+/** @brief A grid point chosen by the rule of the usage text. */
+struct Choice
+{
+  std::size_t index = 0;
+  double worst_score = 0.0;
+  double worst_precision = 0.0;
+  bool floor_met = false;
+};
+
+/**
+ * @brief The choice among grid points (figures[r]: every run of point r) over the runs whose
+ * world is not `left_out` (empty: all runs): the best worst score among the points whose worst
+ * revisit precision reaches `floor`, else the best worst score of all; ties to the earlier point.
+ */
+Choice choose(const std::vector<std::vector<RunFigures>>& figures, const std::string& left_out, double floor)
+{
+  std::vector<double> worst(figures.size(), std::numeric_limits<double>::infinity());
+  std::vector<double> worst_precision(figures.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t r = 0; r < figures.size(); ++r)
+    for (const RunFigures& f : figures[r])
+      if (f.world != left_out)
+      {
+        worst[r] = std::min(worst[r], f.score);
+        worst_precision[r] = std::min(worst_precision[r], f.precision);
+      }
+  const auto best = [&](bool need_floor) {
+    std::size_t b = figures.size();
+    for (std::size_t r = 0; r < figures.size(); ++r)
+    {
+      if (need_floor && worst_precision[r] < floor)
+        continue;
+      if (b == figures.size() || worst[r] > worst[b])
+        b = r;
+    }
+    return b;
+  };
+  Choice c;
+  c.index = best(true);
+  c.floor_met = c.index < figures.size();
+  if (!c.floor_met)
+    c.index = best(false);
+  c.worst_score = worst[c.index];
+  c.worst_precision = worst_precision[c.index];
+  return c;
+}
+
+/// "P / R, node P, nodes/place, score" of one run, for the tables.
+std::string cell(const MapScore& m, double run_score)
+{
+  return fmt(m.revisitPrecision()) + " / " + fmt(m.revisitRecall()) + ", " + fmt(m.nodePrecision()) + ", " +
+         fmt(m.nodesPerPlace()) + ", " + fmt(run_score);
+}
+
 /** @brief What one run of the pipeline over a world gives. */
 struct RunResult
 {
@@ -617,8 +695,9 @@ int main(int argc, char** argv)
     for (auto& run : runs)
       validate(run.first);
 
-    std::vector<double> worst(runs.size(), std::numeric_limits<double>::infinity());
-    std::vector<double> worst_precision(runs.size(), std::numeric_limits<double>::infinity());
+    if (o.leave_one_out && !o.study && o.worlds.size() < 2)
+      throw std::invalid_argument("--leave-one-out needs at least two --worlds");
+    std::vector<std::vector<RunFigures>> figures(runs.size());  // per grid point, every run
     for (const auto& name : o.worlds)
     {
       for (const auto seed : o.seeds)
@@ -630,44 +709,88 @@ int main(int argc, char** argv)
           if (o.study)
             study(runs[r].first, w, runs[r].second, cache);
           else
-          {
-            const MapEvaluation e = runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation;
-            worst[r] = std::min(worst[r], score(e));
-            const double precision = e.overall.revisitPrecision();
-            worst_precision[r] = std::min(worst_precision[r], std::isfinite(precision) ? precision : 0.0);
-          }
+            figures[r].push_back(
+                figuresOf(name, seed, runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation));
         }
       }
     }
     if (o.study)
       return 0;
-    // The best worst-world score among the points precise enough everywhere, else among all.
-    const auto choose = [&](bool need_floor) {
-      std::size_t best = runs.size();
-      for (std::size_t r = 0; r < runs.size(); ++r)
-      {
-        if (need_floor && worst_precision[r] < o.precision_floor)
-          continue;
-        if (best == runs.size() || worst[r] > worst[best])
-          best = r;
-      }
-      return best;
-    };
-    std::size_t best = choose(true);
-    const bool floor_met = best < runs.size();
-    if (!floor_met)
-      best = choose(false);
-    std::cout << "chosen: " << runs[best].second << " (worst score " << fmt(worst[best]) << ", worst revisit precision "
-              << fmt(worst_precision[best])
-              << (floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor)) << ")"
-              << std::endl;
-    for (const auto& name : o.worlds)
+    const Choice chosen = choose(figures, "", o.precision_floor);
+    std::cout << "chosen: " << runs[chosen.index].second << " (worst score " << fmt(chosen.worst_score)
+              << ", worst revisit precision " << fmt(chosen.worst_precision)
+              << (chosen.floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor))
+              << ")" << std::endl;
+    // Leave one world out: the choice without it, then what that choice does on it.
+    std::vector<Choice> without_world;
+    if (o.leave_one_out)
     {
+      for (const auto& name : o.worlds)
+      {
+        without_world.push_back(choose(figures, name, o.precision_floor));
+        std::cout << "chosen without " << name << ": " << runs[without_world.back().index].second << std::endl;
+      }
+    }
+    // Held-out seeds: the overall choice on every world, and each world's leave-one-out choice on
+    // that world (each world and seed rendered once).
+    std::map<std::pair<std::string, std::uint64_t>, std::map<std::size_t, RunFigures>> held_out;
+    for (std::size_t k = 0; k < o.worlds.size(); ++k)
+    {
+      const std::string& name = o.worlds[k];
       for (const auto seed : o.holdout)
       {
         const World w = render(o, name, seed);
-        runOne(runs[best].first, w, "held-out: " + runs[best].second, o.quiet, o.timing);
+        std::vector<std::size_t> points = { chosen.index };
+        if (o.leave_one_out && without_world[k].index != chosen.index)
+          points.push_back(without_world[k].index);
+        for (const std::size_t r : points)
+        {
+          const std::string label = "held-out: " + runs[r].second;
+          const MapEvaluation e = runOne(runs[r].first, w, label, o.quiet, o.timing).evaluation;
+          held_out[{ name, seed }][r] = figuresOf(name, seed, e);
+        }
       }
+    }
+    if (o.leave_one_out)
+    {
+      std::cout << "\nLeave one world out (revisit P / R, node P, nodes/place, score; precision floor "
+                << fmt(o.precision_floor) << "):\n\n"
+                << "| left out | chosen on the others | worst score there | on the left-out world, seeds";
+      for (const auto seed : o.seeds)
+        std::cout << " " << seed;
+      std::cout << " | held out, seeds";
+      for (const auto seed : o.holdout)
+        std::cout << " " << seed;
+      std::cout << " | the left-out world's own choice, its worst score |\n|---|---|---|---|---|---|\n";
+      for (std::size_t k = 0; k < o.worlds.size(); ++k)
+      {
+        const std::string& name = o.worlds[k];
+        const Choice& c = without_world[k];
+        const auto runsOn = [&](std::size_t r) {
+          std::string text;
+          for (const RunFigures& f : figures[r])
+            if (f.world == name)
+              text += (text.empty() ? "" : "; ") + cell(f.overall, f.score);
+          return text;
+        };
+        std::string held;
+        for (const auto seed : o.holdout)
+        {
+          const RunFigures& f = held_out.at({ name, seed }).at(c.index);
+          held += (held.empty() ? "" : "; ") + cell(f.overall, f.score);
+        }
+        // What the rule would pick on the left-out world alone: the cost of not having seen it.
+        std::vector<std::vector<RunFigures>> only(figures.size());
+        for (std::size_t r = 0; r < figures.size(); ++r)
+          for (const RunFigures& f : figures[r])
+            if (f.world == name)
+              only[r].push_back(f);
+        const Choice own = choose(only, "", o.precision_floor);
+        std::cout << "| " << name << " | " << runs[c.index].second << (c.floor_met ? "" : " (floor not met)") << " | "
+                  << fmt(c.worst_score) << " | " << runsOn(c.index) << " | " << (held.empty() ? "-" : held) << " | "
+                  << runs[own.index].second << ", " << fmt(own.worst_score) << " |\n";
+      }
+      std::cout << std::flush;
     }
     return 0;
   }
