@@ -484,8 +484,9 @@ Choice choose(const std::vector<std::vector<RunFigures>>& figures, const std::st
 /// "P / R, node P, nodes/place, score" of one run, for the tables.
 std::string cell(const MapScore& m, double run_score)
 {
-  return fmt(m.revisitPrecision()) + " / " + fmt(m.revisitRecall()) + ", " + fmt(m.nodePrecision()) + ", " +
-         fmt(m.nodesPerPlace()) + ", " + fmt(run_score);
+  const auto f = [](double v) { return std::isnan(v) ? std::string("-") : fmt(v); };
+  return f(m.revisitPrecision()) + " / " + f(m.revisitRecall()) + ", " + f(m.nodePrecision()) + ", " +
+         f(m.nodesPerPlace()) + ", " + f(run_score);
 }
 
 /** @brief What one run of the pipeline over a world gives. */

@@ -17,12 +17,12 @@
  *    a tiled floor and a ceiling with light panels. The east corridor has its lights off (the
  *    dark stretch); the middles of the south and north corridors are identical (aliasing).
  *    Camera 1.0 m above the floor, 1.0 m/s.
- *  - `museum`: a ~140 m figure-of-eight through a museum, built another way than the two above:
+ *  - `museum`: a ~151 m figure of eight through a museum, built another way than the two above:
  *    an open atrium (14 x 14 m, a glazed roof 7 m up) where the route crosses itself at right
  *    angles once per lap; from it a plain service corridor (bare painted walls and ceiling, the
  *    low-texture stretch) to a gallery of framed pictures that bends by 45 degrees into a north
  *    gallery; back through a narrow plain corridor (walls 1.1 m away) to a south gallery, a
- *    gallery with its lights off (the dark stretch) and a corridor with windows. A 12 m section of
+ *    gallery with its lights off (the dark stretch) and a corridor with windows. An 11 m section of
  *    the north gallery is repeated, translated, in the south gallery (aliasing, passed in the same
  *    direction). Photographs from lomiri-wallpapers-16.04, not mate-backgrounds. Visitors walk
  *    through the atrium and the galleries. Its sensor differs too (see SensorModel): shot noise,
