@@ -225,7 +225,13 @@ void freshPaint(paint::Canvas& c, const cv::Scalar& colour, cv::RNG& rng)
   constexpr double kSmoothing = 0.25;  // m: blurs away the streaks, keeps the blotches
   paint::plaster(c, cv::Rect2d(0.0, 0.0, c.widthMetres(), c.heightMetres()), colour, rng);
   const double sigma = kSmoothing * c.pxPerMetre();
-  cv::GaussianBlur(c.image(), c.image(), cv::Size(), sigma, sigma, cv::BORDER_REFLECT);
+  // Blurred with wrapped borders, so that walls and ceilings that repeat show no seam.
+  cv::Mat& img = c.image();
+  const int pad = std::min({ static_cast<int>(std::ceil(3.0 * sigma)), img.cols, img.rows });
+  cv::Mat padded;
+  cv::copyMakeBorder(img, padded, pad, pad, pad, pad, cv::BORDER_WRAP);
+  cv::GaussianBlur(padded, padded, cv::Size(), sigma, sigma, cv::BORDER_REFLECT);
+  padded(cv::Rect(pad, pad, img.cols, img.rows)).copyTo(img);
 }
 
 /// A plain service wall: pale paint and skirting, only near its ends a door or an extinguisher.
