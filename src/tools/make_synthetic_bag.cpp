@@ -88,8 +88,9 @@ void declareOptions(omni_topo_slam_tools::CommandLine& cli, Args& a)
     ("noise", po::value(&a.synth.noise_sigma)->value_name("SIGMA")->default_value(d.noise_sigma),
      "sensor noise in grey levels")
     ("no-occluders", "no walking people")
-    ("textures", po::value(&a.synth.texture_dir)->value_name("DIR")->default_value(d.texture_dir),
-     "folder of photographs (from the Debian package mate-backgrounds)")
+    ("textures", po::value(&a.synth.texture_dir)->value_name("DIR"),
+     "folder of photographs (default: the world's own, from the Debian package mate-backgrounds for campus and "
+     "corridors, from lomiri-wallpapers-16.04 for museum)")
     ("out", po::value(&a.out)->value_name("FILE.bag"), "the bag to write (required)")
     ("gt-csv", po::value(&a.gt_csv)->value_name("FILE.csv"),
      "ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)")

@@ -72,7 +72,7 @@ void declareOptions(omni_topo_slam_tools::CommandLine& cli, Options& o)
     ("base-frame", po::value(&o.base_frame)->value_name("FRAME"), "the robot's frame (default: the config's base_frame)")
     ("images", po::value(&o.images)->value_name("DIR"), "input folder of images (png, jpg, ...), processed in name order")
     ("synthetic", po::value(&o.synthetic)->value_name("WORLD"),
-     "frames of make_synthetic_bag's WORLD (campus, corridors), rendered in memory and handed over as "
+     "frames of make_synthetic_bag's WORLD (campus, corridors, museum), rendered in memory and handed over as "
      "sensor_msgs/Image bgr8 messages, as from a raw bag")
     ("seed", po::value(&o.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)), "--synthetic: seed")
     ("laps", po::value(&o.synth.laps)->value_name("N")->default_value(d.laps), "--synthetic: laps")
