@@ -60,9 +60,9 @@ find_package(catkin REQUIRED COMPONENTS ${OMNI_TOPO_CATKIN_DEPENDS} message_gene
 find_package(Boost REQUIRED COMPONENTS program_options)
 
 add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
-                  RankedPlace.msg)
+                  RankedPlace.msg RouteStep.msg)
 add_service_files(DIRECTORY srv FILES GetCurrentPlace.srv QueryPlace.srv GetMap.srv SaveMap.srv
-                  LoadMap.srv SetLabel.srv)
+                  LoadMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv)
 generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
 
 catkin_package(

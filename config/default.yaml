@@ -111,6 +111,8 @@ database_max_mb: 0
 map_folder: "$ROS_HOME/omni_topo_slam"
 # ~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)
 allow_any_path: false
+# each kept member (every representative) is stored with a JPEG picture this wide, for ~get_place_image (0 = no pictures) [px]; range 0 .. 4096
+thumbnail_width: 320
 # /diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound) [Hz]; range 0 .. 1000
 diagnostics_min_rate_hz: 1
 # /diagnostics is WARN while images arrive faster than this (0 = no bound) [Hz]; range 0 .. 1e+06

@@ -252,4 +252,26 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   }
 }
 
+void routeToMsg(const omni_topo_slam::Route& route, const omni_topo_slam::MapSnapshot& map,
+                omni_topo_slam::GetRoute::Response& response)
+{
+  response.steps.clear();
+  for (std::size_t i = 0; i < route.places.size(); ++i)
+  {
+    omni_topo_slam::RouteStep step;
+    step.place = route.places[i];
+    step.traversals = i < route.traversals.size() ? route.traversals[i] : 0;
+    step.pose.orientation.w = 1.0;
+    if (const omni_topo_slam::PlaceRecord* place = map.findPlace(route.places[i]))
+    {
+      step.label = place->label;
+      step.has_pose = place->pose.has_value();
+      if (place->pose)
+        step.pose = poseToMsg(*place->pose);
+    }
+    response.steps.push_back(step);
+  }
+  response.length = route.length ? *route.length : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace omni_topo_slam_ros

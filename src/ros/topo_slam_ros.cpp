@@ -16,6 +16,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/route.h"
 #include "omni_topo_slam/ros/map_files.h"
 #include "omni_topo_slam/ros/param_loader.h"
 #include "omni_topo_slam/ros/visualization.h"
@@ -107,6 +108,35 @@ double residentBytes()
     if (line.compare(0, 6, "VmRSS:") == 0)
       return std::atof(line.c_str() + 6) * 1024.0;  // "VmRSS:   123456 kB"
   return 0.0;
+}
+
+/// The place a request names: by label when it is not empty, else by id; nullopt and `error`
+/// when there is no such place or the label names several.
+std::optional<omni_topo_slam::PlaceId> placeOf(const omni_topo_slam::MapSnapshot& map, int id, const std::string& label,
+                                               std::string& error)
+{
+  if (!label.empty())
+  {
+    const std::vector<omni_topo_slam::PlaceId> ids = omni_topo_slam::placesLabelled(map, label);
+    if (ids.size() == 1)
+      return ids.front();
+    if (ids.empty())
+    {
+      error = concat("no place is labelled '", label, "' (~set_label names places)");
+      return std::nullopt;
+    }
+    std::string list;
+    for (const auto p : ids)
+      list += (list.empty() ? "" : ", ") + concat(p);
+    error = concat("the label '", label, "' names places ", list, ": give an id");
+    return std::nullopt;
+  }
+  if (!map.findPlace(id))
+  {
+    error = concat("no place ", id, " (the map has ", map.nodes.size(), " places)");
+    return std::nullopt;
+  }
+  return id;
 }
 
 bool isDatabasePath(const std::string& path)
@@ -323,6 +353,8 @@ void TopoSlamRos::advertise()
   services_.push_back(pnh_.advertiseService("save_map", &TopoSlamRos::saveMap, this));
   services_.push_back(pnh_.advertiseService("load_map", &TopoSlamRos::loadMap, this));
   services_.push_back(pnh_.advertiseService("set_label", &TopoSlamRos::setLabel, this));
+  services_.push_back(pnh_.advertiseService("get_place_image", &TopoSlamRos::getPlaceImage, this));
+  services_.push_back(pnh_.advertiseService("get_route", &TopoSlamRos::getRoute, this));
   services_.push_back(pnh_.advertiseService("reset", &TopoSlamRos::reset, this));
   services_.push_back(pnh_.advertiseService("pause", &TopoSlamRos::pause, this));
   services_.push_back(pnh_.advertiseService("resume", &TopoSlamRos::resume, this));
@@ -482,6 +514,8 @@ std::optional<omni_topo_slam::Pose2D> TopoSlamRos::lookupPose(const ros::Time& s
 void TopoSlamRos::processFrame(QueuedFrame frame)
 {
   frame.input.pose = lookupPose(frame.header.stamp, frame.input.frame);
+  // Encoded outside the lock; stored if the frame becomes a kept member.
+  std::vector<unsigned char> thumbnail = thumbnailJpeg(frame.input.image, params_.runtime.thumbnail_width);
   const bool want_debug = debug_pub_.getNumSubscribers() > 0;
   omni_topo_slam::FrameResult result;
   omni_topo_slam::FrameDetails details;
@@ -502,7 +536,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
     }
     if (result.accepted)
     {
-      persistFrame(result);
+      persistFrame(result, std::move(thumbnail));
       unsaved_frames = unsaved_frames_;
       ++map_version_;
       if (want_debug)
@@ -544,21 +578,41 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   pushFigure(processing_ms_, result.times.total());
 }
 
-void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result)
+void TopoSlamRos::keepThumbnail(FrameIndex frame, std::vector<unsigned char> thumbnail)
 {
-  if (!store_ || store_->readOnly())
-    return;
+  if (!thumbnail.empty() && pipeline_->features().count(frame))
+    thumbnails_[frame] = std::move(thumbnail);
+  // Only kept members can become representatives: the others' pictures are of no use.
+  for (auto it = thumbnails_.begin(); it != thumbnails_.end();)
+    it = pipeline_->features().count(it->first) ? std::next(it) : thumbnails_.erase(it);
+}
+
+void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result, std::vector<unsigned char> thumbnail)
+{
   const FrameIndex frame = result.record.frame;
+  if (!store_ || store_->readOnly())
+  {
+    keepThumbnail(frame, std::move(thumbnail));
+    return;
+  }
   try
   {
     if (store_behind_)
-      store_->catchUp(*pipeline_);
+    {
+      keepThumbnail(frame, std::move(thumbnail));
+      store_->catchUp(*pipeline_, &thumbnails_);
+      thumbnails_.clear();
+    }
     else
-      store_->commitFrame(result, *pipeline_);
+    {
+      store_->commitFrame(result, *pipeline_, &thumbnail);
+    }
   }
   catch (const std::exception& e)
   {
-    // The failed transaction left the database as it was; the map goes on in memory.
+    // The failed transaction left the database as it was; the map goes on in memory, and the
+    // pictures the database lacks wait with it.
+    keepThumbnail(frame, std::move(thumbnail));
     if (unsaved_frames_ == 0)
       first_unsaved_ = frame;
     ++unsaved_frames_;
@@ -592,7 +646,8 @@ std::string TopoSlamRos::persistAll()
     return "";
   try
   {
-    store_->writeAll(*pipeline_);
+    store_->writeAll(*pipeline_, &thumbnails_);
+    thumbnails_.clear();
     store_behind_ = false;
     unsaved_frames_ = 0;
     store_error_.clear();
@@ -779,7 +834,10 @@ bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam:
     fs::create_directories(map_folder_, ec);
   try
   {
-    omni_topo_slam::saveMapFile(*pipeline_, path);
+    omni_topo_slam::Thumbnails thumbnails = store_ ? store_->thumbnails() : omni_topo_slam::Thumbnails{};
+    for (const auto& entry : thumbnails_)
+      thumbnails[entry.first] = entry.second;
+    omni_topo_slam::saveMapFile(*pipeline_, path, &thumbnails);
     res.success = true;
     res.message = concat("saved ", pipeline_->map().numPlaces(), " places and ", pipeline_->map().numFrames(),
                          " frames to '", path, "'");
@@ -827,6 +885,19 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
     return true;
   }
   pipeline_->startSession();
+  // The loaded map's pictures: in the database that goes on, or read once from a read-only file.
+  thumbnails_.clear();
+  if (!store && isDatabasePath(path))
+  {
+    try
+    {
+      thumbnails_ = omni_topo_slam::MapStore(path, true, params_.matching).thumbnails();
+    }
+    catch (const std::exception& e)
+    {
+      ROS_WARN("%s: loaded '%s' but not its place pictures: %s", pnh_.getNamespace().c_str(), path.c_str(), e.what());
+    }
+  }
   std::string detached;
   if (store_ && !store)
     detached = concat("; database '", store_->path(), "' is no longer written");
@@ -903,11 +974,93 @@ bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_sla
   return true;
 }
 
+bool TopoSlamRos::getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req,
+                                omni_topo_slam::GetPlaceImage::Response& res)
+{
+  res.success = false;
+  res.place = omni_topo_slam::kNoPlace;
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+  std::string error;
+  const std::optional<omni_topo_slam::PlaceId> id = placeOf(snapshot, req.place, req.label, error);
+  if (!id)
+  {
+    res.message = error;
+    return true;
+  }
+  const omni_topo_slam::PlaceRecord& place = *snapshot.findPlace(*id);
+  res.place = place.id;
+  res.representative = place.representative;
+  res.label = place.label;
+  std::optional<std::vector<unsigned char>> jpeg;
+  if (const auto it = thumbnails_.find(place.representative); it != thumbnails_.end())
+    jpeg = it->second;
+  else if (store_)
+  {
+    try
+    {
+      jpeg = store_->thumbnail(place.representative);
+    }
+    catch (const std::exception& e)
+    {
+      res.message = concat("cannot read the picture of place ", place.id, ": ", e.what());
+      return true;
+    }
+  }
+  if (!jpeg)
+  {
+    res.message = concat("the map holds no picture of place ", place.id, " (representative frame ",
+                         place.representative, "): it was mapped with ~thumbnail_width 0 or by an older version");
+    return true;
+  }
+  res.image.format = "jpeg";
+  res.image.data = std::move(*jpeg);
+  for (const auto& f : snapshot.frames)
+    if (f.frame == place.representative)
+      res.image.header.stamp = timeToMsg(f.stamp);
+  res.image.header.frame_id = params_.runtime.map_frame;
+  res.success = true;
+  return true;
+}
+
+bool TopoSlamRos::getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_slam::GetRoute::Response& res)
+{
+  res.success = false;
+  res.length = std::numeric_limits<double>::quiet_NaN();
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+  std::string error;
+  const auto from = placeOf(snapshot, req.from_place, req.from_label, error);
+  if (!from)
+  {
+    res.message = "start: " + error;
+    return true;
+  }
+  const auto to = placeOf(snapshot, req.to_place, req.to_label, error);
+  if (!to)
+  {
+    res.message = "goal: " + error;
+    return true;
+  }
+  const std::optional<omni_topo_slam::Route> route = omni_topo_slam::shortestRoute(snapshot, *from, *to);
+  if (!route)
+  {
+    res.message = concat("no route from place ", *from, " to place ", *to,
+                         ": no chain of driven edges joins them (separate sessions never linked by a revisit?)");
+    return true;
+  }
+  routeToMsg(*route, snapshot, res);
+  res.success = true;
+  res.message = concat(route->places.size(), " places from ", *from, " to ", *to);
+  return true;
+}
+
 bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
   const std::size_t places = pipeline_->map().numPlaces();
   pipeline_->reset();
+  thumbnails_.clear();
   source_.clear();
   source_read_only_ = false;
   ++map_version_;

@@ -6,6 +6,7 @@
 #include <set>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "omni_topo_slam/core/log.h"
@@ -183,6 +184,21 @@ visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& 
   for (auto& entry : classes)
     out.markers.push_back(std::move(entry.second));
   return out;
+}
+
+std::vector<unsigned char> thumbnailJpeg(const cv::Mat& image, int width)
+{
+  std::vector<unsigned char> jpeg;
+  if (image.empty() || width <= 0)
+    return jpeg;
+  cv::Mat small = image;
+  if (image.cols > width)
+  {
+    const int height = std::max(1, cvRound(static_cast<double>(image.rows) * width / image.cols));
+    cv::resize(image, small, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  }
+  cv::imencode(".jpg", small, jpeg, { cv::IMWRITE_JPEG_QUALITY, kThumbnailQuality });
+  return jpeg;
 }
 
 cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_topo_slam::FrameResult& result)

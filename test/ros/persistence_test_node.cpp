@@ -552,6 +552,9 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   }
   EXPECT_TRUE(integrityOk(elsewhere));
   EXPECT_EQ(storedAssignment(elsewhere), assignment(map));
+  // Every place's picture too, those of the places the full database lacks included.
+  EXPECT_EQ(rawSql(elsewhere, "SELECT COUNT(*) FROM places JOIN thumbnails ON thumbnails.frame = places.representative"),
+            rawSql(elsewhere, "SELECT COUNT(*) FROM places"));
 
   // Both files load as maps: a node continues the database (no bound now) where it stopped.
   const std::size_t stored_frames = storedAssignment(db).size();

@@ -235,6 +235,29 @@ inline cv::Mat texturedImage(int width, int height, unsigned seed)
   return image;
 }
 
+/**
+ * @brief A panorama-like test scene with many features: texturedImage's background under 500
+ * shapes of random colours and sizes over the whole frame, so that MSER finds a few hundred
+ * regions and two seeds give two clearly different places.
+ */
+inline cv::Mat sceneImage(int width, int height, unsigned seed)
+{
+  cv::Mat image = texturedImage(width, height, seed);
+  std::mt19937 rng(seed * 7919u + 13u);
+  std::uniform_int_distribution<int> colour(0, 255), x(0, width - 1), y(0, height - 1),
+      size(2, std::max(3, height / 10));
+  for (int i = 0; i < 500; ++i)
+  {
+    const cv::Scalar c(colour(rng), colour(rng), colour(rng));
+    const cv::Point p(x(rng), y(rng));
+    if (i % 3 == 0)
+      cv::rectangle(image, cv::Rect(p.x, p.y, size(rng), size(rng)), c, cv::FILLED);
+    else
+      cv::circle(image, p, size(rng), c, cv::FILLED);
+  }
+  return image;
+}
+
 /** @brief Collects what nodes log to /rosout. */
 class RosoutLog
 {
@@ -304,7 +327,7 @@ private:
 };
 
 /**
- * @brief Publishes texturedImage(width, height, seed) for each of `seeds` on `topic` (bgr8,
+ * @brief Publishes sceneImage(width, height, seed) for each of `seeds` on `topic` (bgr8,
  * stamps `period_s` apart after `t0`) into the node `node` ("/name"), waiting for the event of
  * each; the k-th is expected as frame `first + k`. Returns the events, or an empty list after
  * adding a test failure when the node does not connect or an event does not come.
@@ -327,7 +350,7 @@ inline std::vector<omni_topo_slam::PlaceEvent> playScenes(const std::string& nod
   for (std::size_t k = 0; k < seeds.size(); ++k)
   {
     header.stamp = ros::Time(t0 + period_s * static_cast<double>(k));
-    pub.publish(omni_topo_slam_ros::imageFromCv(texturedImage(width, height, seeds[k]), header));
+    pub.publish(omni_topo_slam_ros::imageFromCv(sceneImage(width, height, seeds[k]), header));
     if (!events.waitFor(first + static_cast<omni_topo_slam::FrameIndex>(k), 60.0))
     {
       ADD_FAILURE() << node << ": no event for frame " << first + static_cast<omni_topo_slam::FrameIndex>(k);

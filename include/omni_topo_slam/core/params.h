@@ -73,6 +73,7 @@ struct RuntimeParams
   double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
   std::string map_folder = "$ROS_HOME/omni_topo_slam";  ///< the only folder ~save_map / ~load_map use
   bool allow_any_path = false;        ///< ~save_map / ~load_map may use paths outside map_folder
+  int thumbnail_width = 320;          ///< px: width of the JPEG thumbnail of each kept member (0 = none)
   double diagnostics_min_rate_hz = 1.0;  ///< Hz: a slower input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_rate_hz = 0.0;  ///< Hz: a faster input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_delay = 2.0;    ///< s from a frame's stamp to its processing beyond which /diagnostics WARN
@@ -232,6 +233,11 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "allow_any_path", "bool",
                    "~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)" },
         p.runtime.allow_any_path);
+  visit(ParamInfo{ "thumbnail_width", "px",
+                   "each kept member (every representative) is stored with a JPEG picture this wide, for "
+                   "~get_place_image (0 = no pictures)",
+                   0, 4096 },
+        p.runtime.thumbnail_width);
   visit(ParamInfo{ "diagnostics_min_rate_hz", "Hz",
                    "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0, 1000.0 },
         p.runtime.diagnostics_min_rate_hz);

@@ -17,6 +17,7 @@
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/core/pipeline.h"
+#include "omni_topo_slam/core/route.h"
 #include "omni_topo_slam/ros/image_conversions.h"
 #include "omni_topo_slam/ros/messages.h"
 
@@ -79,5 +80,12 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
  */
 void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold,
                 omni_topo_slam::QueryPlace::Response& response);
+
+/**
+ * @brief A route -> GetRoute response: one RouteStep per place (label, pose if known, traversals
+ * of the edge into it) and the length (NaN when a pose on the route is unknown).
+ */
+void routeToMsg(const omni_topo_slam::Route& route, const omni_topo_slam::MapSnapshot& map,
+                omni_topo_slam::GetRoute::Response& response);
 
 }  // namespace omni_topo_slam_ros

@@ -19,6 +19,7 @@
 #include <ros/serialization.h>
 #include <ros/service_traits.h>
 #include <ros/types.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Header.h>
 
@@ -27,12 +28,15 @@
 #define RankedPlace RankedPlaceMsg
 #include <omni_topo_slam/GetCurrentPlace.h>
 #include <omni_topo_slam/GetMap.h>
+#include <omni_topo_slam/GetPlaceImage.h>
+#include <omni_topo_slam/GetRoute.h>
 #include <omni_topo_slam/LoadMap.h>
 #include <omni_topo_slam/Place.h>
 #include <omni_topo_slam/PlaceEdge.h>
 #include <omni_topo_slam/PlaceEvent.h>
 #include <omni_topo_slam/QueryPlace.h>
 #include <omni_topo_slam/RankedPlace.h>
+#include <omni_topo_slam/RouteStep.h>
 #include <omni_topo_slam/SaveMap.h>
 #include <omni_topo_slam/SetLabel.h>
 #include <omni_topo_slam/TopologicalMap.h>

@@ -107,8 +107,11 @@ private:
   void workerLoop();
   void processFrame(QueuedFrame frame);
   std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
-  /// commitFrame (catchUp after a failed write); caller holds map_mutex_.
-  void persistFrame(const omni_topo_slam::FrameResult& result);
+  /// commitFrame (catchUp after a failed write) with the frame's picture; caller holds map_mutex_.
+  void persistFrame(const omni_topo_slam::FrameResult& result, std::vector<unsigned char> thumbnail);
+  /// Keeps a picture in thumbnails_ if its frame is a kept member, and drops those of frames no
+  /// longer kept; caller holds map_mutex_.
+  void keepThumbnail(FrameIndex frame, std::vector<unsigned char> thumbnail);
   /// Applies ~database_max_mb to store_; caller holds map_mutex_ (or is the constructor).
   void limitDatabase();
   /// writeAll after a change made by a service; caller holds map_mutex_. Returns an error text.
@@ -131,6 +134,8 @@ private:
   bool saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam::SaveMap::Response& res);
   bool loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam::LoadMap::Response& res);
   bool setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res);
+  bool getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req, omni_topo_slam::GetPlaceImage::Response& res);
+  bool getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_slam::GetRoute::Response& res);
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool resume(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
@@ -156,6 +161,9 @@ private:
   std::int64_t unsaved_frames_ = 0;                  ///< frames processed since the last good write
   FrameIndex first_unsaved_ = -1;                    ///< the first of them
   std::string store_error_;                          ///< the last write error ("" if none)
+  /// Pictures of kept members that the open database does not hold: all of them without a
+  /// database or with a map loaded read-only, those not stored yet while writes fail.
+  omni_topo_slam::Thumbnails thumbnails_;
   std::string source_;  ///< the file the map in memory was read from ("" if started here)
   bool source_read_only_ = false;  ///< source_ was opened read-only
   std::vector<std::string> read_only_files_;  ///< every file opened read-only: ~save_map never overwrites them

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <geometry_msgs/Point.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -48,6 +49,15 @@ int edgeWidthClass(int traversals);
  */
 visualization_msgs::MarkerArray mapToMarkers(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
                                              const std_msgs::Header& header);
+
+/** @brief JPEG quality of place thumbnails (0..100). */
+constexpr int kThumbnailQuality = 85;
+
+/**
+ * @brief A JPEG picture of a frame for people to look at: resized to `width` px (its aspect
+ * kept; never enlarged), quality kThumbnailQuality. Empty for an empty image or width <= 0.
+ */
+std::vector<unsigned char> thumbnailJpeg(const cv::Mat& image, int width);
 
 /**
  * @brief The debug picture of the last frame (BGR): JSEG region boundaries (where a label

@@ -34,6 +34,12 @@
  *       matching uses positions only), regions int32, descriptors 128 values each of
  *       `descriptor_bytes` bytes: 1 = uint8 (SIFT from OpenCV: integers in 0..255, stored
  *       losslessly in a quarter of the space), 4 = float32 (any other descriptor, verbatim).
+ *   thumbnails(frame INTEGER PRIMARY KEY, jpeg BLOB)
+ *       a JPEG picture of kept members (so of every representative) for people to look at: the
+ *       node's ~get_place_image. Only frames that have features have a thumbnail, and only those
+ *       the writer was given pictures of. Added after version 1 without a new version number: a
+ *       writer creates the table in older files, readers of files without it find no thumbnail,
+ *       and builds that predate it ignore it.
  *
  * Durability and locking
  * ----------------------
@@ -129,6 +135,17 @@ CREATE TABLE features(
   descriptors BLOB NOT NULL);
 )sql";
 
+constexpr const char* kThumbnailSchema =
+    "CREATE TABLE IF NOT EXISTS thumbnails(frame INTEGER PRIMARY KEY, jpeg BLOB NOT NULL)";
+constexpr const char* kHasThumbnailTable =
+    "SELECT EXISTS(SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'thumbnails')";
+constexpr const char* kHasThumbnail = "SELECT EXISTS(SELECT 1 FROM thumbnails WHERE frame = ?)";
+constexpr const char* kUpsertThumbnail = "INSERT OR REPLACE INTO thumbnails(frame, jpeg) VALUES(?, ?)";
+constexpr const char* kDeleteThumbnail = "DELETE FROM thumbnails WHERE frame = ?";
+constexpr const char* kDeleteUnkeptThumbnails =
+    "DELETE FROM thumbnails WHERE frame NOT IN (SELECT frame FROM features)";
+constexpr const char* kSelectThumbnail = "SELECT jpeg FROM thumbnails WHERE frame = ?";
+constexpr const char* kSelectThumbnails = "SELECT frame, jpeg FROM thumbnails ORDER BY frame";
 constexpr const char* kInsertMeta = "INSERT INTO meta(key, value) VALUES(?, ?)";
 constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
 constexpr const char* kInsertFrame =
@@ -646,6 +663,8 @@ void MapStore::open(bool& fresh)
     if (!has_schema)
       fail(path_, "it holds no map (its creation was interrupted)");
     exec("PRAGMA query_only = ON");
+    Query q = statements_->use(kHasThumbnailTable);
+    has_thumbnails_ = q.step() && q.integer(0) != 0;
     return;
   }
 
@@ -671,6 +690,8 @@ void MapStore::open(bool& fresh)
   Transaction tx(db_, path_, true);
   if (!has_schema)
     createSchema();
+  exec(kThumbnailSchema);  // also into a file written before thumbnails existed
+  has_thumbnails_ = true;
   tx.commit();
 }
 
@@ -888,7 +909,23 @@ void MapStore::writeFeatures(FrameIndex frame, const FeatureSet& features)
       .run();
 }
 
-void MapStore::writePlace(const Pipeline& pipeline, PlaceId id)
+void MapStore::writeThumbnail(FrameIndex frame, const std::vector<unsigned char>& jpeg)
+{
+  Query q = statements_->use(kUpsertThumbnail);
+  q.bind(frame).bind(jpeg).run();
+}
+
+void MapStore::releaseFrame(FrameIndex frame)
+{
+  {
+    Query q = statements_->use(kDeleteFeatures);
+    q.bind(frame).run();
+  }
+  Query q = statements_->use(kDeleteThumbnail);
+  q.bind(frame).run();
+}
+
+void MapStore::writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails* thumbnails)
 {
   const Place* place = pipeline.map().place(id);
   if (!place)
@@ -916,9 +953,22 @@ void MapStore::writePlace(const Pipeline& pipeline, PlaceId id)
     Query q = statements_->use(kInsertSim);
     q.bind(id).bind(pair.first).bind(pair.second).bind(c).run();
   }
-  // Features of kept members that are not stored yet (normally just the new frame's).
+  // Features of kept members that are not stored yet (normally just the new frame's), and their
+  // thumbnails when given.
   for (FrameIndex f : place->kept)
   {
+    if (thumbnails)
+      if (const auto t = thumbnails->find(f); t != thumbnails->end())
+      {
+        bool has_thumbnail = false;
+        {
+          Query q = statements_->use(kHasThumbnail);
+          q.bind(f);
+          has_thumbnail = q.step() && q.integer(0) != 0;
+        }
+        if (!has_thumbnail)
+          writeThumbnail(f, t->second);
+      }
     bool stored = false;
     {
       Query q = statements_->use(kHasFeatures);
@@ -947,7 +997,8 @@ void MapStore::ensureSession(int session, std::optional<double> stamp)
   q.bind(session).bind(stamp).run();
 }
 
-void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
+void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline,
+                           const std::vector<unsigned char>* thumbnail)
 {
   requireWritable("commitFrame");
   if (!result.accepted)
@@ -966,7 +1017,10 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
   for (const auto& change : d.representative_changes)
     places.insert(change.first);
   for (PlaceId id : places)
-    writePlace(pipeline, id);
+    writePlace(pipeline, id, nullptr);
+  // The frame's picture, if it is kept (every representative is).
+  if (thumbnail && !thumbnail->empty() && pipeline.features().count(record.frame))
+    writeThumbnail(record.frame, *thumbnail);
   // Only edges at the frame's place can have changed (a new edge or one more traversal).
   for (const auto& [edge, traversals] : map.edges())
   {
@@ -976,15 +1030,12 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
   for (FrameIndex f : d.released)
   {
     if (pipeline.features().count(f) == 0)
-    {
-      Query q = statements_->use(kDeleteFeatures);
-      q.bind(f).run();
-    }
+      releaseFrame(f);
   }
   tx.commit();
 }
 
-void MapStore::catchUp(const Pipeline& pipeline)
+void MapStore::catchUp(const Pipeline& pipeline, const Thumbnails* thumbnails)
 {
   requireWritable("catchUp");
   const TopologicalMap& map = pipeline.map();
@@ -1005,7 +1056,7 @@ void MapStore::catchUp(const Pipeline& pipeline)
                       (stored == 0 || map.frames()[static_cast<std::size_t>(stored - 1)].frame == last_stored);
   if (!prefix)
   {
-    replaceContent(pipeline);
+    replaceContent(pipeline, thumbnails);
     tx.commit();
     return;
   }
@@ -1023,12 +1074,9 @@ void MapStore::catchUp(const Pipeline& pipeline)
     }
   }
   for (FrameIndex f : released)
-  {
-    Query q = statements_->use(kDeleteFeatures);
-    q.bind(f).run();
-  }
+    releaseFrame(f);
   for (const auto& entry : map.places())
-    writePlace(pipeline, entry.first);
+    writePlace(pipeline, entry.first, thumbnails);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
   tx.commit();
@@ -1052,15 +1100,15 @@ void MapStore::setSizeLimit(std::int64_t bytes)
   exec(concat("PRAGMA max_page_count = ", pages));
 }
 
-void MapStore::writeAll(const Pipeline& pipeline)
+void MapStore::writeAll(const Pipeline& pipeline, const Thumbnails* thumbnails)
 {
   requireWritable("writeAll");
   Transaction tx(db_, path_, true);
-  replaceContent(pipeline);
+  replaceContent(pipeline, thumbnails);
   tx.commit();
 }
 
-void MapStore::replaceContent(const Pipeline& pipeline)
+void MapStore::replaceContent(const Pipeline& pipeline, const Thumbnails* thumbnails)
 {
   const TopologicalMap& map = pipeline.map();
   exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
@@ -1081,9 +1129,11 @@ void MapStore::replaceContent(const Pipeline& pipeline)
   for (std::size_t i = 0; i < map.frames().size(); ++i)
     writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
   for (const auto& entry : map.places())
-    writePlace(pipeline, entry.first);
+    writePlace(pipeline, entry.first, thumbnails);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
+  // Thumbnails already stored stay with the frames still kept.
+  exec(kDeleteUnkeptThumbnails);
 }
 
 void MapStore::startSession(int session, double stamp)
@@ -1325,6 +1375,36 @@ StoredMap MapStore::read(const MatchParams& match_params) const
 // ---------------------------------------------------------------------------------------------
 // Map files
 // ---------------------------------------------------------------------------------------------
+std::optional<std::vector<unsigned char>> MapStore::thumbnail(FrameIndex frame) const
+{
+  if (!db_)
+    fail(path_, "the store is closed");
+  if (!has_thumbnails_)
+    return std::nullopt;
+  Query q = statements_->use(kSelectThumbnail);
+  q.bind(frame);
+  if (!q.step())
+    return std::nullopt;
+  const auto [bytes, size] = q.blob(0);
+  return std::vector<unsigned char>(bytes, bytes + size);
+}
+
+Thumbnails MapStore::thumbnails() const
+{
+  if (!db_)
+    fail(path_, "the store is closed");
+  Thumbnails out;
+  if (!has_thumbnails_)
+    return out;
+  Query q = statements_->use(kSelectThumbnails);
+  while (q.step())
+  {
+    const auto [bytes, size] = q.blob(1);
+    out.emplace(q.integer(0), std::vector<unsigned char>(bytes, bytes + size));
+  }
+  return out;
+}
+
 std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, Pipeline& pipeline)
 {
   if (lowerExtension(path) == ".json")
@@ -1340,7 +1420,7 @@ std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, P
   return store;
 }
 
-void saveMapFile(const Pipeline& pipeline, const std::string& path)
+void saveMapFile(const Pipeline& pipeline, const std::string& path, const Thumbnails* thumbnails)
 {
   if (path.empty())
     throw std::runtime_error("saveMapFile: the path is empty");
@@ -1383,7 +1463,7 @@ void saveMapFile(const Pipeline& pipeline, const std::string& path)
   try
   {
     MapStore out(temp, false, pipeline.params().matching);
-    out.writeAll(pipeline);
+    out.writeAll(pipeline, thumbnails);
     out.close();
     if (target_exists)
       ::chmod(temp.c_str(), st.st_mode & 07777);  // the replacement keeps the file's permissions

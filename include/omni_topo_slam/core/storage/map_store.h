@@ -44,6 +44,9 @@ struct StoredMap
   std::vector<SessionRecord> sessions;  ///< by id
 };
 
+/** @brief JPEG pictures of frames, by frame index (the representatives' thumbnails). */
+using Thumbnails = std::map<FrameIndex, std::vector<unsigned char>>;
+
 /** @brief An open map database. Not thread-safe: one thread uses a store at a time. */
 class MapStore
 {
@@ -94,10 +97,13 @@ public:
    * yet, and the removal of the features the frame released. A rejected frame (`!accepted`)
    * changed nothing and writes nothing.
    * @param result what pipeline.process() returned for the pipeline's last frame
+   * @param thumbnail a JPEG picture of the frame, stored if the frame is a kept member (every
+   * representative is); a released member's thumbnail goes with its features
    * @throws std::invalid_argument if `result` is not the pipeline's last frame
    * @throws std::runtime_error if the database cannot be written (nothing of the frame is kept)
    */
-  void commitFrame(const FrameResult& result, const Pipeline& pipeline);
+  void commitFrame(const FrameResult& result, const Pipeline& pipeline,
+                   const std::vector<unsigned char>* thumbnail = nullptr);
 
   /**
    * @brief Brings the database up to the pipeline's map after writes failed (a full disk, a
@@ -107,9 +113,10 @@ public:
    * per-frame counts, like those of writeAll. If the stored frames are not the first frames of the
    * pipeline's map (the map was reset or replaced since), the content is replaced (writeAll).
    * Costs O(places + kept members), not O(frames): meant for the first write after a failure.
+   * @param thumbnails pictures of frames the database lacks (those of kept members are stored)
    * @throws std::runtime_error if the database cannot be written (it keeps its previous content)
    */
-  void catchUp(const Pipeline& pipeline);
+  void catchUp(const Pipeline& pipeline, const Thumbnails* thumbnails = nullptr);
 
   /**
    * @brief Bounds the database file to about `bytes` (SQLite max_page_count; 0 = no bound
@@ -122,9 +129,19 @@ public:
    * @brief Replaces the whole content by the pipeline's map (one transaction). Per-frame counts
    * (regions, features, matches) are not known to the pipeline and are stored as NULL. Session
    * rows up to the map's current session are kept (missing ones added without a stamp); an
-   * empty map clears them.
+   * empty map clears them. Stored thumbnails of frames still kept stay; `thumbnails` adds those
+   * of kept members the database lacks.
    */
-  void writeAll(const Pipeline& pipeline);
+  void writeAll(const Pipeline& pipeline, const Thumbnails* thumbnails = nullptr);
+
+  /**
+   * @brief The stored thumbnail of `frame` (JPEG bytes), or nullopt: not a kept member, no picture
+   * was given for it, or a file written before thumbnails existed.
+   */
+  std::optional<std::vector<unsigned char>> thumbnail(FrameIndex frame) const;
+
+  /** @brief Every stored thumbnail. */
+  Thumbnails thumbnails() const;
 
   /**
    * @brief Records that mapping session `session` (pipeline.map().session() after
@@ -156,12 +173,15 @@ private:
   void requireWritable(const char* operation) const;
   void exec(const std::string& sql) const;
   void writeFrame(const FrameRecord& record, std::int64_t position, const FrameResult* result);
-  void writePlace(const Pipeline& pipeline, PlaceId id);
+  void writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails* thumbnails);
+  void writeThumbnail(FrameIndex frame, const std::vector<unsigned char>& jpeg);
+  /// Removes the features and the thumbnail of a frame no place keeps any more.
+  void releaseFrame(FrameIndex frame);
   void writeEdge(PlaceId a, PlaceId b, int traversals);
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
   /// writeAll's content, inside the caller's transaction.
-  void replaceContent(const Pipeline& pipeline);
+  void replaceContent(const Pipeline& pipeline, const Thumbnails* thumbnails);
   StoredMap read(const MatchParams& match_params) const;
 
   std::string path_;
@@ -170,6 +190,7 @@ private:
   sqlite3* db_ = nullptr;
   std::unique_ptr<Statements> statements_;
   std::int64_t default_max_pages_ = 0;  ///< SQLite's max_page_count before setSizeLimit (0: not read yet)
+  bool has_thumbnails_ = false;  ///< the file has the thumbnails table (always, once opened for writing)
 };
 
 /**
@@ -187,9 +208,10 @@ std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, P
  * @brief Saves the pipeline's map to ".db" (a complete database) or ".json" (interchange, no
  * features) by extension, writing a temporary file beside `path` and renaming it over `path`:
  * an existing file is never truncated or damaged by a failed save.
+ * @param thumbnails the pictures of kept members to store in a ".db" (a JSON has none)
  * @throws std::runtime_error naming the problem (another extension, a missing or unwritable
  * folder, a target database that is open for writing, a failed write).
  */
-void saveMapFile(const Pipeline& pipeline, const std::string& path);
+void saveMapFile(const Pipeline& pipeline, const std::string& path, const Thumbnails* thumbnails = nullptr);
 
 }  // namespace omni_topo_slam
