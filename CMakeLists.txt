@@ -62,7 +62,7 @@ find_package(Boost REQUIRED COMPONENTS program_options)
 add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
                   RankedPlace.msg RouteStep.msg)
 add_service_files(DIRECTORY srv FILES GetCurrentPlace.srv QueryPlace.srv GetMap.srv SaveMap.srv
-                  LoadMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv)
+                  LoadMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv SetMode.srv)
 generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
 
 catkin_package(

@@ -99,6 +99,8 @@ base_frame: ""
 tf_timeout: 0.1
 # tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' without tf, for rviz to follow (empty = none)
 place_frame: "topo_slam_place"
+# mapping: frames build the map; localization: each frame is only recognised (best place, or unknown below join_threshold) on the map of the database, which is opened read-only; ~set_mode switches; one of: mapping, localization
+mode: "mapping"
 # SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)
 database: "$ROS_HOME/omni_topo_slam/map.db"
 # start a new map: an existing database is renamed to <name>-<UTC time>.db beside it, nothing is deleted

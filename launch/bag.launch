@@ -9,6 +9,7 @@
   <arg name="image_transport" default="" doc="raw or compressed (empty: the config's value, raw)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="mode" default="" doc="mapping or localization (empty: the config's value, mapping)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
   <arg name="map_folder" default="" doc="folder of ~save_map and ~load_map (empty: the config's value, $ROS_HOME/omni_topo_slam)"/>
   <arg name="map_frame" default="" doc="tf frame of place poses, e.g. map for make_synthetic_bag bags (empty: the config's value)"/>
@@ -23,6 +24,7 @@
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="database" value="$(arg database)"/>
+    <arg name="mode" value="$(arg mode)"/>
     <arg name="new_map" value="$(arg new_map)"/>
     <arg name="map_folder" value="$(arg map_folder)"/>
     <arg name="map_frame" value="$(arg map_frame)"/>

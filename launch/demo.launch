@@ -6,6 +6,7 @@
   <arg name="image" default="/camera/image_raw" doc="image topic in the bag (for a sensor_msgs/CompressedImage topic T/compressed: T, with image_transport:=compressed)"/>
   <arg name="image_transport" default="" doc="raw or compressed (empty: the config's value, raw)"/>
   <arg name="database" default="" doc="SQLite map file (empty: the config's value, by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="mode" default="" doc="mapping or localization (empty: the config's value, mapping)"/>
   <arg name="new_map" default="false" doc="true: start a new map, the old database set aside (renamed, not deleted)"/>
   <arg name="map_folder" default="" doc="folder of ~save_map and ~load_map (empty: the config's value, $ROS_HOME/omni_topo_slam)"/>
   <arg name="config" default="$(find omni_topo_slam)/config/default.yaml" doc="parameter file for the node"/>
@@ -21,6 +22,7 @@
     <arg name="image" value="$(arg image)"/>
     <arg name="image_transport" value="$(arg image_transport)"/>
     <arg name="database" value="$(arg database)"/>
+    <arg name="mode" value="$(arg mode)"/>
     <arg name="new_map" value="$(arg new_map)"/>
     <arg name="map_folder" value="$(arg map_folder)"/>
     <arg name="config" value="$(arg config)"/>

@@ -1,7 +1,8 @@
 <!-- The online topological SLAM node on a live image topic.
      roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw            (map in $ROS_HOME/omni_topo_slam/map.db)
      roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw new_map:=true   (the old map set aside)
-     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image image_transport:=compressed   (reads /camera/image/compressed) -->
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image image_transport:=compressed   (reads /camera/image/compressed)
+     roslaunch omni_topo_slam topo_slam.launch image:=/camera/image_raw mode:=localization   (where am I, frame after frame) -->
 <launch>
   <arg name="image" default="/camera/image_raw"
        doc="input topic: sensor_msgs/Image (mono8/bgr8/rgb8/bgra8/rgba8/mono16); with image_transport compressed, its '/compressed' sub-topic (sensor_msgs/CompressedImage, JPEG or PNG) is read"/>
@@ -11,6 +12,8 @@
        doc="parameter file (every key of config/default.yaml) loaded into the node's private namespace"/>
   <arg name="database" default=""
        doc="SQLite map file: continued if it exists, created otherwise; empty keeps the config's value (by default $ROS_HOME/omni_topo_slam/map.db)"/>
+  <arg name="mode" default=""
+       doc="mapping or localization (recognise each frame on the database's map, add nothing); empty keeps the config's value (mapping)"/>
   <arg name="new_map" default="false"
        doc="true: start a new map; the old database is renamed to map-UTC-TIME.db beside it (nothing is deleted)"/>
   <arg name="map_folder" default=""
@@ -27,6 +30,7 @@
     <rosparam command="load" file="$(arg config)"/>
     <param name="image_transport" type="str" value="$(arg image_transport)" unless="$(eval arg('image_transport') == '')"/>
     <param name="database" type="str" value="$(arg database)" unless="$(eval arg('database') == '')"/>
+    <param name="mode" type="str" value="$(arg mode)" unless="$(eval arg('mode') == '')"/>
     <param name="new_map" value="$(arg new_map)"/>
     <param name="map_folder" type="str" value="$(arg map_folder)" unless="$(eval arg('map_folder') == '')"/>
     <param name="map_frame" type="str" value="$(arg map_frame)" unless="$(eval arg('map_frame') == '')"/>

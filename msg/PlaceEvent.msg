@@ -1,10 +1,13 @@
-# The decision taken for one processed frame (published on ~place, one per frame).
+# The decision taken for one processed frame (published on ~place, one per frame); in
+# localisation mode, the place the frame was recognised as.
 std_msgs/Header header          # the image's header (stamp and frame_id)
 int64 frame                     # frame index: 0-based position of the image in the input stream
 int32 place                     # place the frame was assigned to
 bool new_place                  # true if the frame opened a new place
 bool loop_closure               # true if the frame joined a known place other than the previous one
 bool low_confidence             # true if too few features: kept in the current place
+bool localization               # true: ~mode localization; place is the best match (-1: unknown, no place
+                                # reaches ~join_threshold), similarity its C; the map was not changed
 float64 similarity              # C(frame, representative of place), 0..1
 int32 num_regions               # JSEG regions in the frame
 int32 num_features              # features (MSER + SIFT) in the frame

@@ -191,6 +191,12 @@ void validate(const Params& params)
                                 paramToString(params.runtime.diagnostics_max_rate_hz) +
                                 ") must not be below 'diagnostics_min_rate_hz' (" +
                                 paramToString(params.runtime.diagnostics_min_rate_hz) + ") unless it is 0");
+  if (params.runtime.mode == "localization" && params.runtime.database.empty())
+    throw std::invalid_argument("parameter 'mode' is localization but 'database' is empty: localisation needs the "
+                                "map of a database");
+  if (params.runtime.mode == "localization" && params.runtime.new_map)
+    throw std::invalid_argument("parameters 'mode' localization and 'new_map' exclude each other: a new map is "
+                                "empty, there is nothing to localise on");
   if (params.runtime.map_frame.empty() != params.runtime.base_frame.empty())
     throw std::invalid_argument("parameters 'map_frame' and 'base_frame' must be set together");
 }

@@ -216,6 +216,34 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
   return msg;
 }
 
+omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& result, double join_threshold,
+                                             const std_msgs::Header& header, omni_topo_slam::FrameIndex frame,
+                                             double total_ms, std::int64_t rejected_frames,
+                                             std::int64_t dropped_frames)
+{
+  omni_topo_slam::PlaceEvent msg;
+  msg.header = header;
+  msg.frame = frame;
+  msg.localization = true;
+  msg.place = omni_topo_slam::kNoPlace;
+  msg.num_features = result.num_features;
+  msg.num_compared = static_cast<std::int32_t>(result.ranked.size());
+  if (!result.ranked.empty())
+  {
+    const omni_topo_slam::RankedPlace& best = result.ranked.front();
+    msg.similarity = best.similarity;
+    msg.num_inliers = best.inliers;
+    if (best.similarity >= join_threshold)
+      msg.place = best.place;
+  }
+  msg.stage_names.push_back("localization");
+  msg.stage_ms.push_back(total_ms);
+  msg.total_ms = total_ms;
+  msg.rejected_frames = rejected_frames;
+  msg.dropped_frames = dropped_frames;
+  return msg;
+}
+
 void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold,
                 omni_topo_slam::QueryPlace::Response& response)
 {

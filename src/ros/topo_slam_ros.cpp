@@ -44,6 +44,8 @@ constexpr std::size_t kFigureWindow = 50;
 constexpr std::uint32_t kSubscriberQueue = 10;
 /// Places ranked by ~query_place when the request says 0.
 constexpr std::size_t kDefaultQueryResults = 5;
+/// Places ranked per frame in localisation mode (the best one is published).
+constexpr std::size_t kLocalizationRanked = 3;
 /// Poll step while waiting for a transform (s).
 constexpr double kTfPollStep = 0.005;
 
@@ -205,6 +207,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     ROS_FATAL("%s: invalid configuration: %s", pnh_.getNamespace().c_str(), e.what());
     throw;
   }
+  localizing_ = params_.runtime.mode == "localization";
   openDatabase();
 
   if (!params_.runtime.map_frame.empty())
@@ -218,6 +221,10 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   last_image_time_ = Clock::now();
   worker_ = std::thread(&TopoSlamRos::workerLoop, this);
   publishMap();
+  if (localizing_)
+    ROS_INFO("%s: mode localization: each frame is recognised on the map of '%s' (%zu places); nothing is added "
+             "to the map or the database (~set_mode mapping extends it)",
+             pnh_.getNamespace().c_str(), store_ ? store_->path().c_str() : "", pipeline_->map().numPlaces());
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
            params_.runtime.image_transport.c_str(),
            store_ ? concat("map database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
@@ -284,10 +291,16 @@ void TopoSlamRos::openDatabase()
              pnh_.getNamespace().c_str());
     return;
   }
-  const bool read_only = params_.runtime.read_only;
+  database_path_ = path;
+  // Localisation writes nothing: the database is opened read-only until ~set_mode mapping.
+  const bool read_only = params_.runtime.read_only || localizing_;
+  mode_read_only_ = localizing_ && !params_.runtime.read_only;
   try
   {
     std::error_code ec;
+    if (localizing_ && !fs::exists(path, ec))
+      throw std::runtime_error("mode is localization, which needs the map of an existing database; map it first "
+                               "with mode mapping");
     if (params_.runtime.new_map && read_only)
       throw std::runtime_error("new_map and read_only are both set: a new map needs a database to write");
     if (params_.runtime.new_map && fs::exists(path, ec))
@@ -355,6 +368,7 @@ void TopoSlamRos::advertise()
   services_.push_back(pnh_.advertiseService("set_label", &TopoSlamRos::setLabel, this));
   services_.push_back(pnh_.advertiseService("get_place_image", &TopoSlamRos::getPlaceImage, this));
   services_.push_back(pnh_.advertiseService("get_route", &TopoSlamRos::getRoute, this));
+  services_.push_back(pnh_.advertiseService("set_mode", &TopoSlamRos::setMode, this));
   services_.push_back(pnh_.advertiseService("reset", &TopoSlamRos::reset, this));
   services_.push_back(pnh_.advertiseService("pause", &TopoSlamRos::pause, this));
   services_.push_back(pnh_.advertiseService("resume", &TopoSlamRos::resume, this));
@@ -511,8 +525,56 @@ std::optional<omni_topo_slam::Pose2D> TopoSlamRos::lookupPose(const ros::Time& s
   return std::nullopt;
 }
 
+void TopoSlamRos::localizeFrame(const QueuedFrame& frame)
+{
+  const auto start = Clock::now();
+  omni_topo_slam::QueryResult query;
+  omni_topo_slam::PlaceEvent event;
+  bool place_changed = false;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    if (frame.generation != generation_)
+      return;  // queued before a load replaced the map
+    query = pipeline_->query(frame.input.image, kLocalizationRanked);
+    if (query.ok)
+    {
+      event = localizationToMsg(query, params_.map.join_threshold, frame.header, frame.input.frame,
+                                msBetween(start, Clock::now()), rejected_, dropped_);
+      place_changed = event.place != localized_place_;
+      localized_place_ = event.place;
+      localized_similarity_ = event.similarity;
+    }
+  }
+  if (!query.ok)
+  {
+    reject(frame.input.frame, concat("cannot localise: ", query.error));
+    return;
+  }
+  ++processed_;
+  frame_delay_.tick(frame.header.stamp);
+  if (!ros::ok())
+    return;
+  place_pub_.publish(event);
+  // The markers and ~place_frame follow the recognised place.
+  if (place_changed)
+    publishMap();
+  std::lock_guard<std::mutex> lock(figures_mutex_);
+  pushFigure(latency_ms_, msBetween(frame.received, Clock::now()));
+  pushFigure(processing_ms_, event.total_ms);
+}
+
+omni_topo_slam::PlaceId TopoSlamRos::currentPlace() const
+{
+  return localizing_ ? localized_place_ : pipeline_->map().currentPlace();
+}
+
 void TopoSlamRos::processFrame(QueuedFrame frame)
 {
+  if (localizing_)
+  {
+    localizeFrame(frame);
+    return;
+  }
   frame.input.pose = lookupPose(frame.header.stamp, frame.input.frame);
   // Encoded outside the lock; stored if the frame becomes a kept member.
   std::vector<unsigned char> thumbnail = thumbnailJpeg(frame.input.image, params_.runtime.thumbnail_width);
@@ -697,7 +759,7 @@ void TopoSlamRos::publishMap()
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
-    const omni_topo_slam::PlaceId current = pipeline_->map().currentPlace();
+    const omni_topo_slam::PlaceId current = currentPlace();
     msg = mapMsg(snapshot, current);
     version = map_version_;
     if (place_broadcaster_)
@@ -745,8 +807,17 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
   const auto& map = pipeline_->map();
-  const omni_topo_slam::Place* place = map.place(map.currentPlace());
-  if (!place || map.frames().empty())
+  if (localizing_ && localized_place_ == omni_topo_slam::kNoPlace)
+  {
+    res.success = false;
+    res.place = omni_topo_slam::kNoPlace;
+    res.similarity = localized_similarity_;
+    res.message = concat("unknown: the last frame matched no place at join_threshold ", params_.map.join_threshold,
+                         " (mode localization)");
+    return true;
+  }
+  const omni_topo_slam::Place* place = map.place(currentPlace());
+  if (!place || (map.frames().empty() && !localizing_))
   {
     res.success = false;
     res.message = map.numPlaces() == 0 ? "no frame has been processed yet" :
@@ -758,7 +829,7 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
   res.success = true;
   res.place = record.id;
   res.representative = record.representative;
-  res.similarity = map.frames().back().similarity;
+  res.similarity = localizing_ ? localized_similarity_ : map.frames().back().similarity;
   res.member_count = static_cast<std::int32_t>(record.members.size());
   res.has_pose = record.pose.has_value();
   if (record.pose)
@@ -795,7 +866,7 @@ bool TopoSlamRos::queryPlace(omni_topo_slam::QueryPlace::Request& req, omni_topo
 bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMap::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
-  res.map = mapMsg(pipeline_->snapshot(), pipeline_->map().currentPlace());
+  res.map = mapMsg(pipeline_->snapshot(), currentPlace());
   res.database = store_ ? store_->path() : "";
   res.read_only = store_ ? store_->readOnly() : source_read_only_;
   res.source = source_;
@@ -1055,6 +1126,81 @@ bool TopoSlamRos::getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_sla
   return true;
 }
 
+bool TopoSlamRos::setMode(omni_topo_slam::SetMode::Request& req, omni_topo_slam::SetMode::Response& res)
+{
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  res.success = false;
+  const auto current = [this] { return std::string(localizing_ ? "localization" : "mapping"); };
+  res.mode = current();
+  if (req.mode != "mapping" && req.mode != "localization")
+  {
+    res.message = concat("unknown mode '", req.mode, "': mapping or localization");
+    return true;
+  }
+  if (req.mode == res.mode)
+  {
+    res.success = true;
+    res.message = concat("already in mode ", req.mode);
+    return true;
+  }
+  if (req.mode == "localization")
+  {
+    if (pipeline_->map().numPlaces() == 0)
+    {
+      res.message = "the map is empty: there is nothing to localise on (map first, or ~load_map)";
+      return true;
+    }
+    localizing_ = true;
+    localized_place_ = omni_topo_slam::kNoPlace;
+    res.message = concat("mode localization on ", pipeline_->map().numPlaces(),
+                         " places: frames are recognised, nothing is added to the map or the database");
+  }
+  else
+  {
+    // Back to mapping: a database opened read-only for localisation is opened for writing.
+    if (store_ && store_->readOnly() && mode_read_only_)
+    {
+      try
+      {
+        auto writable = std::make_unique<omni_topo_slam::MapStore>(store_->path(), false, params_.matching);
+        store_ = std::move(writable);
+        mode_read_only_ = false;
+        limitDatabase();
+      }
+      catch (const std::exception& e)
+      {
+        res.message = concat("cannot open the database for mapping, staying in localization: ", e.what());
+        return true;
+      }
+    }
+    // The robot may be anywhere now: no edge from the place mapped last.
+    pipeline_->startSession();
+    if (store_ && !store_->readOnly())
+    {
+      try
+      {
+        store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
+      }
+      catch (const std::exception& e)
+      {
+        ROS_WARN("%s: cannot record the new session in '%s': %s", pnh_.getNamespace().c_str(), store_->path().c_str(),
+                 e.what());
+      }
+    }
+    localizing_ = false;
+    localized_place_ = omni_topo_slam::kNoPlace;
+    res.message = concat("mode mapping: frames extend the map (", pipeline_->map().numPlaces(), " places) in a new session",
+                         store_ && !store_->readOnly() ? concat(" stored in '", store_->path(), "'") :
+                                                         std::string(" in memory only"));
+  }
+  ++map_version_;
+  map_dirty_ = true;
+  res.success = true;
+  res.mode = current();
+  ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
+  return true;
+}
+
 bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
@@ -1212,7 +1358,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   else if (paused_)
     status.summary(DiagnosticStatus::OK, "paused");
   else
-    status.summaryf(DiagnosticStatus::OK, "mapping: %zu places", places);
+    status.summaryf(DiagnosticStatus::OK, "%s: %zu places", localizing_ ? "localization" : "mapping", places);
 
   // diagnostic_updater's frequency check of the input (received images, by ROS time) and stamp
   // check of the processed frames (now - stamp). Their "no data" outcomes are left to the
@@ -1266,6 +1412,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   status.add("frames not stored (database write failing)", unsaved_frames);
   status.addf("resident memory [MB]", "%.1f", residentBytes() / 1e6);
   status.add("paused", paused_ ? "true" : "false");
+  status.add("mode", localizing_ ? "localization" : "mapping");
 }
 
 }  // namespace omni_topo_slam_ros

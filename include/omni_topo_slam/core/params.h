@@ -67,6 +67,7 @@ struct RuntimeParams
   std::string base_frame = "";        ///< robot frame looked up in map_frame
   double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
   std::string place_frame = "topo_slam_place";  ///< tf frame broadcast at the current place ("" = none)
+  std::string mode = "mapping";       ///< "mapping" or "localization" (frames only recognised, map unchanged)
   std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< SQLite map file ("" = memory only)
   bool new_map = false;               ///< start a new map: an existing database is moved aside first
   bool read_only = false;             ///< localise on the database without writing it
@@ -214,6 +215,12 @@ void visitParams(P& p, Visitor&& visit)
                    "tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' "
                    "without tf, for rviz to follow (empty = none)" },
         p.runtime.place_frame);
+  visit(ParamInfo{ "mode", "text",
+                   "mapping: frames build the map; localization: each frame is only recognised (best place, or "
+                   "unknown below join_threshold) on the map of the database, which is opened read-only; ~set_mode "
+                   "switches",
+                   -inf, inf, { "mapping", "localization" } },
+        p.runtime.mode);
   visit(ParamInfo{ "database", "text",
                    "SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros "
                    "in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)" },

@@ -75,6 +75,17 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
                                       std::int64_t unsaved_frames = 0);
 
 /**
+ * @brief A localisation-mode answer for one frame -> PlaceEvent: `localization` set, the best
+ * ranked place if it reaches `join_threshold` (else place -1, "unknown"), its similarity and
+ * inliers, the feature count, `total_ms`; no new place, no loop closure.
+ * @param frame the frame's index in the input stream
+ */
+omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& result, double join_threshold,
+                                             const std_msgs::Header& header, omni_topo_slam::FrameIndex frame,
+                                             double total_ms, std::int64_t rejected_frames,
+                                             std::int64_t dropped_frames);
+
+/**
  * @brief A ranked query -> QueryPlace response: success, ranked places, and the best place if it
  * reaches `join_threshold` (else best_place = -1).
  */

@@ -39,6 +39,7 @@
 #include <omni_topo_slam/RouteStep.h>
 #include <omni_topo_slam/SaveMap.h>
 #include <omni_topo_slam/SetLabel.h>
+#include <omni_topo_slam/SetMode.h>
 #include <omni_topo_slam/TopologicalMap.h>
 #undef TopologicalMap
 #undef Place

@@ -106,6 +106,11 @@ private:
   // --- worker
   void workerLoop();
   void processFrame(QueuedFrame frame);
+  /// Localisation mode: ranks the map's places for the frame and publishes the best (or
+  /// unknown); the map is not changed.
+  void localizeFrame(const QueuedFrame& frame);
+  /// The place of the last frame: mapped, or recognised in localisation; caller holds map_mutex_.
+  omni_topo_slam::PlaceId currentPlace() const;
   std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
   /// commitFrame (catchUp after a failed write) with the frame's picture; caller holds map_mutex_.
   void persistFrame(const omni_topo_slam::FrameResult& result, std::vector<unsigned char> thumbnail);
@@ -136,6 +141,7 @@ private:
   bool setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res);
   bool getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req, omni_topo_slam::GetPlaceImage::Response& res);
   bool getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_slam::GetRoute::Response& res);
+  bool setMode(omni_topo_slam::SetMode::Request& req, omni_topo_slam::SetMode::Response& res);
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool resume(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
@@ -165,6 +171,13 @@ private:
   /// database or with a map loaded read-only, those not stored yet while writes fail.
   omni_topo_slam::Thumbnails thumbnails_;
   std::string source_;  ///< the file the map in memory was read from ("" if started here)
+  std::string database_path_;  ///< ~database, expanded ("" = none)
+  // Localisation mode (~mode, ~set_mode): frames are only recognised. The flag is read by the
+  // worker without the lock; the fields below it are guarded by map_mutex_.
+  std::atomic<bool> localizing_{ false };
+  omni_topo_slam::PlaceId localized_place_ = omni_topo_slam::kNoPlace;  ///< the last frame's, kNoPlace: unknown
+  double localized_similarity_ = 0.0;
+  bool mode_read_only_ = false;  ///< store_ is read-only because of localisation, not ~read_only
   bool source_read_only_ = false;  ///< source_ was opened read-only
   std::vector<std::string> read_only_files_;  ///< every file opened read-only: ~save_map never overwrites them
   std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
