@@ -36,6 +36,7 @@
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
+#include "omni_topo_slam/ros/visualization.h"
 #include "omni_topo_slam/tools/command_line.h"
 
 namespace fs = std::filesystem;
@@ -469,7 +470,10 @@ int run(const Options& o)
     if (store)
     {
       const auto commit_start = std::chrono::steady_clock::now();
-      store->commitFrame(r, pipeline);
+      // The same pictures of kept members as the node stores (~get_place_image).
+      const std::vector<unsigned char> thumbnail =
+          omni_topo_slam_ros::thumbnailJpeg(image, params.runtime.thumbnail_width);
+      store->commitFrame(r, pipeline, &thumbnail);
       times.add("storage", msSince(commit_start));
     }
     const double wall_ms = decode_ms + msSince(start);

@@ -18,8 +18,10 @@
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
+#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
+using omni_topo_slam::test_support::rawSql;
 
 namespace
 {
@@ -151,6 +153,10 @@ TEST(Tools, TheOfflineMapOfABagTakesItsPosesFromTheBagsTf)
   }
   for (const auto& place : snapshot.nodes)
     EXPECT_TRUE(place.pose) << "place " << place.id;
+  // The database holds a picture of every representative, as the node's does.
+  const std::string db = b.dir->file("offline.db");
+  EXPECT_EQ(rawSql(db, "SELECT COUNT(*) FROM places JOIN thumbnails ON thumbnails.frame = places.representative"),
+            rawSql(db, "SELECT COUNT(*) FROM places"));
 
   // Without the frames: no poses, and a hint that the bag has tf.
   const ToolRun plain = runCaptured(*b.dir, "topo_slam_offline", { "--bag", b.path, "--out-map", b.dir->file("plain.json") });
