@@ -469,10 +469,12 @@ int run(const Options& o)
     times.stages.insert(times.stages.end(), r.times.stages.begin(), r.times.stages.end());
     if (store)
     {
-      const auto commit_start = std::chrono::steady_clock::now();
       // The same pictures of kept members as the node stores (~get_place_image).
+      const auto thumbnail_start = std::chrono::steady_clock::now();
       const std::vector<unsigned char> thumbnail =
           omni_topo_slam_ros::thumbnailJpeg(image, params.runtime.thumbnail_width);
+      times.add("thumbnail", msSince(thumbnail_start));
+      const auto commit_start = std::chrono::steady_clock::now();
       store->commitFrame(r, pipeline, &thumbnail);
       times.add("storage", msSince(commit_start));
     }
