@@ -291,8 +291,10 @@ const PlaceIndex& placeIndex(std::size_t places)
       reps.push_back(pipeline().extract(seq.renderFrame((k * kPlaceStride) % seq.size()), t).features);
     }
     slot = std::make_unique<PlaceIndex>(params().matching);
+    std::map<PlaceId, std::vector<PlaceIndex::View>> views;
     for (std::size_t k = 0; k < places; ++k)
-      slot->addPlace(static_cast<PlaceId>(k), reps[k]);
+      views[static_cast<PlaceId>(k)].emplace_back(static_cast<FrameIndex>(k * kPlaceStride), reps[k]);
+    slot->rebuild(views);
   }
   return *slot;
 }

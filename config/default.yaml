@@ -51,6 +51,8 @@ kdtree_trees: 4
 kdtree_checks: 64
 # leaves visited per query of the place index that ranks candidate places [count]; range 1 .. 4096
 rank_checks: 64
+# views per place in the index that ranks candidate places: the representative and the members that bound the place [count]; range 1 .. 100
+rank_views: 4
 
 # --- Outlier rejection: Graph Transformation Matching
 # remove outlier matches with Graph Transformation Matching
@@ -66,6 +68,18 @@ gtm_grouping: region
 # region groups with fewer matches are dropped [count]; range 0 .. 1e+06
 gtm_min_matches: 10
 
+# --- Panoramic verification: one azimuth shift (the heading change) up to parallax
+# count only matches that agree on one azimuth shift (the heading change) up to parallax
+verify_enabled: true
+# azimuth residual a verified match may have [deg]; range 0.1 .. 90
+verify_azimuth_tolerance: 6
+# share of the image height a verified match's row may move [fraction]; range 0.001 .. 1
+verify_vertical_tolerance: 0.08
+# largest azimuth parallax of the translation term (0 = a pure shift) [deg]; range 0 .. 90
+verify_max_parallax: 15
+# verify the tentative matches before GTM (else GTM's survivors)
+verify_before_gtm: false
+
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
 join_threshold: 0.12
@@ -79,6 +93,14 @@ max_member_features: 12
 max_candidates: 8
 # other places verified even when the current place matches (0 = only when it fails) [count]; range 0 .. 1e+06
 revisit_candidates: 2
+# consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once) [count]; range 1 .. 100
+loop_consistency: 2
+# most recent kept members of the current place compared when its representative fails (0 = representative only) [count]; range 0 .. 10000
+member_checks: 3
+# joining the current place through a member needs C(frame, representative) >= this * join_threshold [ratio]; range 0 .. 1
+member_anchor: 0.5
+# a matching place last visited this long before the current place was opened wins over it (0 = only if more similar) [s]; range 0 .. 1e+06
+established_gap: 15
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 

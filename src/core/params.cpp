@@ -213,6 +213,7 @@ void writeParamsYaml(const Params& params, std::ostream& os)
     { "segmentation_enabled", "Segmentation: JSEG colour-texture regions" },
     { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
     { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },
+    { "verify_enabled", "Panoramic verification: one azimuth shift (the heading change) up to parallax" },
     { "join_threshold", "Topological map (Valgren's representatives)" },
     { "transport", "Runtime: input, tf, persistence" },
   };

@@ -46,7 +46,7 @@ Pipeline::Pipeline(const Params& params)
   : params_(validated(params))
   , segmenter_(segmentationParams(params))
   , extractor_(params.features, params.map.wrap)
-  , similarity_(params.matching, params.gtm, params.map.wrap)
+  , similarity_(params.matching, params.gtm, params.verify, params.map.wrap)
   , map_(params.map)
   , place_index_(params.matching)
   , side_(std::make_unique<TaskThread>())
@@ -101,20 +101,36 @@ Pipeline::Extracted Pipeline::extract(const cv::Mat& image, StageTimes& times) c
   return out;
 }
 
-std::vector<PlaceId> Pipeline::candidatePlaces(const FeatureSet& features, PlaceId current) const
+std::vector<Candidate> Pipeline::candidatePlaces(const FeatureSet& features, PlaceId current) const
 {
   if (params_.map.max_candidates <= 0)
     return {};  // every place
-  std::vector<PlaceId> candidates;
-  for (const auto& [place, votes] : place_index_.rank(features, static_cast<std::size_t>(params_.map.max_candidates) + 1))
+  std::vector<Candidate> candidates;
+  for (const RankedView& r : place_index_.rank(features, static_cast<std::size_t>(params_.map.max_candidates) + 1))
   {
-    if (place != current && candidates.size() < static_cast<std::size_t>(params_.map.max_candidates))
-      candidates.push_back(place);
+    if (r.place != current && candidates.size() < static_cast<std::size_t>(params_.map.max_candidates))
+      candidates.push_back(Candidate{ r.place, r.view });
   }
   // With no vote at all there is nothing worth verifying: an explicit empty list would mean "all".
   if (candidates.empty())
-    candidates.push_back(current);
+    candidates.push_back(Candidate{ current, -1 });
   return candidates;
+}
+
+void Pipeline::indexViews(PlaceId place)
+{
+  std::vector<FrameIndex> frames = map_.views(place, static_cast<std::size_t>(params_.matching.rank_views));
+  std::vector<FrameIndex>& indexed = indexed_views_[place];
+  if (frames == indexed)
+    return;
+  std::vector<PlaceIndex::View> views;
+  for (FrameIndex f : frames)
+  {
+    if (const auto it = features_.find(f); it != features_.end())
+      views.emplace_back(f, it->second);
+  }
+  place_index_.setViews(place, views);
+  indexed = std::move(frames);
 }
 
 FrameResult Pipeline::process(const FrameInput& input)
@@ -184,13 +200,13 @@ FrameResult Pipeline::process(const FrameInput& input)
   double candidates_wait_ms = 0.0;
   const PlaceId previous_place = map_.currentPlace();
   const Place* here = map_.place(previous_place);
-  std::future<std::vector<PlaceId>> ranking;
+  std::future<std::vector<Candidate>> ranking;
   // (With revisit_candidates 0 the map asks for the ranking only when step 1 fails: left lazy.)
   if (!low_confidence && map_.numPlaces() > 0 && params_.map.revisit_candidates > 0)
   {
     ranking = side_->run([this, &current, previous_place, &candidates_ms] {
       const auto start = std::chrono::steady_clock::now();
-      std::vector<PlaceId> ranked = candidatePlaces(current->features(), previous_place);
+      std::vector<Candidate> ranked = candidatePlaces(current->features(), previous_place);
       candidates_ms = msSince(start);
       return ranked;
     });
@@ -199,7 +215,7 @@ FrameResult Pipeline::process(const FrameInput& input)
   }
   const auto candidates = [&]() {
     const auto start = std::chrono::steady_clock::now();
-    std::vector<PlaceId> ranked = ranking.valid() ? ranking.get() : candidatePlaces(current->features(), previous_place);
+    std::vector<Candidate> ranked = ranking.valid() ? ranking.get() : candidatePlaces(current->features(), previous_place);
     candidates_wait_ms += msSince(start);
     return ranked;
   };
@@ -218,14 +234,10 @@ FrameResult Pipeline::process(const FrameInput& input)
     features_.erase(input.frame);
   for (FrameIndex f : d.released)
     features_.erase(f);
+  // The ranking index follows the views of the place the frame went to (its kept members
+  // changed, or its representative, or it is new).
   const auto index_start = std::chrono::steady_clock::now();
-  for (const auto& [place_id, rep] : d.representative_changes)
-  {
-    if (d.new_place && place_id == d.place)
-      place_index_.addPlace(place_id, features_.at(rep));
-    else
-      place_index_.updatePlace(place_id, features_.at(rep));
-  }
+  indexViews(d.place);
   // Stages: candidate ranking (beside the first comparison), similarity with representatives
   // and members (the decision's wall time but for any wait for the ranking), index upkeep.
   result.times.add("candidates", candidates_ms);
@@ -237,6 +249,8 @@ FrameResult Pipeline::process(const FrameInput& input)
   {
     result.num_tentative = it->second.tentative;
     result.num_inliers = it->second.inliers;
+    if (!d.new_place)
+      result.heading = it->second.heading;
   }
   if (keep_details_)
   {
@@ -267,23 +281,25 @@ QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
   StageTimes times;
   Extracted ex = extract(image, times);
   out.num_features = ex.features->size();
-  const std::vector<PlaceId> candidates = candidatePlaces(ex.features->features(), kNoPlace);
-  std::vector<PlaceId> to_check = candidates;
+  std::vector<Candidate> to_check = candidatePlaces(ex.features->features(), kNoPlace);
   if (params_.map.max_candidates <= 0)
   {
     for (const auto& entry : map_.places())
-      to_check.push_back(entry.first);
+      to_check.push_back(Candidate{ entry.first, -1 });
   }
-  for (PlaceId id : to_check)
+  for (const Candidate& candidate : to_check)
   {
-    const Place* place = map_.place(id);
+    const Place* place = map_.place(candidate.place);
     if (!place)
       continue;
-    const auto it = features_.find(place->record.representative);
+    // The view the index found, as the map would compare it, else the representative.
+    const bool view_kept = std::find(place->kept.begin(), place->kept.end(), candidate.view) != place->kept.end();
+    const FrameIndex base = view_kept ? candidate.view : place->record.representative;
+    const auto it = features_.find(base);
     if (it == features_.end())
       continue;
     const Similarity s = similarity_.compare(*ex.features, *it->second);
-    out.ranked.push_back(RankedPlace{ id, s.value, s.inliers });
+    out.ranked.push_back(RankedPlace{ candidate.place, s.value, s.inliers, s.heading, base });
   }
   std::stable_sort(out.ranked.begin(), out.ranked.end(),
                    [](const RankedPlace& a, const RankedPlace& b) { return a.similarity > b.similarity; });
@@ -297,6 +313,7 @@ void Pipeline::reset()
 {
   map_.clear();
   place_index_.clear();
+  indexed_views_.clear();
   features_.clear();
   image_size_ = cv::Size();
   details_ = FrameDetails{};
@@ -314,10 +331,19 @@ void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std:
   }
   map_.restore(snapshot, kept, sims, session);
   features_ = std::move(features);
-  std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>> representatives;
+  std::map<PlaceId, std::vector<PlaceIndex::View>> views;
+  indexed_views_.clear();
   for (const auto& node : snapshot.nodes)
-    representatives.emplace_back(node.id, features_.at(node.representative));
-  place_index_.rebuild(representatives);
+  {
+    std::vector<FrameIndex>& frames = indexed_views_[node.id];
+    frames = map_.views(node.id, static_cast<std::size_t>(params_.matching.rank_views));
+    for (FrameIndex f : frames)
+    {
+      if (const auto it = features_.find(f); it != features_.end())
+        views[node.id].emplace_back(f, it->second);
+    }
+  }
+  place_index_.rebuild(views);
   image_size_ = cv::Size();
   for (const auto& entry : features_)
   {

@@ -201,6 +201,7 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
   msg.num_features = result.num_features;
   msg.num_tentative = result.num_tentative;
   msg.num_inliers = result.num_inliers;
+  msg.relative_heading = result.heading;
   msg.num_compared = result.decision.num_compared;
   msg.stage_names.reserve(result.times.stages.size());
   msg.stage_ms.reserve(result.times.stages.size());
@@ -223,6 +224,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   response.message = result.error;
   response.best_place = omni_topo_slam::kNoPlace;
   response.best_similarity = 0.0;
+  response.best_relative_heading = std::numeric_limits<double>::quiet_NaN();
   response.ranked.clear();
   if (!result.ok)
     return;
@@ -232,6 +234,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
     msg.place = ranked.place;
     msg.similarity = ranked.similarity;
     msg.num_inliers = ranked.inliers;
+    msg.relative_heading = ranked.heading;
     response.ranked.push_back(msg);
   }
   if (result.ranked.empty())
@@ -243,6 +246,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   if (response.best_similarity >= join_threshold)
   {
     response.best_place = result.ranked.front().place;
+    response.best_relative_heading = result.ranked.front().heading;
     response.message = concat("best place ", response.best_place, " (similarity ", response.best_similarity, ")");
   }
   else

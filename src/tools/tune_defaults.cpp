@@ -8,6 +8,7 @@
  * images.
  */
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -26,6 +27,7 @@
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/core/stats.h"
+#include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;
@@ -57,11 +59,15 @@ the --grid values and prints the metrics of each run (one line per run and world
                       (default 0.9; see "The choice" below)
   --ablation          instead of the grid: the ablation rows, each adding one part of the
                       method to the previous one (features only, + JSEG regions, + GTM as the
-                      paper has it, + circular geometry, + this package's changes = the defaults
-                      of --config), then the defaults without JSEG, without GTM and without the
-                      circular geometry; prints a Markdown table and, with --pr-prefix, draws
+                      paper has it, + circular geometry, + the ground mask and other early
+                      changes, + panoramic verification, + place views, + member checks,
+                      + loop consistency = the defaults of --config), then the defaults without
+                      each of JSEG, GTM, the circular geometry, the verification, the views, the
+                      member checks and the loop consistency; prints a Markdown table and, with --pr-prefix, draws
                       each world's precision-recall curves to PREFIX<world>_<seed>.png
   --pr-prefix PREFIX  where --ablation writes its precision-recall PNGs
+  --maps-dir DIR      write each run's map (JSON) and its world's ground truth (CSV) there,
+                      named after the run, for a closer look with evaluate_map
   --rows LIST         run only these ablation rows (0-based, in the order above)
   --quiet             no progress bar
 
@@ -93,6 +99,7 @@ struct Options
   bool quiet = false;
   bool ablation = false;
   std::string pr_prefix;
+  std::string maps_dir;
   std::vector<std::size_t> rows;  ///< ablation rows to run (empty = all)
   std::vector<std::uint64_t> holdout;
   double precision_floor = 0.9;
@@ -166,6 +173,8 @@ Options parseArgs(int argc, char** argv)
       o.quiet = true;
     else if (a == "--ablation")
       o.ablation = true;
+    else if (a == "--maps-dir")
+      o.maps_dir = value();
     else if (a == "--pr-prefix")
       o.pr_prefix = value();
     else if (a == "--rows")
@@ -298,14 +307,14 @@ void study(const Params& params, const World& w, const std::string& label, Featu
   struct Row
   {
     std::string name;
-    std::vector<double> c, tentative, metres, sectors;
+    std::vector<double> c, tentative, metres, sectors, significance, inliers;
   };
   std::vector<Row> rows;
   const auto row = [&](const std::string& name) -> Row& {
     auto it = std::find_if(rows.begin(), rows.end(), [&](const Row& r) { return r.name == name; });
     if (it == rows.end())
     {
-      rows.push_back(Row{ name, {}, {}, {}, {} });
+      rows.push_back(Row{ name, {}, {}, {}, {}, {}, {} });
       it = rows.end() - 1;
     }
     return *it;
@@ -315,6 +324,8 @@ void study(const Params& params, const World& w, const std::string& label, Featu
     Row& r = row(name);
     r.c.push_back(s.value);
     r.tentative.push_back(s.tentative);
+    r.significance.push_back(-s.log10_nfa);
+    r.inliers.push_back(s.inliers);
     r.metres.push_back(dist(q, b));
     // Azimuth spread of the surviving matches: eighths of the current panorama with >= 3.
     const FeatureSet& f = describe(q)->features();
@@ -370,7 +381,7 @@ void study(const Params& params, const World& w, const std::string& label, Featu
           add(concat("lap ", w.truth[q].lap, " vs lap 0 ~", d, " m"), q, *b);
       }
     }
-    double hardest = 0.0;
+    double hardest = 0.0, hardest_significance = 0.0;
     int drawn = 0;
     for (int tries = 0; tries < 200 && drawn < 12; ++tries)
     {
@@ -378,10 +389,12 @@ void study(const Params& params, const World& w, const std::string& label, Featu
       if (dist(q, b) > 15.0)
       {
         hardest = std::max(hardest, add("far (> 15 m)", q, b));
+        hardest_significance = std::max(hardest_significance, row("far (> 15 m)").significance.back());
         ++drawn;
       }
     }
     row("hardest far of 12").c.push_back(hardest);
+    row("hardest far of 12").significance.push_back(hardest_significance);
   }
   std::cout << label << "  " << w.name << " seed " << w.seed << "\n";
   for (const auto& r : rows)
@@ -393,6 +406,11 @@ void study(const Params& params, const World& w, const std::string& label, Featu
       std::cout << "  tentative " << std::setw(4) << quantile(r.tentative, 0.5) << "  at " << std::setprecision(1)
                 << std::fixed << quantile(r.metres, 0.5) << " m  sectors p10/50/90 " << quantile(r.sectors, 0.1)
                 << "/" << quantile(r.sectors, 0.5) << "/" << quantile(r.sectors, 0.9);
+    if (!r.significance.empty())
+      std::cout << "  -lgNFA " << fmt(quantile(r.significance, 0.1)) << "/" << fmt(quantile(r.significance, 0.5)) << "/"
+                << fmt(quantile(r.significance, 0.9));
+    if (!r.inliers.empty())
+      std::cout << "  inl " << quantile(r.inliers, 0.5);
     std::cout << "  (" << r.c.size() << ")\n";
   }
   const double tau = quantile(row("hardest far of 12").c, 0.95);
@@ -403,6 +421,16 @@ void study(const Params& params, const World& w, const std::string& label, Featu
       continue;
     const auto above = std::count_if(r.c.begin(), r.c.end(), [tau](double c) { return c >= tau && c > 0.0; });
     std::cout << "  [" << r.name << "] " << fmt(r.c.empty() ? 0.0 : static_cast<double>(above) / r.c.size());
+  }
+  std::cout << std::endl;
+  const double tau_nfa = quantile(row("hardest far of 12").significance, 0.95);
+  std::cout << "  tau = p95 of hardest far -lgNFA = " << fmt(tau_nfa) << "; share of each row above:";
+  for (const auto& r : rows)
+  {
+    if (r.name.rfind("far", 0) == 0 || r.name.rfind("hardest", 0) == 0)
+      continue;
+    const auto above = std::count_if(r.significance.begin(), r.significance.end(), [tau_nfa](double v) { return v > tau_nfa; });
+    std::cout << "  [" << r.name << "] " << fmt(r.significance.empty() ? 0.0 : static_cast<double>(above) / r.significance.size());
   }
   std::cout << std::endl;
 }
@@ -497,7 +525,8 @@ struct RunResult
   double median_ms = 0.0;     ///< median total time per frame
 };
 
-RunResult runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing)
+RunResult runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing,
+                 const std::string& maps_dir)
 {
   Pipeline pipeline(params);
   TimingSummary timing;
@@ -512,6 +541,13 @@ RunResult runOne(const Params& params, const World& w, const std::string& label,
   }
   bar.finish();
   const MapSnapshot snapshot = pipeline.snapshot();
+  if (!maps_dir.empty())
+  {
+    std::string name = concat(label, "_", w.name, "_", w.seed);
+    std::replace_if(name.begin(), name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '.'; }, '-');
+    writeMapJson(snapshot, maps_dir + "/" + name + ".json");
+    writeGroundTruthCsv(w.truth, maps_dir + "/" + concat(w.name, "_", w.seed) + "_truth.csv");
+  }
   RunResult result{ evaluateMap(snapshot, w.truth), sweepMapSimilarity(snapshot, w.truth), timing.medianTotal() };
   result.sweep.name = label;
   const MapEvaluation& e = result.evaluation;
@@ -532,18 +568,32 @@ RunResult runOne(const Params& params, const World& w, const std::string& label,
 
 /// A row of the ablation: its name and the parameters that switch off the part it adds.
 using Overrides = std::vector<std::pair<std::string, std::string>>;
-const std::vector<std::pair<std::string, Overrides>>& ablationSteps()
+/// A step of the ablation: its name, the parameters that switch off what it adds, and whether
+/// the defaults are also run without it alone (a leave-one-out row).
+struct AblationStep
 {
-  static const std::vector<std::pair<std::string, Overrides>> steps = {
-    { "features only (MSER+SIFT, kd-tree)", {} },
-    { "+ JSEG regions", { { "segmentation_enabled", "false" } } },
-    { "+ GTM (paper: directed graphs)", { { "gtm_enabled", "false" } } },
-    { "+ circular geometry", { { "panorama_wrap", "false" } } },
-    { "+ ground mask, CLAHE, undirected GTM, revisit candidates (defaults)",
+  std::string name;
+  Overrides off;
+  bool leave_out;
+};
+
+const std::vector<AblationStep>& ablationSteps()
+{
+  static const std::vector<AblationStep> steps = {
+    { "features only (MSER+SIFT, kd-tree)", {}, false },
+    { "+ JSEG regions", { { "segmentation_enabled", "false" } }, true },
+    { "+ GTM (paper: directed graphs)", { { "gtm_enabled", "false" } }, true },
+    { "+ circular geometry", { { "panorama_wrap", "false" } }, true },
+    { "+ ground mask, CLAHE, undirected GTM, revisit candidates",
       { { "gtm_adjacency", "directed" },
         { "feature_mask_bottom", "0" },
         { "feature_equalize_clip", "0" },
-        { "revisit_candidates", "0" } } },
+        { "revisit_candidates", "0" } },
+      false },
+    { "+ panoramic verification", { { "verify_enabled", "false" } }, true },
+    { "+ place views in the index", { { "rank_views", "1" } }, true },
+    { "+ member checks", { { "member_checks", "0" } }, true },
+    { "+ loop consistency (defaults)", { { "loop_consistency", "1" } }, true },
   };
   return steps;
 }
@@ -571,20 +621,27 @@ std::vector<std::pair<std::string, Params>> cumulativeRows(const Params& base)
   {
     Overrides off;  // row i switches off what every later row adds
     for (std::size_t j = i + 1; j < steps.size(); ++j)
-      off.insert(off.end(), steps[j].second.begin(), steps[j].second.end());
-    rows.emplace_back(steps[i].first, without(base, off));
+      off.insert(off.end(), steps[j].off.begin(), steps[j].off.end());
+    rows.emplace_back(steps[i].name, without(base, off));
   }
   return rows;
 }
 
-/// The defaults without one part each (JSEG, GTM, the circular geometry): that part's effect
+/// The defaults without one part each (JSEG, GTM, the circular geometry, the panoramic
+/// verification, the place views, the member checks, the loop consistency): that part's effect
 /// with everything else in place.
 std::vector<std::pair<std::string, Params>> leaveOneOutRows(const Params& base)
 {
-  const auto& steps = ablationSteps();
   std::vector<std::pair<std::string, Params>> rows;
-  for (std::size_t j = 1; j + 1 < steps.size(); ++j)
-    rows.emplace_back("defaults without " + steps[j].first.substr(2), without(base, steps[j].second));
+  for (const AblationStep& step : ablationSteps())
+  {
+    if (!step.leave_out)
+      continue;
+    std::string part = step.name.substr(2);
+    if (const auto cut = part.find(" ("); cut != std::string::npos)
+      part = part.substr(0, cut);
+    rows.emplace_back("defaults without " + part, without(base, step.off));
+  }
   return rows;
 }
 
@@ -660,7 +717,7 @@ int main(int argc, char** argv)
           const World w = render(o, name, seed);
           std::vector<RunResult> results;
           for (const auto& [label, params] : rows)
-            results.push_back(runOne(params, w, label, o.quiet, o.timing));
+            results.push_back(runOne(params, w, label, o.quiet, o.timing, o.maps_dir));
           printAblationTable(std::cout, names, w, results);
           if (!o.pr_prefix.empty())
           {
@@ -711,7 +768,7 @@ int main(int argc, char** argv)
             study(runs[r].first, w, runs[r].second, cache);
           else
             figures[r].push_back(
-                figuresOf(name, seed, runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing).evaluation));
+                figuresOf(name, seed, runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing, o.maps_dir).evaluation));
         }
       }
     }
@@ -747,7 +804,7 @@ int main(int argc, char** argv)
         for (const std::size_t r : points)
         {
           const std::string label = "held-out: " + runs[r].second;
-          const MapEvaluation e = runOne(runs[r].first, w, label, o.quiet, o.timing).evaluation;
+          const MapEvaluation e = runOne(runs[r].first, w, label, o.quiet, o.timing, o.maps_dir).evaluation;
           held_out[{ name, seed }][r] = figuresOf(name, seed, e);
         }
       }

@@ -141,6 +141,9 @@ Params testParams()
   p.features.mask_bottom = 0.0;     // the scenes are photos, not a robot's view with ground below
   p.features.equalize_clip = 0.0;   // plain equalisation, as the scenes were designed with
   p.map.max_member_features = 3;    // members are evicted (released) within a few frames
+  // Loops close on the first frame that sees them: the evidence streak of a pending jump is not
+  // stored, so only then does a restored pipeline decide every next frame as the original.
+  p.map.loop_consistency = 1;
   // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
   // so two indexes over the same descriptors answer approximate queries differently; only an
   // exhaustive search (checks >= descriptors) makes the original and the restored pipeline

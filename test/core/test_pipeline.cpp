@@ -41,6 +41,7 @@ Params testParams()
 {
   Params p;
   p.segmentation.enabled = false;  // this test is about matching and mapping
+  p.map.loop_consistency = 1;      // a loop closes on the first frame that sees it (see below)
   return p;
 }
 

@@ -114,12 +114,20 @@ TEST(DescriptorIndex, ThresholdRatioAndOneToOne)
   EXPECT_TRUE(strict.match(noisy(a, rng)).empty());
 }
 
+/// These tests are about matching and GTM: the panoramic verification has tests of its own.
+static VerifyParams noVerification()
+{
+  VerifyParams v;
+  v.enabled = false;
+  return v;
+}
+
 TEST(Similarity, CountsMatchesOverSmallerImageWithoutGtm)
 {
   Scene s = makeScene(0, 1);
   GtmParams gtm;
   gtm.enabled = false;
-  SimilarityMeasure measure(MatchParams{}, gtm, true);
+  SimilarityMeasure measure(MatchParams{}, gtm, noVerification(), true);
   const IndexedFeatures current(s.current, MatchParams{});
   const IndexedFeatures base(s.base, MatchParams{});
   const Similarity sim = measure.compare(current, base);
@@ -137,7 +145,7 @@ TEST(Similarity, GtmRemovesGeometricOutliers)
   for (unsigned seed = 1; seed <= 5; ++seed)
   {
     Scene s = makeScene(6, seed);
-    SimilarityMeasure measure(MatchParams{}, GtmParams{}, true);
+    SimilarityMeasure measure(MatchParams{}, GtmParams{}, noVerification(), true);
     const Similarity sim = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
     EXPECT_EQ(sim.tentative, 26);
     for (const auto& m : sim.matches)
@@ -160,7 +168,7 @@ TEST(Similarity, GroupsByRegionOfCurrentImageOrAll)
     GtmParams gtm;
     gtm.grouping = grouping;
     gtm.min_matches = min_matches;
-    const SimilarityMeasure measure(MatchParams{}, gtm, true);
+    const SimilarityMeasure measure(MatchParams{}, gtm, noVerification(), true);
     return measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
   };
   const Similarity split = compare(GtmGrouping::Region, 12);
@@ -175,7 +183,7 @@ TEST(Similarity, GroupsByRegionOfCurrentImageOrAll)
 TEST(Similarity, EmptyImagesHaveZeroSimilarity)
 {
   Scene s = makeScene(0, 3);
-  SimilarityMeasure measure(MatchParams{}, GtmParams{}, true);
+  SimilarityMeasure measure(MatchParams{}, GtmParams{}, noVerification(), true);
   EXPECT_DOUBLE_EQ(measure.compare(IndexedFeatures(emptySet(), MatchParams{}), IndexedFeatures(s.base, MatchParams{})).value, 0.0);
   EXPECT_DOUBLE_EQ(measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(emptySet(), MatchParams{})).value, 0.0);
 }

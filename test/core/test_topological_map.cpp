@@ -38,6 +38,11 @@ MapParams scriptParams()
   p.join_threshold = 0.3;
   p.recompute_threshold = 0.1;
   p.max_member_features = 12;
+  // The paper's map: every jump at once, the representative alone decides (the extensions
+  // have tests of their own).
+  p.loop_consistency = 1;
+  p.member_checks = 0;
+  p.established_gap = 0.0;
   return p;
 }
 
@@ -182,7 +187,7 @@ TEST(TopologicalMap, PrefetchAnnouncesEveryComparisonAndChangesNothing)
     for (FrameIndex b : bases)
       announced.insert({ q, b });
   };
-  const auto ranked = [] { return std::vector<PlaceId>{}; };  // every place
+  const auto ranked = [] { return std::vector<Candidate>{}; };  // every place
   for (FrameIndex f = 0; f <= 6; ++f)
   {
     plain.addFrame(frame(f), false, ranked, sim);
@@ -213,7 +218,7 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   map.addFrame(frame(1), false, {}, sim);  // place 1
   map.addFrame(frame(5), false, {}, sim);  // place 2, current
   // ... but only place 1 is a candidate, so it opens a new place instead.
-  const auto d = map.addFrame(frame(2), false, [] { return std::vector<PlaceId>{ 1 }; }, sim);
+  const auto d = map.addFrame(frame(2), false, [] { return std::vector<Candidate>{ { 1, -1 } }; }, sim);
   EXPECT_TRUE(d.new_place);
   EXPECT_EQ(map.numPlaces(), 4u);
 }
@@ -228,7 +233,7 @@ TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
   s.set(2, 1, 0.5);
   s.set(2, 0, 0.7);
   const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
-  const auto ranked = [] { return std::vector<PlaceId>{ 0 }; };
+  const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
   for (int revisit : { 0, 1 })
   {
     MapParams p = scriptParams();
@@ -363,4 +368,179 @@ TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
   // Ids continue after the restored ones.
   s.set(5, 0, 0.0);
   EXPECT_EQ(copy.addFrame(frame(5), false, {}, sim).place, 2);
+}
+
+TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
+{
+  // Places 0 = {0} and 1 = {1} are joined (frame 1 opened place 1 from place 0); place 2 = {2}
+  // comes next (edge 1-2). Frames 10 and 11 both match place 0 (0.8) and nothing else: from
+  // place 2, place 0 is no neighbour, a jump. With loop_consistency 2, frame 10 keeps its
+  // ordinary decision (a new place, 3) and frame 11, the second frame to agree, closes the loop.
+  // With loop_consistency 1 (the paper) frame 10 closes it at once.
+  // Frame 11 also matches place 3, which frame 10 opened, better than place 0 (0.9, a frame of a
+  // moment ago): that place is the pending frame's ordinary decision, no evidence against the
+  // jump, and without a ranking (no revisit candidates) the pending place is verified anyway.
+  ScriptedSimilarity s;
+  s.set(10, 0, 0.8);
+  s.set(11, 0, 0.8);
+  s.set(11, 10, 0.9);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  for (int consistency : { 1, 2 })
+  {
+    MapParams p = scriptParams();
+    p.loop_consistency = consistency;
+    TopologicalMap map(p);
+    for (FrameIndex f : { 0, 1, 2 })
+      map.addFrame(frame(f), false, {}, sim);
+    const auto d10 = map.addFrame(frame(10), false, {}, sim);
+    const auto d11 = map.addFrame(frame(11), false, {}, sim);
+    if (consistency == 1)
+    {
+      EXPECT_EQ(d10.place, 0);
+      EXPECT_TRUE(d10.loop_closure);
+      EXPECT_EQ(d11.place, 0);
+      EXPECT_FALSE(d11.loop_closure);  // already there
+    }
+    else
+    {
+      EXPECT_TRUE(d10.new_place);
+      EXPECT_EQ(d10.place, 3);
+      EXPECT_FALSE(d10.loop_closure);
+      EXPECT_EQ(d11.place, 0);
+      EXPECT_TRUE(d11.loop_closure);
+      EXPECT_DOUBLE_EQ(d11.similarity, 0.8);
+    }
+  }
+}
+
+TEST(TopologicalMap, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
+{
+  // Frames 10, 11, 12 each match a different old place (0, 3, 0 with 3 no neighbour of 0):
+  // no two consecutive frames agree, so with loop_consistency 2 none of them jumps.
+  ScriptedSimilarity s;
+  s.set(10, 0, 0.8);
+  s.set(11, 3, 0.8);
+  s.set(12, 0, 0.8);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  MapParams p = scriptParams();
+  p.loop_consistency = 2;
+  TopologicalMap map(p);
+  for (FrameIndex f : { 0, 1, 2, 3, 4 })
+    map.addFrame(frame(f), false, {}, sim);  // a chain of places 0-1-2-3-4
+  for (FrameIndex f : { 10, 11, 12 })
+  {
+    const auto d = map.addFrame(frame(f), false, {}, sim);
+    EXPECT_TRUE(d.new_place) << "frame " << f;
+    EXPECT_FALSE(d.loop_closure) << "frame " << f;
+  }
+}
+
+TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
+{
+  // Place 0 = {0}, 1 = {1}: neighbours. Back in place 1, frame 2 matches place 0 better (0.9
+  // against 0.4, both above 0.3): a move along an edge is taken at once, whatever
+  // loop_consistency says.
+  ScriptedSimilarity s;
+  s.set(2, 1, 0.4);
+  s.set(2, 0, 0.9);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  MapParams p = scriptParams();
+  p.loop_consistency = 5;
+  p.revisit_candidates = 1;
+  TopologicalMap map(p);
+  map.addFrame(frame(0), false, {}, sim);
+  map.addFrame(frame(1), false, {}, sim);
+  const auto d = map.addFrame(frame(2), false, [] { return std::vector<Candidate>{ { 0, -1 } }; }, sim);
+  EXPECT_EQ(d.place, 0);
+  EXPECT_TRUE(d.loop_closure);
+}
+
+TEST(TopologicalMap, AFrameCloseToARecentMemberJoinsThePlaceWithinTheAnchor)
+{
+  // Place 0 = {0, 1, 2} with R = 1 (C 0.9 between neighbours, 0.5 between 0 and 2). Frame 3 is
+  // beyond R (C(3, 1) = 0.2 < 0.3) but close to member 2 (0.8). With member_checks 1 and anchor
+  // 0.5 (C(3, R) >= 0.15) it joins place 0 on member 2's evidence; without member checks, or
+  // with an anchor it misses (0.8 * 0.3 = 0.24 > 0.2), it opens a new place.
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.9);
+  s.set(2, 1, 0.9);
+  s.set(2, 0, 0.5);
+  s.set(3, 2, 0.8);
+  s.set(3, 1, 0.2);
+  s.set(3, 0, 0.1);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  struct Case
+  {
+    int checks;
+    double anchor;
+    bool joins;
+  };
+  for (const Case& c : { Case{ 1, 0.5, true }, Case{ 0, 0.5, false }, Case{ 1, 0.8, false } })
+  {
+    MapParams p = scriptParams();
+    p.member_checks = c.checks;
+    p.member_anchor = c.anchor;
+    TopologicalMap map(p);
+    for (FrameIndex f : { 0, 1, 2 })
+      map.addFrame(frame(f), false, {}, sim);
+    ASSERT_EQ(map.place(0)->record.representative, 1);
+    const auto d = map.addFrame(frame(3), false, {}, sim);
+    EXPECT_EQ(d.new_place, !c.joins) << "checks " << c.checks << " anchor " << c.anchor;
+    if (c.joins)
+    {
+      EXPECT_EQ(d.place, 0);
+      EXPECT_DOUBLE_EQ(d.similarity, 0.8);  // the evidence that decided
+      EXPECT_EQ(d.base_frame, 2);
+      EXPECT_FALSE(d.loop_closure);
+      // Valgren's update used C(3, R) = 0.2, not the member's 0.8: the row minima are 0: 0.1,
+      // 1: 0.2, 2: 0.5, 3: 0.1, so R moves to 2, the middle of the longer place, with N_R 0.5.
+      EXPECT_EQ(map.place(0)->record.representative, 2);
+      EXPECT_DOUBLE_EQ(map.place(0)->record.min_similarity, 0.5);
+    }
+  }
+}
+
+TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
+{
+  // Frame i is stamped 100 + i s. Place 0 = {0}; frame 50 opens place 1 (edge 0-1). Frame 51
+  // matches place 1 best (0.9: its representative is the frame just before) and place 0 too
+  // (0.5). Place 0 was last visited 50 s before place 1 opened: with established_gap 15 s frame
+  // 51 goes back to it; without, it stays in the more similar place 1.
+  ScriptedSimilarity s;
+  s.set(51, 50, 0.9);
+  s.set(51, 0, 0.5);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
+  for (double gap : { 0.0, 15.0 })
+  {
+    MapParams p = scriptParams();
+    p.established_gap = gap;
+    TopologicalMap map(p);
+    map.addFrame(frame(0), false, {}, sim);
+    map.addFrame(frame(50), false, {}, sim);
+    const auto d = map.addFrame(frame(51), false, ranked, sim);
+    EXPECT_EQ(d.place, gap > 0.0 ? 0 : 1) << "gap " << gap;
+    EXPECT_DOUBLE_EQ(d.similarity, gap > 0.0 ? 0.5 : 0.9);
+  }
+}
+
+TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
+{
+  // Driving on: place 0 = {0, 1, 2}, frame 3 opens place 1. Frame 4 matches place 1 (0.9) and
+  // still place 0 (0.5), last visited 1 s before place 1 opened: it stays in place 1.
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.9);
+  s.set(2, 0, 0.8);
+  s.set(2, 1, 0.9);
+  s.set(4, 3, 0.9);
+  s.set(4, 0, 0.5);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  MapParams p = scriptParams();
+  p.established_gap = 15.0;
+  TopologicalMap map(p);
+  for (FrameIndex f : { 0, 1, 2, 3 })
+    map.addFrame(frame(f), false, {}, sim);
+  ASSERT_EQ(map.numPlaces(), 2u);
+  const auto d = map.addFrame(frame(4), false, [] { return std::vector<Candidate>{ { 0, -1 } }; }, sim);
+  EXPECT_EQ(d.place, 1);
 }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "omni_topo_slam/core/matching/gtm.h"
+#include "omni_topo_slam/core/matching/panoramic_verification.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
 
 namespace omni_topo_slam
@@ -42,6 +43,7 @@ struct MatchParams
   int kdtree_trees = 4;               ///< randomised KD-trees in the index
   int kdtree_checks = 64;             ///< leaves visited per query
   int rank_checks = 64;               ///< leaves visited per query of the place index (ranking candidates)
+  int rank_views = 4;                 ///< views per place in the place index (its representative and the members that bound it)
 };
 
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
@@ -53,6 +55,10 @@ struct MapParams
   int max_member_features = 12;       ///< members per place whose features are kept for R updates
   int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
   int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
+  int loop_consistency = 2;           ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
+  int member_checks = 3;              ///< recent kept members of the current place compared when its R fails (0 = R only)
+  double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
+  double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
 
@@ -77,6 +83,7 @@ struct Params
   JsegParams segmentation;
   MatchParams matching;
   GtmParams gtm;
+  VerifyParams verify;
   MapParams map;
   RuntimeParams runtime;
 };
@@ -153,6 +160,10 @@ void visitParams(P& p, Visitor&& visit)
         p.matching.kdtree_checks);
   visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1, 4096 },
         p.matching.rank_checks);
+  visit(ParamInfo{ "rank_views", "count",
+                   "views per place in the index that ranks candidate places: the representative and the members that bound the place",
+                   1, 100 },
+        p.matching.rank_views);
   // GTM
   visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" },
         p.gtm.enabled);
@@ -168,6 +179,20 @@ void visitParams(P& p, Visitor&& visit)
         p.gtm.grouping);
   visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
         p.gtm.min_matches);
+  // Panoramic verification
+  visit(ParamInfo{ "verify_enabled", "bool",
+                   "count only matches that agree on one azimuth shift (the heading change) up to parallax" },
+        p.verify.enabled);
+  visit(ParamInfo{ "verify_azimuth_tolerance", "deg", "azimuth residual a verified match may have", 0.1, 90.0 },
+        p.verify.azimuth_tolerance);
+  visit(ParamInfo{ "verify_vertical_tolerance", "fraction",
+                   "share of the image height a verified match's row may move", 0.001, 1.0 },
+        p.verify.vertical_tolerance);
+  visit(ParamInfo{ "verify_max_parallax", "deg",
+                   "largest azimuth parallax of the translation term (0 = a pure shift)", 0.0, 90.0 },
+        p.verify.max_parallax);
+  visit(ParamInfo{ "verify_before_gtm", "bool", "verify the tentative matches before GTM (else GTM's survivors)" },
+        p.verify.before_gtm);
   // Map
   visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
         p.map.join_threshold);
@@ -183,6 +208,22 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "revisit_candidates", "count",
                    "other places verified even when the current place matches (0 = only when it fails)", 0, 1e6 },
         p.map.revisit_candidates);
+  visit(ParamInfo{ "loop_consistency", "count",
+                   "consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once)",
+                   1, 100 },
+        p.map.loop_consistency);
+  visit(ParamInfo{ "member_checks", "count",
+                   "most recent kept members of the current place compared when its representative fails (0 = representative only)",
+                   0, 10000 },
+        p.map.member_checks);
+  visit(ParamInfo{ "member_anchor", "ratio",
+                   "joining the current place through a member needs C(frame, representative) >= this * join_threshold",
+                   0.0, 1.0 },
+        p.map.member_anchor);
+  visit(ParamInfo{ "established_gap", "s",
+                   "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
+                   0.0, 1e6 },
+        p.map.established_gap);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },

@@ -7,6 +7,7 @@
  */
 #pragma once
 
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -44,7 +45,10 @@ struct FrameResult
   int num_regions = 0;
   int num_features = 0;
   int num_tentative = 0;         ///< tentative matches with the chosen representative
-  int num_inliers = 0;           ///< GTM survivors with the chosen representative
+  int num_inliers = 0;           ///< GTM and verification survivors with the chosen representative
+  /// Heading of the frame relative to decision.base_frame, the representative or member it was
+  /// compared with (rad, see PanoramicFit::heading); NaN for a new place or when unknown.
+  double heading = std::numeric_limits<double>::quiet_NaN();
   StageTimes times;              ///< ms per stage: segmentation, mser, descriptors, matching, map
 };
 
@@ -54,6 +58,8 @@ struct RankedPlace
   PlaceId place = kNoPlace;
   double similarity = 0.0;
   int inliers = 0;
+  double heading = std::numeric_limits<double>::quiet_NaN();  ///< rad, relative to `frame`
+  FrameIndex frame = -1;  ///< the frame of the place compared: its representative or the member the index found
 };
 
 /** @brief The answer to "where am I" for an image. */
@@ -136,7 +142,9 @@ public:
   }
 
 private:
-  std::vector<PlaceId> candidatePlaces(const FeatureSet& features, PlaceId current) const;
+  std::vector<Candidate> candidatePlaces(const FeatureSet& features, PlaceId current) const;
+  /// Gives the ranking index the place's current views (when they changed).
+  void indexViews(PlaceId place);
 
   Params params_;
   JsegSegmenter segmenter_;
@@ -144,6 +152,8 @@ private:
   SimilarityMeasure similarity_;
   TopologicalMap map_;
   PlaceIndex place_index_;
+  /// The views of each place the index holds (what indexViews last gave it).
+  std::map<PlaceId, std::vector<FrameIndex>> indexed_views_;
   std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features_;
   cv::Size image_size_;
   bool keep_details_ = false;

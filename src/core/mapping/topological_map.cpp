@@ -97,94 +97,7 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
   }
   else
   {
-    // Step 1: the current place's representative first (temporal prior).
-    PlaceId best = kNoPlace;
-    double best_s = -1.0;
-    if (current_ != kNoPlace)
-    {
-      const Place& here = places_.at(current_);
-      best = current_;
-      if (prefetch)
-        prefetch(frame.frame, { here.record.representative });
-      best_s = similarity(frame.frame, here.record.representative);
-      decision.base_frame = here.record.representative;
-      ++decision.num_compared;
-    }
-    // Step 2: otherwise every candidate place. Beyond the paper: even when the current place
-    // matches, its `revisit_candidates` best-voted rivals are verified too, so a robot that
-    // opened places of its own on a revisit merges back into the older ones as soon as one of
-    // them matches better (otherwise a revisit is seen only when the current place fails).
-    const bool current_matches = best_s >= params_.join_threshold;
-    if (!current_matches || params_.revisit_candidates > 0)
-    {
-      const auto consider = [&](PlaceId id) {
-        if (id == current_)
-          return;
-        const auto it = places_.find(id);
-        if (it == places_.end())
-          return;
-        const double s = similarity(frame.frame, it->second.record.representative);
-        ++decision.num_compared;
-        if (s > best_s)
-        {
-          best_s = s;
-          best = id;
-          decision.base_frame = it->second.record.representative;
-        }
-      };
-      std::vector<PlaceId> ranked = candidates ? candidates() : std::vector<PlaceId>{};
-      // No ranking means "every place"; the rivals of a matching current place need a ranking.
-      std::size_t limit = ranked.empty() && current_matches ? 0 : std::numeric_limits<std::size_t>::max();
-      if (ranked.empty())
-      {
-        for (const auto& entry : places_)
-          ranked.push_back(entry.first);
-      }
-      if (current_matches)
-        limit = std::min(limit, static_cast<std::size_t>(params_.revisit_candidates));
-      std::vector<PlaceId> to_verify;
-      for (std::size_t i = 0; i < ranked.size() && to_verify.size() < limit; ++i)
-      {
-        if (ranked[i] != current_)
-          to_verify.push_back(ranked[i]);
-      }
-      if (prefetch)
-      {
-        std::vector<FrameIndex> bases;
-        for (PlaceId id : to_verify)
-        {
-          if (const auto it = places_.find(id); it != places_.end())
-            bases.push_back(it->second.record.representative);
-        }
-        prefetch(frame.frame, bases);
-      }
-      for (PlaceId id : to_verify)
-        consider(id);
-    }
-    if (best != kNoPlace && best_s >= params_.join_threshold)
-    {
-      // Step 3: join the best place; a place other than the current one closes a loop.
-      join(places_.at(best), frame, best_s, similarity, prefetch, decision);
-      decision.place = best;
-      decision.similarity = best_s;
-      if (best != current_ && current_ != kNoPlace)
-      {
-        decision.loop_closure = true;
-        addEdge(current_, best);
-      }
-      else if (current_ == kNoPlace)
-      {
-        decision.loop_closure = true;  // relocalised in a known place at a session start
-      }
-    }
-    else
-    {
-      // Step 4: a new place, linked to where we came from.
-      const PlaceId previous = current_;
-      openPlace(frame, decision);
-      if (previous != kNoPlace)
-        addEdge(previous, decision.place);
-    }
+    decide(frame, candidates, similarity, prefetch, decision);
   }
 
   current_ = decision.place;
@@ -195,6 +108,207 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
   frame.low_confidence = decision.low_confidence;
   frames_.push_back(frame);
   return decision;
+}
+
+void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
+                            const PrefetchFn& prefetch, MapDecision& decision)
+{
+  const double tau = params_.join_threshold;
+  const auto ask = [&](const std::vector<FrameIndex>& bases) {
+    if (prefetch && !bases.empty())
+      prefetch(frame.frame, bases);
+  };
+
+  // Step 1: the current place (temporal prior): its representative, then, when that fails but
+  // is not far off, its most recent kept members. A frame close to the place's last members
+  // but beyond R's reach joins; the anchor on C(I, R) bounds how far the place can stretch.
+  double here_rep = -1.0;   // C(I, R(c))
+  double here_best = -1.0;  // the evidence for staying: C(I, R(c)) or a member's C
+  FrameIndex here_base = -1;
+  if (current_ != kNoPlace)
+  {
+    const Place& here = places_.at(current_);
+    ask({ here.record.representative });
+    here_rep = similarity(frame.frame, here.record.representative);
+    here_best = here_rep;
+    here_base = here.record.representative;
+    ++decision.num_compared;
+    if (here_rep < tau && params_.member_checks > 0 && here_rep >= params_.member_anchor * tau)
+    {
+      std::vector<FrameIndex> recent;
+      for (auto it = here.kept.rbegin(); it != here.kept.rend() && static_cast<int>(recent.size()) < params_.member_checks; ++it)
+      {
+        if (*it != here.record.representative)
+          recent.push_back(*it);
+      }
+      ask(recent);
+      for (FrameIndex m : recent)
+      {
+        const double c = similarity(frame.frame, m);
+        ++decision.num_compared;
+        if (c > here_best)
+        {
+          here_best = c;
+          here_base = m;
+        }
+      }
+    }
+  }
+  const bool here_matches = here_best >= tau;
+
+  // Step 2: rival places: every candidate when the current place fails; beyond the paper, its
+  // `revisit_candidates` best-voted rivals even when it matches, so a robot that opened places
+  // of its own on a revisit merges back into the older ones as soon as one matches better.
+  // A pending jump (step 3) is verified again whatever the ranking says: consecutive frames can
+  // only agree on it if each of them is compared with it.
+  const bool pending = pending_count_ > 0 && places_.count(pending_place_) > 0;
+  PlaceId rival = kNoPlace;
+  double rival_s = -1.0;
+  FrameIndex rival_base = -1;
+  if (!here_matches || params_.revisit_candidates > 0 || pending)
+  {
+    std::vector<Candidate> ranked = candidates ? candidates() : std::vector<Candidate>{};
+    // No ranking means "every place"; the rivals of a matching current place need a ranking.
+    std::size_t limit = ranked.empty() && here_matches ? 0 : std::numeric_limits<std::size_t>::max();
+    if (ranked.empty())
+    {
+      for (const auto& entry : places_)
+        ranked.push_back(Candidate{ entry.first, -1 });
+    }
+    if (here_matches)
+      limit = std::min(limit, static_cast<std::size_t>(params_.revisit_candidates));
+    std::vector<PlaceId> to_verify;
+    std::vector<FrameIndex> bases;
+    if (pending && pending_place_ != current_)
+    {
+      to_verify.push_back(pending_place_);
+      bases.push_back(places_.at(pending_place_).record.representative);
+      ranked.erase(std::remove_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == pending_place_; }),
+                   ranked.end());
+      ++limit;
+    }
+    for (std::size_t i = 0; i < ranked.size() && to_verify.size() < limit; ++i)
+    {
+      const auto it = places_.find(ranked[i].place);
+      if (ranked[i].place == current_ || it == places_.end() ||
+          std::find(to_verify.begin(), to_verify.end(), ranked[i].place) != to_verify.end())
+        continue;
+      const std::vector<FrameIndex>& kept = it->second.kept;
+      const bool view_kept = std::find(kept.begin(), kept.end(), ranked[i].view) != kept.end();
+      to_verify.push_back(ranked[i].place);
+      bases.push_back(view_kept ? ranked[i].view : it->second.record.representative);
+    }
+    ask(bases);
+    for (std::size_t i = 0; i < to_verify.size(); ++i)
+    {
+      const double c = similarity(frame.frame, bases[i]);
+      ++decision.num_compared;
+      if (c > rival_s)
+      {
+        rival_s = c;
+        rival = to_verify[i];
+        rival_base = bases[i];
+      }
+    }
+  }
+  // A rival wins only if it matches and is strictly more similar than the current place. A place
+  // opened while a jump was pending is the pending frames' ordinary decision, not evidence
+  // against the jump: its representative is a frame of a moment ago, which any frame matches.
+  const bool detour = pending && current_ != kNoPlace && places_.at(current_).record.members.front() >= pending_since_ &&
+                      (rival == pending_place_ || adjacent(pending_place_, rival));
+  // On a revisit, the place the robot opened a moment ago is always the most similar (its
+  // representative was taken just behind), so "strictly more similar" would lock the robot
+  // into a chain of duplicates of the places it drives through. A matching rival last visited
+  // well before the current place was opened is the established place: it wins.
+  const bool established = rival != kNoPlace && current_ != kNoPlace && params_.established_gap > 0.0 &&
+                           lastVisit(rival) < firstStamp(current_) - params_.established_gap;
+  bool take_rival = rival != kNoPlace && rival_s >= tau && (rival_s > here_best || detour || established);
+
+  // Step 3: evidence before a loop closure. A jump to a place that is not a neighbour of the
+  // current one (or any place at a session start) is taken only once `loop_consistency`
+  // consecutive frames have pointed at it or at its neighbours; until then each frame keeps its
+  // ordinary decision (stay, or a new place). A neighbour is an ordinary move along the graph.
+  const bool jump = take_rival && !adjacent(current_, rival);
+  if (jump)
+  {
+    const bool agrees = pending_count_ > 0 && (pending_place_ == rival || adjacent(pending_place_, rival));
+    if (!agrees)
+      pending_since_ = frame.frame;
+    pending_count_ = agrees ? pending_count_ + 1 : 1;
+    pending_place_ = rival;
+    if (pending_count_ < params_.loop_consistency)
+      take_rival = false;
+    else
+      pending_count_ = 0;
+  }
+  else
+  {
+    pending_count_ = 0;
+    pending_place_ = kNoPlace;
+  }
+
+  if (take_rival)
+  {
+    // Step 3': join the rival; a place other than the current one closes a loop. Valgren's
+    // update needs C(I, R) itself when a member of the rival decided.
+    Place& target = places_.at(rival);
+    double rival_rep = rival_s;
+    if (rival_base != target.record.representative)
+    {
+      ask({ target.record.representative });
+      rival_rep = similarity(frame.frame, target.record.representative);
+      ++decision.num_compared;
+    }
+    decision.base_frame = rival_base;
+    join(target, frame, rival_rep, similarity, prefetch, decision);
+    decision.place = rival;
+    decision.similarity = rival_s;
+    decision.loop_closure = true;  // (at a session start: relocalised in a known place)
+    if (current_ != kNoPlace)
+      addEdge(current_, rival);
+  }
+  else if (here_matches)
+  {
+    // Step 1': stay. Valgren's update needs C(I, R) itself, whichever member decided.
+    decision.base_frame = here_base;
+    join(places_.at(current_), frame, here_rep, similarity, prefetch, decision);
+    decision.place = current_;
+    decision.similarity = here_best;
+  }
+  else
+  {
+    // Step 4: a new place, linked to where we came from.
+    const PlaceId previous = current_;
+    openPlace(frame, decision);
+    if (previous != kNoPlace)
+      addEdge(previous, decision.place);
+  }
+}
+
+double TopologicalMap::stampOf(FrameIndex frame) const
+{
+  const auto it = std::lower_bound(frames_.begin(), frames_.end(), frame,
+                                   [](const FrameRecord& f, FrameIndex i) { return f.frame < i; });
+  return it != frames_.end() && it->frame == frame ? it->stamp : std::numeric_limits<double>::quiet_NaN();
+}
+
+double TopologicalMap::lastVisit(PlaceId id) const
+{
+  const Place& p = places_.at(id);
+  return stampOf(*std::max_element(p.record.members.begin(), p.record.members.end()));
+}
+
+double TopologicalMap::firstStamp(PlaceId id) const
+{
+  const Place& p = places_.at(id);
+  return stampOf(*std::min_element(p.record.members.begin(), p.record.members.end()));
+}
+
+bool TopologicalMap::adjacent(PlaceId a, PlaceId b) const
+{
+  if (a == kNoPlace || b == kNoPlace)
+    return false;
+  return a == b || edges_.count(a < b ? std::make_pair(a, b) : std::make_pair(b, a)) > 0;
 }
 
 PlaceId TopologicalMap::openPlace(const FrameRecord& record, MapDecision& decision)
@@ -354,6 +468,37 @@ std::vector<std::pair<PlaceId, double>> TopologicalMap::rank(FrameIndex query, c
   return ranked;
 }
 
+std::vector<FrameIndex> TopologicalMap::views(PlaceId id, std::size_t count) const
+{
+  const Place* p = place(id);
+  if (!p || count == 0)
+    return {};
+  std::vector<FrameIndex> chosen{ p->record.representative };
+  // closest[j]: the largest C of kept member j to a chosen view (unknown C counts as 0).
+  std::vector<double> closest(p->kept.size(), -1.0);
+  const auto c = [p](FrameIndex a, FrameIndex b) {
+    const auto it = p->sim.find(ordered(a, b));
+    return it == p->sim.end() ? 0.0 : it->second;
+  };
+  while (chosen.size() < std::min(count, p->kept.size()))
+  {
+    std::size_t next = p->kept.size();
+    for (std::size_t j = 0; j < p->kept.size(); ++j)
+    {
+      const FrameIndex m = p->kept[j];
+      if (std::find(chosen.begin(), chosen.end(), m) != chosen.end())
+        continue;
+      closest[j] = std::max(closest[j], c(m, chosen.back()));
+      if (next == p->kept.size() || closest[j] < closest[next] || (closest[j] == closest[next] && m < p->kept[next]))
+        next = j;
+    }
+    if (next == p->kept.size())
+      break;
+    chosen.push_back(p->kept[next]);
+  }
+  return chosen;
+}
+
 std::vector<FrameIndex> TopologicalMap::keptFrames() const
 {
   std::vector<FrameIndex> frames;
@@ -376,6 +521,9 @@ void TopologicalMap::startSession()
 {
   ++session_;
   current_ = kNoPlace;
+  pending_place_ = kNoPlace;
+  pending_count_ = 0;
+  pending_since_ = -1;
 }
 
 MapSnapshot TopologicalMap::snapshot() const
@@ -427,6 +575,9 @@ void TopologicalMap::clear()
   current_ = kNoPlace;
   next_id_ = 0;
   session_ = 0;
+  pending_place_ = kNoPlace;
+  pending_count_ = 0;
+  pending_since_ = -1;
 }
 
 }  // namespace omni_topo_slam

@@ -38,53 +38,86 @@ PlaceIndex::PlaceIndex(const MatchParams& params) : params_(params)
   params_.kdtree_checks = params.rank_checks;  // votes need the nearest neighbour less exactly than C does
 }
 
-void PlaceIndex::addPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
+bool PlaceIndex::isLive(const Block& block) const
 {
-  live_[place] = representative;
-  recent_.blocks.push_back(Block{ place, std::move(representative) });
+  const auto it = live_.find(block.place);
+  return it != live_.end() && it->second.count(block.frame) > 0;
+}
+
+void PlaceIndex::setViews(PlaceId place, const std::vector<View>& views)
+{
+  auto& live = live_[place];
+  std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> next;
+  for (const auto& [frame, features] : views)
+  {
+    next[frame] = features;
+    if (live.count(frame) == 0)
+      waiting_.push_back(Block{ place, frame, features });
+  }
+  live = std::move(next);
+  if (!waiting_.empty())
+    indexWaiting();
+}
+
+void PlaceIndex::indexWaiting()
+{
+  std::vector<Block> batch;
+  for (auto& b : waiting_)
+  {
+    if (isLive(b))
+      batch.push_back(std::move(b));
+  }
+  waiting_.clear();
+  if (batch.empty())
+    return;
+  // Dead blocks are dropped from the recent part whenever it is rebuilt anyway.
+  std::vector<Block> recent;
+  for (auto& b : recent_.blocks)
+  {
+    if (isLive(b))
+      recent.push_back(std::move(b));
+  }
+  recent.insert(recent.end(), std::make_move_iterator(batch.begin()), std::make_move_iterator(batch.end()));
   int recent_rows = 0;
-  for (const auto& b : recent_.blocks)
+  for (const auto& b : recent)
     recent_rows += b.features->size();
   if (recent_rows > std::max<double>(kMinRecentRows, kGrowthFactor * large_.descriptors.rows))
   {
-    // Fold: one full rebuild over every place's current representative.
-    large_.blocks.clear();
-    for (const auto& [id, features] : live_)
-      large_.blocks.push_back(Block{ id, features });
+    // Fold: one full build over every place's live views.
+    large_ = Part{};
+    for (const auto& [id, views] : live_)
+    {
+      for (const auto& [frame, features] : views)
+        large_.blocks.push_back(Block{ id, frame, features });
+    }
     large_.build(params_);
     recent_ = Part{};
     return;
   }
+  recent_ = Part{};
+  recent_.blocks = std::move(recent);
   recent_.build(params_);
 }
 
-void PlaceIndex::updatePlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative)
-{
-  const auto it = live_.find(place);
-  if (it != live_.end())
-    it->second = std::move(representative);
-}
-
-void PlaceIndex::rebuild(const std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>>& places)
+void PlaceIndex::rebuild(const std::map<PlaceId, std::vector<View>>& places)
 {
   clear();
-  for (const auto& [place, features] : places)
+  for (const auto& [place, views] : places)
   {
-    live_[place] = features;
-    large_.blocks.push_back(Block{ place, features });
+    for (const auto& [frame, features] : views)
+    {
+      live_[place][frame] = features;
+      large_.blocks.push_back(Block{ place, frame, features });
+    }
   }
   large_.build(params_);
-}
-
-void PlaceIndex::removePlace(PlaceId place)
-{
-  live_.erase(place);
 }
 
 void PlaceIndex::clear()
 {
   large_ = Part{};
   recent_ = Part{};
+  waiting_.clear();
   live_.clear();
 }
 
@@ -94,7 +127,7 @@ std::size_t PlaceIndex::numDescriptors() const
 }
 
 void PlaceIndex::vote(const Part& part, const cv::Mat& query, std::vector<float>& best_distance,
-                      std::vector<PlaceId>& best_place) const
+                      std::vector<const Block*>& best_block) const
 {
   if (!part.index || part.descriptors.rows == 0)
     return;
@@ -106,36 +139,47 @@ void PlaceIndex::vote(const Part& part, const cv::Mat& query, std::vector<float>
     if (idx[i] < 0 || dist[i] >= best_distance[i])
       continue;
     const Block& block = part.blocks[static_cast<std::size_t>(part.row_block[static_cast<std::size_t>(idx[i])])];
-    if (live_.find(block.place) == live_.end())
-      continue;  // the place was removed
+    if (!isLive(block))
+      continue;  // a view the place no longer lists
     best_distance[i] = dist[i];
-    best_place[i] = block.place;
+    best_block[i] = &block;
   }
 }
 
-std::vector<std::pair<PlaceId, double>> PlaceIndex::rank(const FeatureSet& query, std::size_t max_places) const
+std::vector<RankedView> PlaceIndex::rank(const FeatureSet& query, std::size_t max_places) const
 {
-  std::vector<std::pair<PlaceId, double>> ranked;
+  std::vector<RankedView> ranked;
   if (query.empty() || live_.empty())
     return ranked;
   const auto n = static_cast<std::size_t>(query.descriptors.rows);
   std::vector<float> best_distance(n, static_cast<float>(params_.max_distance));
-  std::vector<PlaceId> best_place(n, kNoPlace);
-  vote(large_, query.descriptors, best_distance, best_place);
-  vote(recent_, query.descriptors, best_distance, best_place);
+  std::vector<const Block*> best_block(n, nullptr);
+  vote(large_, query.descriptors, best_distance, best_block);
+  vote(recent_, query.descriptors, best_distance, best_block);
 
-  std::map<PlaceId, int> votes;
-  for (PlaceId p : best_place)
+  // Votes per view; a place is as good as its best view (ties to the lower frame index).
+  std::map<std::pair<PlaceId, FrameIndex>, std::pair<int, int>> votes;  // -> (votes, NP of the view)
+  for (const Block* b : best_block)
   {
-    if (p != kNoPlace)
-      ++votes[p];
+    if (b)
+    {
+      auto& v = votes[{ b->place, b->frame }];
+      ++v.first;
+      v.second = b->features->size();
+    }
   }
-  for (const auto& [place, count] : votes)
+  std::map<PlaceId, RankedView> best;
+  for (const auto& [key, v] : votes)
   {
-    const int np = std::max(1, std::min(static_cast<int>(query.size()), live_.at(place)->size()));
-    ranked.emplace_back(place, static_cast<double>(count) / np);
+    const int np = std::max(1, std::min(static_cast<int>(query.size()), v.second));
+    const double score = static_cast<double>(v.first) / np;
+    auto [it, inserted] = best.emplace(key.first, RankedView{ key.first, key.second, score });
+    if (!inserted && score > it->second.score)
+      it->second = RankedView{ key.first, key.second, score };
   }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  for (const auto& entry : best)
+    ranked.push_back(entry.second);
+  std::stable_sort(ranked.begin(), ranked.end(), [](const RankedView& a, const RankedView& b) { return a.score > b.score; });
   if (max_places > 0 && ranked.size() > max_places)
     ranked.resize(max_places);
   return ranked;

@@ -51,9 +51,67 @@ void dropUnassigned(FeatureSet& set)
   set = std::move(kept);
 }
 
-SimilarityMeasure::SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, bool wrap)
-  : matching_(matching), gtm_(gtm), wrap_(wrap)
+SimilarityMeasure::SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, const VerifyParams& verify,
+                                     bool wrap)
+  : matching_(matching), gtm_(gtm), verify_(verify), wrap_(wrap)
 {
+}
+
+std::vector<Correspondence> SimilarityMeasure::gtm(const std::vector<Correspondence>& matches, const FeatureSet& cur,
+                                                   const FeatureSet& ref) const
+{
+  // Group the matches by the region of the current feature (one graph per region), or not at all.
+  std::map<int, std::vector<Correspondence>> groups;
+  const bool by_region = gtm_.grouping == GtmGrouping::Region;
+  for (const auto& c : matches)
+    groups[by_region ? cur.regions[static_cast<std::size_t>(c.query)] : 0].push_back(c);
+
+  // GTM on each group, on the panorama's circular geometry.
+  const double wrap_cur = wrap_ ? cur.image_width : 0.0;
+  const double wrap_ref = wrap_ ? ref.image_width : 0.0;
+  std::vector<Correspondence> survivors;
+  std::vector<cv::Point2f> p, q;
+  for (const auto& [region, group] : groups)
+  {
+    p.clear();
+    q.clear();
+    for (const auto& c : group)
+    {
+      p.push_back(cur.keypoints[static_cast<std::size_t>(c.query)].pt);
+      q.push_back(ref.keypoints[static_cast<std::size_t>(c.train)].pt);
+    }
+    for (int i : gtmFilter(p, q, gtm_, wrap_cur, wrap_ref))
+      survivors.push_back(group[static_cast<std::size_t>(i)]);
+  }
+  std::sort(survivors.begin(), survivors.end(),
+            [](const Correspondence& a, const Correspondence& b) { return a.query < b.query; });
+  return survivors;
+}
+
+std::vector<Correspondence> SimilarityMeasure::verify(const std::vector<Correspondence>& matches,
+                                                      const FeatureSet& cur, const FeatureSet& ref,
+                                                      Similarity& result) const
+{
+  // The model is that of a 360-degree panorama: without the wrap there is nothing to verify.
+  if (!verify_.enabled || !wrap_ || matches.empty())
+    return matches;
+  std::vector<cv::Point2f> p, q;
+  p.reserve(matches.size());
+  q.reserve(matches.size());
+  for (const auto& c : matches)
+  {
+    p.push_back(cur.keypoints[static_cast<std::size_t>(c.query)].pt);
+    q.push_back(ref.keypoints[static_cast<std::size_t>(c.train)].pt);
+  }
+  const PanoramicFit fit = verifyPanoramic(p, q, cv::Size(cur.image_width, cur.image_height),
+                                           cv::Size(ref.image_width, ref.image_height), verify_);
+  result.heading = fit.heading;
+  result.log10_nfa = fit.log10_nfa;
+  std::vector<Correspondence> inliers;
+  inliers.reserve(fit.inliers.size());
+  for (int i : fit.inliers)
+    inliers.push_back(matches[static_cast<std::size_t>(i)]);
+  return inliers;
 }
 
 Similarity SimilarityMeasure::compare(const IndexedFeatures& current, const IndexedFeatures& base) const
@@ -70,27 +128,17 @@ Similarity SimilarityMeasure::compare(const IndexedFeatures& current, const Inde
   const std::vector<Correspondence> tentative = base.index().match(cur.descriptors);
   result.tentative = static_cast<int>(tentative.size());
 
-  // Group the matches by the region of the current feature (one graph per region), or not at all.
-  std::map<int, std::vector<Correspondence>> groups;
-  const bool by_region = gtm_.grouping == GtmGrouping::Region;
-  for (const auto& c : tentative)
-    groups[by_region ? cur.regions[static_cast<std::size_t>(c.query)] : 0].push_back(c);
-
-  // GTM on each group, on the panorama's circular geometry.
-  const double wrap_cur = wrap_ ? cur.image_width : 0.0;
-  const double wrap_ref = wrap_ ? ref.image_width : 0.0;
-  std::vector<cv::Point2f> p, q;
-  for (const auto& [region, group] : groups)
+  // GTM per region and the panoramic verification, in the configured order.
+  if (verify_.before_gtm)
   {
-    p.clear();
-    q.clear();
-    for (const auto& c : group)
-    {
-      p.push_back(cur.keypoints[static_cast<std::size_t>(c.query)].pt);
-      q.push_back(ref.keypoints[static_cast<std::size_t>(c.train)].pt);
-    }
-    for (int i : gtmFilter(p, q, gtm_, wrap_cur, wrap_ref))
-      result.matches.push_back(group[static_cast<std::size_t>(i)]);
+    result.matches = gtm(verify(tentative, cur, ref, result), cur, ref);
+    result.gtm_inliers = static_cast<int>(result.matches.size());
+  }
+  else
+  {
+    const std::vector<Correspondence> survivors = gtm(tentative, cur, ref);
+    result.gtm_inliers = static_cast<int>(survivors.size());
+    result.matches = verify(survivors, cur, ref, result);
   }
   result.inliers = static_cast<int>(result.matches.size());
   result.value = static_cast<double>(result.inliers) / np;

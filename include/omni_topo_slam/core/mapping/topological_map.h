@@ -5,15 +5,30 @@
  *
  * A place (node) is a set of images with a representative R = argmax_i min_j C(i,j) and
  * N_R = max_i min_j C(i,j). For a new image I (c = place of the previous image):
- *   1. s_c = C(I, R(c)); if s_c >= join_threshold, I joins c.
+ *   1. s_c = C(I, R(c)); if s_c >= join_threshold, I may stay in c.
  *   2. Otherwise compare I with the representatives of the candidate places (all places, or the
  *      ranked few the caller passes), take the best n*.
  *   3. If s_{n*} >= join_threshold, I joins n* and an edge (c, n*) is added: a loop closure.
  *   4. Otherwise I opens a new place m with the edge (c, m).
- * Beyond the paper (revisit_candidates > 0): step 2 also runs when s_c >= join_threshold, on the
- * first revisit_candidates places of the caller's ranking, and I joins whichever place has the
- * largest C (a rival wins only if strictly more similar than c). A traversal that opened places
- * of its own next to older ones thus merges back as soon as an older place matches better.
+ * Beyond the paper:
+ *  - Rivals while staying (revisit_candidates > 0): step 2 also runs when c matches, on the first
+ *    revisit_candidates places of the caller's ranking, and I joins whichever place has the
+ *    largest C (a rival wins only if strictly more similar than c). A traversal that opened
+ *    places of its own next to older ones thus merges back as soon as an older place matches.
+ *  - Places that do not split (member_checks > 0): when C(I, R(c)) misses the threshold but
+ *    reaches member_anchor * join_threshold, I is also compared with c's most recent kept
+ *    members, and stays if one of them matches. Close walls change a view fast: a frame just
+ *    past the representative's reach, next to the place's last frames, belongs to it; the
+ *    anchor on C(I, R) keeps the place from creeping along the route.
+ *  - Established places win (established_gap > 0): when the current place and a rival both
+ *    match, the rival wins if it was last visited more than established_gap seconds before the
+ *    current place was opened, however similar the current place is. On a revisit the place
+ *    opened a moment ago always matches best (its representative is a frame just behind), so
+ *    "strictly more similar" alone would keep the robot in a chain of new duplicate places.
+ *  - Evidence before a loop closure (loop_consistency > 1): a jump to a place that is not a
+ *    neighbour of c (or to any place at a session start) is taken only when that many
+ *    consecutive frames point at it or at its neighbours; frames before that keep their
+ *    ordinary decision (stay in c, or a new place). Moves to a neighbour are taken at once.
  * On joining with C(I,R) = s: if s > N_R the representative cannot change (R's minimum is
  * unchanged and I is closer to R than R's farthest member), so nothing is recomputed; if
  * recompute_threshold <= s <= N_R, C(I, j) is computed for the place's kept members j, R and N_R
@@ -44,14 +59,23 @@ struct MapDecision
   bool new_place = false;
   bool loop_closure = false;
   bool low_confidence = false;
-  double similarity = 0.0;         ///< C(frame, R(place)) (1 for a new place, 0 if low confidence)
-  FrameIndex base_frame = -1;      ///< the representative compared to reach the decision
-  int num_compared = 0;            ///< representatives compared in steps 1-2
+  /// The evidence of the decision: C(frame, R(place)), or C with the member that kept the frame
+  /// in its place (1 for a new place, 0 if low confidence).
+  double similarity = 0.0;
+  FrameIndex base_frame = -1;      ///< the representative (or member) compared to reach the decision
+  int num_compared = 0;            ///< representatives and members compared in steps 1-2
   int num_member_updates = 0;      ///< extra comparisons for the representative update
   /// Representatives that changed: (place, new representative frame). New places included.
   std::vector<std::pair<PlaceId, FrameIndex>> representative_changes;
   /// Frames whose features the map no longer needs (evicted or superseded).
   std::vector<FrameIndex> released;
+};
+
+/** @brief A place to compare a frame with in step 2, and which of its frames. */
+struct Candidate
+{
+  PlaceId place = kNoPlace;
+  FrameIndex view = -1;  ///< a kept member of the place to compare with; -1 (or not kept): its representative
 };
 
 /** @brief One place with the state Valgren's update needs. */
@@ -69,9 +93,9 @@ class TopologicalMap
 public:
   /// C(query, base): similarity of frame `query` to frame `base`.
   using SimilarityFn = std::function<double(FrameIndex query, FrameIndex base)>;
-  /// The places to compare in step 2, best first; called only when step 1 fails. An empty
-  /// function (or an empty result) means every place.
-  using CandidateFn = std::function<std::vector<PlaceId>()>;
+  /// The places to compare in step 2, best first, each with the view to compare; called when
+  /// step 2 runs. An empty function (or an empty result) means every place, by representative.
+  using CandidateFn = std::function<std::vector<Candidate>()>;
   /// Announces the similarities C(query, base) the map is about to ask for, one batch at a time
   /// (step 1's representative, step 2's places, a representative update's members), so a caller
   /// can compute each batch ahead, in parallel. Every request is announced first; the map then
@@ -105,6 +129,12 @@ public:
   const std::map<std::pair<PlaceId, PlaceId>, int>& edges() const { return edges_; }
   /// Every frame whose features some place still keeps.
   std::vector<FrameIndex> keptFrames() const;
+  /**
+   * @brief Up to `count` kept members that show a place best: the representative first, then
+   * each time the member least similar to those already chosen (farthest-point sampling on C),
+   * so a place's extremes are among its views. Ties go to the older member.
+   */
+  std::vector<FrameIndex> views(PlaceId id, std::size_t count) const;
 
   /// Sets or clears a place's label; false if there is no such place.
   bool setLabel(PlaceId id, const std::string& label);
@@ -123,6 +153,15 @@ public:
   const MapParams& params() const { return params_; }
 
 private:
+  /// Steps 1-4 for a frame with enough features and a non-empty map.
+  void decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
+              const PrefetchFn& prefetch, MapDecision& decision);
+  /// Stamp of a frame the map holds (NaN if unknown), and a place's last and first visit.
+  double stampOf(FrameIndex frame) const;
+  double lastVisit(PlaceId id) const;
+  double firstStamp(PlaceId id) const;
+  /// Whether a and b are the same place or joined by an edge (false if either is kNoPlace).
+  bool adjacent(PlaceId a, PlaceId b) const;
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
   void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
             const PrefetchFn& prefetch, MapDecision& decision);
@@ -137,6 +176,10 @@ private:
   PlaceId current_ = kNoPlace;
   PlaceId next_id_ = 0;
   int session_ = 0;
+  /// The jump the last frames pointed at (step 3) and for how many consecutive frames.
+  PlaceId pending_place_ = kNoPlace;
+  int pending_count_ = 0;
+  FrameIndex pending_since_ = -1;  ///< the first frame of the pending streak
 };
 
 }  // namespace omni_topo_slam

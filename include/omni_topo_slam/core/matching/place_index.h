@@ -1,18 +1,20 @@
 /**
  * @file place_index.h
- * @brief One descriptor index over the representatives of all places, to rank candidate places
- * for a new frame by votes at a cost that does not grow with the number of places.
+ * @brief One descriptor index over a few views of every place (its representative and the kept
+ * members that bound it), to rank candidate places for a new frame by votes at a cost that does
+ * not grow with the number of places.
  *
- * Each query descriptor votes for the place owning its nearest representative descriptor when
- * that neighbour passes the match distance threshold (the search visits `rank_checks` leaves). Places are ranked by votes normalised as
- * C is, votes / min(NP_query, NP_place).
+ * Each query descriptor votes for the view owning its nearest indexed descriptor when that
+ * neighbour passes the match distance threshold (the search visits `rank_checks` leaves). A view
+ * scores its votes normalised as C is, votes / min(NP_query, NP_view); a place scores its best
+ * view, and the ranking names that view, so the caller verifies the frame against the member of
+ * the place it is closest to instead of a representative a few metres away.
  *
  * The index is incremental: a large FLANN index over everything seen up to its last build plus a
- * small "recent" index rebuilt when a representative is added. The recent part is folded into the
- * large one only once it exceeds kGrowthFactor times the large one's size, so each descriptor is
- * re-indexed O(log) times overall. When a place's representative changes, its old rows keep
- * voting for the place (they are features of one of its members) until the next full rebuild
- * indexes the new representative instead: a representative change costs nothing per frame.
+ * small "recent" index of the views added since, rebuilt when views are added. The recent part
+ * is folded into the large one only once it exceeds kGrowthFactor times the large one's size, so
+ * each descriptor is re-indexed O(log) times overall. A view that a place no longer lists stops
+ * voting at once (its rows stay in the index until the next full build, when they are dropped).
  */
 #pragma once
 
@@ -26,32 +28,42 @@
 
 namespace omni_topo_slam
 {
-/** @brief Votes for places by nearest representative descriptor. */
+/** @brief A place found by the index, with the view of it that got the most votes. */
+struct RankedView
+{
+  PlaceId place = kNoPlace;
+  FrameIndex view = -1;  ///< the frame (representative or kept member) to verify against
+  double score = 0.0;    ///< votes / min(NP_query, NP_view)
+};
+
+/** @brief Votes for places by nearest view descriptor. */
 class PlaceIndex
 {
 public:
+  /// A view: a frame of a place and its features.
+  using View = std::pair<FrameIndex, std::shared_ptr<const IndexedFeatures>>;
+
   explicit PlaceIndex(const MatchParams& params);
 
-  /// Adds a new place (indexed at once).
-  void addPlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative);
-  /// Records a place's new representative (indexed at the next full rebuild).
-  void updatePlace(PlaceId place, std::shared_ptr<const IndexedFeatures> representative);
-  void removePlace(PlaceId place);
+  /// Sets the views of a place (a new place, or a changed set); views not listed stop voting.
+  void setViews(PlaceId place, const std::vector<View>& views);
   void clear();
-  /// Replaces everything by these places with one build (loading a map).
-  void rebuild(const std::vector<std::pair<PlaceId, std::shared_ptr<const IndexedFeatures>>>& places);
+  /// Replaces everything by these places' views with one build (loading a map).
+  void rebuild(const std::map<PlaceId, std::vector<View>>& places);
 
-  /// Places by decreasing normalised votes (at most `max_places`; 0 = all with a vote).
-  std::vector<std::pair<PlaceId, double>> rank(const FeatureSet& query, std::size_t max_places) const;
+  /// Places by decreasing score (at most `max_places`; 0 = all with a vote).
+  std::vector<RankedView> rank(const FeatureSet& query, std::size_t max_places) const;
 
   std::size_t numPlaces() const { return live_.size(); }
+  /// Descriptors in the index (live or not).
   std::size_t numDescriptors() const;
 
 private:
-  /** @brief A block of rows in one of the two indices, owned by one place's representative. */
+  /** @brief A block of rows in one of the two indices: one view of one place. */
   struct Block
   {
     PlaceId place;
+    FrameIndex frame;
     std::shared_ptr<const IndexedFeatures> features;
   };
   /** @brief A FLANN index over the concatenated descriptors of some blocks. */
@@ -64,14 +76,18 @@ private:
     void build(const MatchParams& params);
   };
 
+  bool isLive(const Block& block) const;
+  void indexWaiting();
   void vote(const Part& part, const cv::Mat& query, std::vector<float>& best_distance,
-            std::vector<PlaceId>& best_place) const;
+            std::vector<const Block*>& best_block) const;
 
   MatchParams params_;
   Part large_;
   Part recent_;
-  /// Current representative of each place (what the next full rebuild indexes).
-  std::map<PlaceId, std::shared_ptr<const IndexedFeatures>> live_;
+  /// Views added by the last setViews, to be indexed.
+  std::vector<Block> waiting_;
+  /// The current views of each place (what votes, and what the next full build indexes).
+  std::map<PlaceId, std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>>> live_;
 };
 
 }  // namespace omni_topo_slam

@@ -8,6 +8,7 @@
  */
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -47,9 +48,14 @@ void dropUnassigned(FeatureSet& set);
 /** @brief The outcome of comparing two images. */
 struct Similarity
 {
-  double value = 0.0;                  ///< C in [0, 1]
+  double value = 0.0;                  ///< C in [0, 1]: inliers / min(NP_current, NP_base)
   int tentative = 0;                   ///< matches after kNN, threshold and one-to-one
-  int inliers = 0;                     ///< matches surviving GTM
+  int gtm_inliers = 0;                 ///< matches surviving GTM
+  int inliers = 0;                     ///< matches surviving GTM and the panoramic verification
+  /// Relative heading of the current image to the base (rad, see PanoramicFit::heading); NaN
+  /// when the verification did not run or had nothing to fit.
+  double heading = std::numeric_limits<double>::quiet_NaN();
+  double log10_nfa = 0.0;              ///< significance of the verified inliers (PanoramicFit)
   std::vector<Correspondence> matches; ///< the surviving matches (query = current, train = base)
 };
 
@@ -57,15 +63,23 @@ struct Similarity
 class SimilarityMeasure
 {
 public:
-  SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, bool wrap);
+  SimilarityMeasure(const MatchParams& matching, const GtmParams& gtm, const VerifyParams& verify, bool wrap);
 
   Similarity compare(const IndexedFeatures& current, const IndexedFeatures& base) const;
 
   const MatchParams& matching() const { return matching_; }
 
 private:
+  /// GTM on the matches grouped by region (or all in one group).
+  std::vector<Correspondence> gtm(const std::vector<Correspondence>& matches, const FeatureSet& cur,
+                                  const FeatureSet& ref) const;
+  /// The panoramic verification's inliers among `matches`; fills heading and significance.
+  std::vector<Correspondence> verify(const std::vector<Correspondence>& matches, const FeatureSet& cur,
+                                     const FeatureSet& ref, Similarity& result) const;
+
   MatchParams matching_;
   GtmParams gtm_;
+  VerifyParams verify_;
   bool wrap_;
 };
 

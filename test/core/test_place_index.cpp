@@ -1,0 +1,131 @@
+// The place index on random descriptors: which place and which of its views a query votes for,
+// views that stop voting when a place drops them, and a rebuild that ranks as the incremental
+// index does.
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include <opencv2/core.hpp>
+
+#include "omni_topo_slam/core/matching/place_index.h"
+
+using namespace omni_topo_slam;
+
+namespace
+{
+constexpr int kFeatures = 60;
+
+/// n random SIFT-like descriptors (values 0..255 scaled to unit length * 512).
+cv::Mat randomDescriptors(int n, cv::RNG& rng)
+{
+  cv::Mat d(n, 128, CV_32F);
+  rng.fill(d, cv::RNG::UNIFORM, 0.0, 255.0);
+  for (int i = 0; i < n; ++i)
+    d.row(i) *= 512.0 / cv::norm(d.row(i));
+  return d;
+}
+
+std::shared_ptr<const IndexedFeatures> features(const cv::Mat& descriptors)
+{
+  FeatureSet set;
+  set.image_width = 1024;
+  set.image_height = 309;
+  set.descriptors = descriptors.clone();
+  for (int i = 0; i < descriptors.rows; ++i)
+  {
+    set.keypoints.emplace_back(cv::Point2f(static_cast<float>(i * 10 % 1024), 100.f), 8.f);
+    set.regions.push_back(0);
+  }
+  return std::make_shared<const IndexedFeatures>(std::move(set), MatchParams{});
+}
+
+/// A query that shares `shared` descriptors (slightly perturbed) with `of`, the rest new.
+FeatureSet queryLike(const cv::Mat& of, int shared, cv::RNG& rng)
+{
+  cv::Mat d = randomDescriptors(kFeatures, rng);
+  for (int i = 0; i < shared; ++i)
+  {
+    cv::Mat noise(1, 128, CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 3.0);
+    d.row(i) = of.row(i) + noise;
+  }
+  return features(d)->features();
+}
+}  // namespace
+
+TEST(PlaceIndex, NamesThePlaceAndTheViewAQueryResembles)
+{
+  cv::RNG rng(1);
+  const cv::Mat a = randomDescriptors(kFeatures, rng), b = randomDescriptors(kFeatures, rng),
+                c = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  index.setViews(0, { { 10, features(a) }, { 11, features(b) } });
+  index.setViews(1, { { 20, features(c) } });
+  EXPECT_EQ(index.numPlaces(), 2u);
+  EXPECT_EQ(index.numDescriptors(), 3u * kFeatures);
+
+  const auto ranked = index.rank(queryLike(b, 30, rng), 0);
+  ASSERT_FALSE(ranked.empty());
+  EXPECT_EQ(ranked.front().place, 0);
+  EXPECT_EQ(ranked.front().view, 11);
+  EXPECT_NEAR(ranked.front().score, 30.0 / kFeatures, 3.0 / kFeatures);  // about the shared share
+
+  const auto towards_c = index.rank(queryLike(c, 20, rng), 1);
+  ASSERT_EQ(towards_c.size(), 1u);
+  EXPECT_EQ(towards_c.front().place, 1);
+  EXPECT_EQ(towards_c.front().view, 20);
+}
+
+TEST(PlaceIndex, ADroppedViewStopsVotingAndANewOneVotesAtOnce)
+{
+  cv::RNG rng(2);
+  const cv::Mat a = randomDescriptors(kFeatures, rng), b = randomDescriptors(kFeatures, rng),
+                d = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  index.setViews(0, { { 10, features(a) }, { 11, features(b) } });
+  const FeatureSet like_b = queryLike(b, 30, rng);
+  ASSERT_FALSE(index.rank(like_b, 0).empty());
+
+  // Place 0 now shows only view 10 plus a new view 12: b's rows stay in the index but no longer
+  // vote; the new view is found without any rebuild call.
+  index.setViews(0, { { 10, features(a) }, { 12, features(d) } });
+  for (const RankedView& r : index.rank(like_b, 0))
+    EXPECT_NE(r.view, 11);
+  const auto towards_d = index.rank(queryLike(d, 25, rng), 0);
+  ASSERT_FALSE(towards_d.empty());
+  EXPECT_EQ(towards_d.front().view, 12);
+}
+
+TEST(PlaceIndex, ARebuildRanksAsTheIncrementalIndex)
+{
+  cv::RNG rng(3);
+  std::map<PlaceId, std::vector<PlaceIndex::View>> places;
+  PlaceIndex incremental(MatchParams{});
+  std::vector<cv::Mat> all;
+  for (PlaceId p = 0; p < 40; ++p)
+  {
+    for (FrameIndex v = 0; v < 3; ++v)
+    {
+      all.push_back(randomDescriptors(kFeatures, rng));
+      places[p].emplace_back(100 * p + v, features(all.back()));
+    }
+    incremental.setViews(p, places[p]);  // one place at a time, as a map grows
+  }
+  PlaceIndex rebuilt(MatchParams{});
+  rebuilt.rebuild(places);
+  for (int k = 0; k < 20; ++k)
+  {
+    const std::size_t which = static_cast<std::size_t>(rng.uniform(0, static_cast<int>(all.size())));
+    const FeatureSet q = queryLike(all[which], 25, rng);
+    const auto a = incremental.rank(q, 1), b = rebuilt.rank(q, 1);
+    ASSERT_EQ(a.size(), 1u);
+    ASSERT_EQ(b.size(), 1u);
+    EXPECT_EQ(a.front().place, static_cast<PlaceId>(which / 3));
+    EXPECT_EQ(a.front().view, 100 * static_cast<FrameIndex>(which / 3) + static_cast<FrameIndex>(which % 3));
+    EXPECT_EQ(b.front().place, a.front().place);
+    EXPECT_EQ(b.front().view, a.front().view);
+  }
+  rebuilt.clear();
+  EXPECT_EQ(rebuilt.numPlaces(), 0u);
+  EXPECT_TRUE(rebuilt.rank(queryLike(all[0], 25, rng), 0).empty());
+}
