@@ -101,6 +101,8 @@ member_checks: 3
 member_anchor: 0.5
 # a matching place last visited this long before the current place was opened wins over it (0 = only if more similar) [s]; range 0 .. 1e+06
 established_gap: 15
+# a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins) [ratio]; range 1 .. 100
+jump_margin: 1.25
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 

@@ -43,6 +43,7 @@ MapParams scriptParams()
   p.loop_consistency = 1;
   p.member_checks = 0;
   p.established_gap = 0.0;
+  p.jump_margin = 1.0;
   return p;
 }
 
@@ -543,4 +544,28 @@ TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
   ASSERT_EQ(map.numPlaces(), 2u);
   const auto d = map.addFrame(frame(4), false, [] { return std::vector<Candidate>{ { 0, -1 } }; }, sim);
   EXPECT_EQ(d.place, 1);
+}
+
+TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
+{
+  // A chain of places 0-1-2-3, the robot in place 3. Frame 10 matches neither 3 nor its
+  // neighbour 2 well enough (0.35 for 2 is a match at 0.3), and place 0 (no neighbour) a bit
+  // better (0.4): with jump_margin 1.25 it moves on to place 2 (0.4 <= 1.25 * 0.35); with 1.0
+  // (the most similar wins, and loop_consistency 1) it jumps to place 0.
+  ScriptedSimilarity s;
+  s.set(10, 2, 0.35);
+  s.set(10, 0, 0.4);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 }, { 2, -1 } }; };
+  for (double margin : { 1.0, 1.25 })
+  {
+    MapParams p = scriptParams();
+    p.jump_margin = margin;
+    TopologicalMap map(p);
+    for (FrameIndex f : { 0, 1, 2, 3 })
+      map.addFrame(frame(f), false, {}, sim);
+    ASSERT_EQ(map.currentPlace(), 3);
+    const auto d = map.addFrame(frame(10), false, ranked, sim);
+    EXPECT_EQ(d.place, margin > 1.0 ? 2 : 0) << "margin " << margin;
+  }
 }

@@ -59,6 +59,7 @@ struct MapParams
   int member_checks = 3;              ///< recent kept members of the current place compared when its R fails (0 = R only)
   double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
   double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
+  double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
 
@@ -224,6 +225,10 @@ void visitParams(P& p, Visitor&& visit)
                    "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
                    0.0, 1e6 },
         p.map.established_gap);
+  visit(ParamInfo{ "jump_margin", "ratio",
+                   "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
+                   1.0, 100.0 },
+        p.map.jump_margin);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },

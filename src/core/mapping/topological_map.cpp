@@ -199,6 +199,12 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
       bases.push_back(view_kept ? ranked[i].view : it->second.record.representative);
     }
     ask(bases);
+    // The best rival, and the best neighbour of the current place among them: a neighbour that
+    // matches is kept unless a jump beats it by more than jump_margin (a graph prior: along the
+    // route the next place is a neighbour; a look-alike elsewhere is not).
+    PlaceId neighbour = kNoPlace;
+    double neighbour_s = -1.0;
+    FrameIndex neighbour_base = -1;
     for (std::size_t i = 0; i < to_verify.size(); ++i)
     {
       const double c = similarity(frame.frame, bases[i]);
@@ -209,6 +215,18 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
         rival = to_verify[i];
         rival_base = bases[i];
       }
+      if (adjacent(current_, to_verify[i]) && c > neighbour_s)
+      {
+        neighbour_s = c;
+        neighbour = to_verify[i];
+        neighbour_base = bases[i];
+      }
+    }
+    if (neighbour != kNoPlace && neighbour != rival && neighbour_s >= tau && rival_s <= params_.jump_margin * neighbour_s)
+    {
+      rival = neighbour;
+      rival_s = neighbour_s;
+      rival_base = neighbour_base;
     }
   }
   // A rival wins only if it matches and is strictly more similar than the current place. A place

@@ -25,6 +25,9 @@
  *    current place was opened, however similar the current place is. On a revisit the place
  *    opened a moment ago always matches best (its representative is a frame just behind), so
  *    "strictly more similar" alone would keep the robot in a chain of new duplicate places.
+ *  - Neighbours first (jump_margin > 1): among the rivals, a neighbour of c that matches is
+ *    chosen over a place elsewhere unless that one's C is more than jump_margin times its C.
+ *    Along the route the next place is a neighbour; a look-alike (a twin facade) is not.
  *  - Evidence before a loop closure (loop_consistency > 1): a jump to a place that is not a
  *    neighbour of c (or to any place at a session start) is taken only when that many
  *    consecutive frames point at it or at its neighbours; frames before that keep their
