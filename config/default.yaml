@@ -13,6 +13,16 @@ mser_min_area: 30
 mser_max_area: 0.015
 # MSER maximal relative area variation [ratio]; range 0.01 .. 10
 mser_max_variation: 0.25
+# MSER steps stay at least this many times the noise of the frame's flattest areas, by bounding the equalisation's gain or raising the step (0 = off) [noise sigmas]; range 0 .. 100
+mser_noise_floor: 0.8
+# MSER stability step of a second, finer pass on frames with few features (0 = no second pass) [grey levels]; range 0 .. 255
+mser_fine_delta: 3
+# smallest MSER region of the second pass, at the feature scale [px]; range 1 .. 1e+06
+mser_fine_min_area: 10
+# the second pass runs when the first keeps fewer features than this (0 = never) [count]; range 0 .. 1e+06
+mser_fine_below: 150
+# frames where less than this share of 24 px blocks shows structure get only the finer pass (0 = always the first pass first) [fraction]; range 0 .. 1
+mser_fine_texture: 0.5
 # keep at most this many features per frame (0 = all) [count]; range 0 .. 1e+06
 max_features: 1500
 # contrast-normalise the grey image before MSER

@@ -27,6 +27,11 @@ struct FeatureParams
   int mser_min_area = 30;             ///< smallest MSER (px, at the feature scale)
   double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
   double mser_max_variation = 0.25;   ///< MSER maximal relative area variation
+  double noise_floor = 0.8;           ///< MSER steps stay >= this x the flattest areas' noise, equalisation gain included (0 = off)
+  int fine_delta = 3;                 ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
+  int fine_min_area = 10;             ///< smallest region of the second pass (px, at the feature scale)
+  int fine_below = 150;               ///< the second pass runs when the first keeps fewer features than this
+  double fine_texture = 0.5;          ///< frames with less than this share of structured blocks get only the finer pass
   int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
   bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
   double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
@@ -112,6 +117,25 @@ void visitParams(P& p, Visitor&& visit)
         p.features.mser_max_area);
   visit(ParamInfo{ "mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
         p.features.mser_max_variation);
+  visit(ParamInfo{ "mser_noise_floor", "noise sigmas",
+                   "MSER steps stay at least this many times the noise of the frame's flattest areas, by bounding "
+                   "the equalisation's gain or raising the step (0 = off)",
+                   0.0, 100.0 },
+        p.features.noise_floor);
+  visit(ParamInfo{ "mser_fine_delta", "grey levels",
+                   "MSER stability step of a second, finer pass on frames with few features (0 = no second pass)", 0,
+                   255 },
+        p.features.fine_delta);
+  visit(ParamInfo{ "mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale", 1, 1e6 },
+        p.features.fine_min_area);
+  visit(ParamInfo{ "mser_fine_below", "count",
+                   "the second pass runs when the first keeps fewer features than this (0 = never)", 0, 1e6 },
+        p.features.fine_below);
+  visit(ParamInfo{ "mser_fine_texture", "fraction",
+                   "frames where less than this share of 24 px blocks shows structure get only the finer pass "
+                   "(0 = always the first pass first)",
+                   0.0, 1.0 },
+        p.features.fine_texture);
   visit(ParamInfo{ "max_features", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
         p.features.max_features);
   visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" },

@@ -1,8 +1,10 @@
 #include "omni_topo_slam/core/features/mser_sift.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
@@ -33,6 +35,20 @@ constexpr double kPatchDiameter = 8.0;
 /// Side of one patch (px): the descriptor's window with interpolation border,
 /// 15 x (kSiftSizeFactor * kPatchDiameter / 2) = 30 px, plus a margin of 2.5 blur sigmas.
 constexpr int kPatchSide = 40;
+
+/// Noise estimation: blocks of kNoiseBlock x kNoiseBlock px (feature scale) ... 24 px: smaller
+/// blocks miss noise correlated over 4 px or more (the plane fit takes part of it), larger ones
+/// find no plain block between the edges of a textured frame.
+constexpr int kNoiseBlock = 24;
+/// ... of which the flattest kFlatQuantile give the noise level.
+constexpr double kFlatQuantile = 0.2;
+/// A block whose residual exceeds this (grey levels, before equalisation) has structure: an
+/// edge, a print, foliage (see FeatureParams::fine_texture).
+constexpr double kTexturedLevels = 10.0;
+/// No bound on the equalisation's gain (no noise floor).
+constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+/// Below this, a step computed from the noise is taken as the step it rounds to.
+constexpr double kRoundingTolerance = 1e-6;
 
 /** @brief A detected region summarised by its moment ellipse (padded coordinates). */
 struct Blob
@@ -210,7 +226,186 @@ cv::Mat describeAffinePatches(const cv::Mat& padded, const std::vector<Blob>& bl
   CV_Assert(descriptors.rows == static_cast<int>(blobs.size()));  // SIFT keeps every keypoint it is given
   return descriptors;
 }
+
+/** @brief What the 24-px blocks of a grey image tell about it (see flatNoiseLevel()). */
+struct BlockStatistics
+{
+  double noise = 0.0;           ///< residual standard deviation of the flattest blocks (grey levels)
+  double textured_share = 0.0;  ///< share of the blocks whose residual exceeds kTexturedLevels
+};
+
+BlockStatistics blockStatistics(const cv::Mat& grey)
+{
+  CV_Assert(grey.type() == CV_8UC1);
+  constexpr int kBlock = kNoiseBlock;
+  const int bw = grey.cols / kBlock, bh = grey.rows / kBlock;
+  std::vector<double> sigmas;
+  sigmas.reserve(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh));
+  // Block coordinates centred on the block: u, v in [-(kBlock-1)/2, (kBlock-1)/2].
+  const double half = 0.5 * (kBlock - 1);
+  double suu = 0.0;
+  for (int i = 0; i < kBlock; ++i)
+    suu += (i - half) * (i - half);
+  suu *= kBlock;  // sum of u^2 over the block (= sum of v^2)
+  const double n = static_cast<double>(kBlock) * kBlock;
+  int textured = 0;
+  for (int by = 0; by < bh; ++by)
+  {
+    for (int bx = 0; bx < bw; ++bx)
+    {
+      double s = 0.0, ss = 0.0, su = 0.0, sv = 0.0;
+      int clipped = 0;
+      for (int y = 0; y < kBlock; ++y)
+      {
+        const uchar* row = grey.ptr<uchar>(by * kBlock + y) + bx * kBlock;
+        const double v = y - half;
+        for (int x = 0; x < kBlock; ++x)
+        {
+          const double g = row[x];
+          clipped += row[x] == 0 || row[x] == 255 ? 1 : 0;
+          s += g;
+          ss += g * g;
+          su += (x - half) * g;
+          sv += v * g;
+        }
+      }
+      // Residual of the best plane a + b u + c v: the block's variance less what the slope explains.
+      const double mean = s / n;
+      const double sigma = std::sqrt(std::max(0.0, ss / n - mean * mean - (su * su + sv * sv) / (suu * n)));
+      textured += sigma > kTexturedLevels ? 1 : 0;
+      // A block at the limit of the range shows no noise however noisy the camera.
+      if (clipped == 0)
+        sigmas.push_back(sigma);
+    }
+  }
+  BlockStatistics out;
+  if (bw * bh > 0)
+    out.textured_share = static_cast<double>(textured) / (bw * bh);
+  if (!sigmas.empty())
+  {
+    const auto k = static_cast<std::size_t>(kFlatQuantile * static_cast<double>(sigmas.size() - 1));
+    std::nth_element(sigmas.begin(), sigmas.begin() + static_cast<std::ptrdiff_t>(k), sigmas.end());
+    out.noise = sigmas[k];
+  }
+  return out;
+}
+
+constexpr int kLevels = 256;
+
+/**
+ * @brief The global contrast-limited equalisation as a LUT: OpenCV's CLAHE on a single tile
+ * (the same clipping, even redistribution of the excess, residual steps and rounding), with the
+ * clip limit given in counts per bin.
+ */
+struct ClippedEqualisation
+{
+  std::array<int, kLevels> hist{};
+  int total = 0;
+
+  explicit ClippedEqualisation(const cv::Mat& grey)
+  {
+    for (int y = 0; y < grey.rows; ++y)
+    {
+      const uchar* row = grey.ptr<uchar>(y);
+      for (int x = 0; x < grey.cols; ++x)
+        ++hist[row[x]];
+    }
+    total = static_cast<int>(grey.total());
+  }
+
+  /// The histogram after clipping at `limit` and spreading the excess, as OpenCV does.
+  std::array<int, kLevels> clipped(int limit) const
+  {
+    std::array<int, kLevels> h = hist;
+    int excess = 0;
+    for (int& c : h)
+    {
+      if (c > limit)
+      {
+        excess += c - limit;
+        c = limit;
+      }
+    }
+    const int batch = excess / kLevels;
+    int residual = excess - batch * kLevels;
+    for (int& c : h)
+      c += batch;
+    if (residual > 0)
+    {
+      const int step = std::max(kLevels / residual, 1);
+      for (int i = 0; i < kLevels && residual > 0; i += step, --residual)
+        ++h[static_cast<std::size_t>(i)];
+    }
+    return h;
+  }
+
+  /// The largest gain of the equalisation clipped at `limit`: output levels per input level.
+  double gain(int limit) const
+  {
+    const auto h = clipped(limit);
+    return *std::max_element(h.begin(), h.end()) * static_cast<double>(kLevels - 1) / total;
+  }
+
+  /// The LUT of the equalisation clipped at `limit` (CV_8U, 1 x 256).
+  cv::Mat lut(int limit) const
+  {
+    const auto h = clipped(limit);
+    cv::Mat out(1, kLevels, CV_8U);
+    const float scale = static_cast<float>(kLevels - 1) / static_cast<float>(total);
+    int sum = 0;
+    for (int i = 0; i < kLevels; ++i)
+    {
+      sum += h[static_cast<std::size_t>(i)];
+      out.at<uchar>(i) = cv::saturate_cast<uchar>(static_cast<float>(sum) * scale);
+    }
+    return out;
+  }
+};
 }  // namespace
+
+double flatNoiseLevel(const cv::Mat& grey)
+{
+  return blockStatistics(grey).noise;
+}
+
+cv::Mat FeatureExtractor::equalise(const cv::Mat& grey, double max_gain, double& gain) const
+{
+  gain = 1.0;
+  if (!params_.equalize)
+    return grey;
+  const ClippedEqualisation eq(grey);
+  // OpenCV's clip limit in counts per bin (at least 1); without a clip limit no bin is clipped.
+  const int user_limit = params_.equalize_clip > 0.0 ?
+                             std::max(static_cast<int>(params_.equalize_clip * eq.total / kLevels), 1) :
+                             eq.total;
+  gain = eq.gain(user_limit);
+  cv::Mat out;
+  if (gain <= max_gain)
+  {
+    // The noise allows the configured equalisation: OpenCV's own, as without a noise floor.
+    if (params_.equalize_clip > 0.0)
+      cv::createCLAHE(params_.equalize_clip, cv::Size(1, 1))->apply(grey, out);  // one tile: global
+    else
+      cv::equalizeHist(grey, out);
+    return out;
+  }
+  // Lower the clip limit until the gain is within bounds. The gain grows with the limit (a bin
+  // at the limit gains one count per count while the spread excess loses one per 256), so the
+  // largest admissible limit is found by bisection. At limit 1 every bin holds about the same
+  // count and the LUT is about the identity (gain 1).
+  int lo = 1, hi = user_limit;
+  while (lo < hi)
+  {
+    const int mid = lo + (hi - lo + 1) / 2;
+    if (eq.gain(mid) <= max_gain)
+      lo = mid;
+    else
+      hi = mid - 1;
+  }
+  gain = eq.gain(lo);
+  cv::LUT(grey, eq.lut(lo), out);
+  return out;
+}
 
 FeatureExtractor::FeatureExtractor(const FeatureParams& params, bool wrap) : params_(params), wrap_(wrap)
 {
@@ -243,38 +438,69 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
   const int rows = std::max(1, static_cast<int>(std::lround(grey.rows * (1.0 - params_.mask_bottom))));
   if (rows < grey.rows)
     grey = grey.rowRange(0, rows).clone();
-  if (params_.equalize && params_.equalize_clip > 0.0)
-    cv::createCLAHE(params_.equalize_clip, cv::Size(1, 1))->apply(grey, grey);  // one tile: global
-  else if (params_.equalize)
-    cv::equalizeHist(grey, grey);
-
   const int width = grey.cols;
   const int max_area = std::max(params_.mser_min_area + 1,
                                 static_cast<int>(params_.mser_max_area * grey.total()));
   // Pad so that any region up to max_area that crosses the seam is whole in the padded image.
   const int pad = wrap_ ? std::min(width, static_cast<int>(std::ceil(std::sqrt(max_area))) + 8) : 0;
-  cv::Mat padded;
-  if (pad > 0)
-    cv::copyMakeBorder(grey, padded, 0, 0, pad, pad, cv::BORDER_WRAP);
-  else
-    padded = grey;
 
-  auto mser = cv::MSER::create(params_.mser_delta, params_.mser_min_area, max_area,
-                               params_.mser_max_variation);
-  std::vector<std::vector<cv::Point>> regions;
-  std::vector<cv::Rect> boxes;
-  mser->detectRegions(padded, regions, boxes);
-
-  std::vector<Blob> blobs;
-  blobs.reserve(regions.size());
-  for (const auto& region : regions)
+  // The noise floor (see the header): each pass gets an equalisation whose gain keeps the noise of
+  // the flat areas, measured before any gain, below its step / noise_floor, and where even no
+  // gain is too much, a larger step.
+  const bool fine_pass = params_.fine_delta > 0 && params_.fine_below > 0;
+  const BlockStatistics blocks = params_.noise_floor > 0.0 || fine_pass ? blockStatistics(grey) : BlockStatistics{};
+  const double noise = params_.noise_floor > 0.0 ? blocks.noise : 0.0;
+  const double floor_levels = params_.noise_floor * noise;  // the noise as MSER must see it, at gain 1
+  struct Pass
   {
-    Blob blob;
-    // Each seam-crossing region appears twice in the padded image: keep the copy centred inside.
-    if (blobOf(region, blob) && blob.centre.x >= pad && blob.centre.x < pad + width)
-      blobs.push_back(blob);
-  }
+    cv::Mat padded;
+    int delta = 0;
+  };
+  const auto prepare = [&](int delta) {
+    double gain = 1.0;
+    const cv::Mat eq = equalise(grey, floor_levels > 0.0 ? delta / floor_levels : kUnbounded, gain);
+    Pass pass;
+    // A small tolerance: at the bound, gain * floor_levels is delta up to rounding.
+    pass.delta = std::max(delta, static_cast<int>(std::ceil(gain * floor_levels - kRoundingTolerance)));
+    if (pad > 0)
+      cv::copyMakeBorder(eq, pass.padded, 0, 0, pad, pad, cv::BORDER_WRAP);
+    else
+      pass.padded = eq;
+    return pass;
+  };
+  const auto detect = [&](const Pass& pass, int min_area, std::vector<Blob>& blobs) {
+    auto mser = cv::MSER::create(pass.delta, min_area, std::max(min_area + 1, max_area), params_.mser_max_variation);
+    std::vector<std::vector<cv::Point>> regions;
+    std::vector<cv::Rect> boxes;
+    mser->detectRegions(pass.padded, regions, boxes);
+    for (const auto& region : regions)
+    {
+      Blob blob;
+      // Each seam-crossing region appears twice in the padded image: keep the copy centred inside.
+      if (blobOf(region, blob) && blob.centre.x >= pad && blob.centre.x < pad + width)
+        blobs.push_back(blob);
+    }
+  };
+  std::vector<Blob> blobs;
+  cv::Mat padded;  // the image the descriptors are taken on: the first pass's
+  // A frame with little structure will have few features: it goes straight to the finer pass,
+  // whose regions include nearly all of the first pass's (96 % on the generated worlds), so it
+  // pays for one MSER pass, not two. Any other frame gets the first pass, and the finer one too
+  // if it keeps fewer than fine_below features after all.
+  const bool plain = fine_pass && blocks.textured_share < params_.fine_texture;
+  const Pass first = prepare(plain ? params_.fine_delta : params_.mser_delta);
+  detect(first, plain ? params_.fine_min_area : params_.mser_min_area, blobs);
   blobs = deduplicate(std::move(blobs));
+  padded = first.padded;
+  if (!plain && fine_pass && static_cast<int>(blobs.size()) < params_.fine_below)
+  {
+    const Pass fine = prepare(params_.fine_delta);
+    if (fine.delta < first.delta || params_.fine_min_area < params_.mser_min_area)
+    {
+      detect(fine, params_.fine_min_area, blobs);
+      blobs = deduplicate(std::move(blobs));
+    }
+  }
   if (params_.max_features > 0 && static_cast<int>(blobs.size()) > params_.max_features)
     blobs.resize(static_cast<std::size_t>(params_.max_features));  // largest first
   mser_timer.stop();

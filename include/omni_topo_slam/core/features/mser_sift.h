@@ -2,13 +2,31 @@
  * @file mser_sift.h
  * @brief Local features of a panorama: MSER regions (both polarities) described by upright SIFT.
  *
- * Steps (algorithms.md sections 3 and 8): grey image at the feature scale, the bottom
- * `mask_bottom` of its rows cut off, global histogram equalisation (makes MSER insensitive to global gain and gamma), wrap padding of the x axis so
- * regions crossing the seam are found once, MSER, moment ellipses, de-duplication of nested
- * near-identical regions, SIFT descriptors on the padded image with octave packing, or, with
- * `affine_patches`, on each region's affine-normalised patch (its moment ellipse warped onto a
- * circle, all patches described by one SIFT call on a mosaic of them). Keypoints are returned
- * in the coordinates of the input image, x in [0, width).
+ * Steps: grey image at the feature scale, the bottom `mask_bottom` of its rows cut off, global
+ * contrast-limited histogram equalisation (makes MSER insensitive to global gain and gamma), wrap
+ * padding of the x axis so regions crossing the seam are found once, MSER, moment ellipses,
+ * de-duplication of nested near-identical regions, SIFT descriptors on the padded image with
+ * octave packing, or, with `affine_patches`, on each region's affine-normalised patch (its moment
+ * ellipse warped onto a circle, all patches described by one SIFT call on a mosaic of them).
+ * Keypoints are returned in the coordinates of the input image, x in [0, width).
+ *
+ * The noise floor (`noise_floor`): MSER keeps a region whose area hardly changes over `mser_delta`
+ * grey levels, and on a plain wall or ceiling the camera's noise makes such regions once the step
+ * falls below about the noise's standard deviation (correlated noise and JPEG blocks more readily
+ * than white noise). The equalisation multiplies the noise by its gain, which is largest on the
+ * levels where the histogram peaks, that is on those plain surfaces. So the noise of the frame's
+ * flattest areas is measured (flatNoiseLevel()), the equalisation's clip limit is lowered until
+ * its gain keeps that noise below `mser_delta / noise_floor`, and where even no gain is too much
+ * the step itself is raised. Textured levels keep their contrast; a clean frame is equalised
+ * exactly as without the floor.
+ *
+ * The finer pass (`fine_delta`, `fine_min_area`, `fine_below`, `fine_texture`): when the first pass
+ * keeps fewer than `fine_below` regions (plain corridors, dim rooms), MSER runs again with a finer
+ * step and a smaller least area, under the same noise floor, and its regions join the first
+ * pass's (both polarities, duplicates removed). A frame that is plain at a glance (less than
+ * `fine_texture` of its 24 px blocks show structure) goes straight to the finer pass instead:
+ * its regions include nearly all of the first pass's, and an MSER pass is most of the stage's
+ * cost. Frames with enough features pay nothing for it.
  *
  * Why the bottom mask: below the horizon an omnidirectional camera sees the ground close to the
  * robot (and often the robot itself). Asphalt, gravel and floor tiles give many MSERs whose
@@ -43,8 +61,21 @@ public:
   const FeatureParams& params() const { return params_; }
 
 private:
+  /// The grey image equalised as params_ ask, with a gain of at most `max_gain`; `gain` is set
+  /// to the gain used (1 without equalisation).
+  cv::Mat equalise(const cv::Mat& grey, double max_gain, double& gain) const;
+
   FeatureParams params_;
   bool wrap_;
 };
+
+/**
+ * @brief Noise of a grey (CV_8UC1) image's flattest areas: the standard deviation (grey levels)
+ * left in 24 x 24 px blocks once each block's best plane is removed (so smooth shading is not
+ * noise), at the 20th percentile over the blocks (so texture is not noise while a fifth of the
+ * image is plain). Blocks with a pixel at 0 or 255 are skipped: clipping hides the noise.
+ * 0 when the image has no such block.
+ */
+double flatNoiseLevel(const cv::Mat& grey);
 
 }  // namespace omni_topo_slam
