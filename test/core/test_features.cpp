@@ -1,7 +1,9 @@
 // MSER + SIFT features on a photographic panorama: seam handling and invariances.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -253,4 +255,143 @@ TEST(Features, AffinePatchesMatchAForeshortenedViewBetterThanCircles)
   EXPECT_GT(affine_rate, 0.8);  // most regions still find their own descriptor ...
   // ... where upright circles lose a large share of them.
   EXPECT_GT(affine_rate, circle_rate + 0.1) << "circles " << circle_rate << ", affine patches " << affine_rate;
+}
+
+namespace
+{
+/// A flat grey 1024x309 frame with zero-mean noise of `sigma` grey levels, blurred by `blur` px
+/// before scaling (correlated noise, as a camera's noise reduction leaves it), optionally JPEG
+/// compressed: a bare painted wall as a noisy camera sees it.
+cv::Mat noisyFlatFrame(double sigma, double blur, int jpeg_quality, std::uint64_t seed)
+{
+  cv::Mat noise(309, 1024, CV_32FC1);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  if (blur > 0.0)
+    cv::GaussianBlur(noise, noise, cv::Size(), blur);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(noise, mean, sd);
+  cv::Mat grey;
+  noise.convertTo(grey, CV_8UC1, sigma / sd[0], 128.0);
+  cv::Mat bgr;
+  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  if (jpeg_quality > 0)
+  {
+    std::vector<uchar> bytes;
+    cv::imencode(".jpg", bgr, bytes, { cv::IMWRITE_JPEG_QUALITY, jpeg_quality });
+    bgr = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  }
+  return bgr;
+}
+
+/// `image` with correlated noise of `sigma` grey levels added (see noisyFlatFrame).
+cv::Mat withNoise(const cv::Mat& image, double sigma, double blur, std::uint64_t seed)
+{
+  cv::Mat noise(image.size(), CV_32FC3);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  cv::GaussianBlur(noise, noise, cv::Size(), blur);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(noise.reshape(1), mean, sd);
+  cv::Mat f;
+  image.convertTo(f, CV_32FC3);
+  f += noise * (sigma / sd[0]);
+  cv::Mat out;
+  f.convertTo(out, CV_8UC3);
+  return out;
+}
+}  // namespace
+
+TEST(Features, NoiseLevelIsThatOfTheFlatAreasNotOfShadingOrTexture)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  // Left half the photo, right half a plain wall shaded from 60 to 200 grey levels.
+  cv::Mat grey;
+  cv::cvtColor(pano, grey, cv::COLOR_BGR2GRAY);
+  for (int y = 0; y < grey.rows; ++y)
+    for (int x = grey.cols / 2; x < grey.cols; ++x)
+      grey.at<uchar>(y, x) = cv::saturate_cast<uchar>(60.0 + 140.0 * (x - grey.cols / 2) / (grey.cols / 2) + 0.05 * y);
+  EXPECT_LT(flatNoiseLevel(grey), 0.6);  // a ramp is no noise (only its rounding to whole levels is)
+  constexpr double kSigma = 3.0;
+  cv::Mat noise(grey.size(), CV_32FC1), noisy;
+  cv::RNG rng(5);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, kSigma);
+  cv::Mat f;
+  grey.convertTo(f, CV_32FC1);
+  f += noise;
+  f.convertTo(noisy, CV_8UC1);
+  EXPECT_NEAR(flatNoiseLevel(noisy), kSigma, 0.2 * kSigma);
+}
+
+// A bare wall seen by a noisy camera: the equalisation raises the noise where the histogram
+// peaks, and a fine MSER step turns it into regions that match nothing. The noise floor keeps
+// both the gain and the steps above it, for white, correlated and JPEG-compressed noise.
+TEST(Features, FlatNoisyWallGivesNoFeatures)
+{
+  FeatureParams params = photoParams();
+  params.fine_below = std::numeric_limits<int>::max();  // the finer second pass runs as well
+  FeatureParams no_floor = params;
+  no_floor.noise_floor = 0.0;
+  struct Case
+  {
+    double sigma, blur;
+    int jpeg;
+    bool many_without_floor;  ///< without the floor, many regions (the smoothest noise gives a few dozen)
+  };
+  for (const Case& c : { Case{ 6.0, 0.0, 0, true }, Case{ 4.0, 0.7, 0, true }, Case{ 6.0, 1.2, 0, true },
+                         Case{ 8.0, 2.5, 0, true }, Case{ 5.0, 4.0, 0, false }, Case{ 6.0, 1.0, 75, true } })
+  {
+    const cv::Mat wall = noisyFlatFrame(c.sigma, c.blur, c.jpeg, 11);
+    EXPECT_LE(FeatureExtractor(params, true).extract(wall).size(), 2u)
+        << "sigma " << c.sigma << " blur " << c.blur << " jpeg " << c.jpeg;
+    if (c.many_without_floor)
+    {
+      EXPECT_GT(FeatureExtractor(no_floor, true).extract(wall).size(), 20u)
+          << "sigma " << c.sigma << " blur " << c.blur << " jpeg " << c.jpeg;
+    }
+  }
+}
+
+// Real texture keeps its features under the same noise: the floor limits the gain only on the
+// levels of the flat areas.
+TEST(Features, NoisyPhotoKeepsItsFeatures)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params = photoParams();
+  params.width = 0;
+  params.max_features = 0;
+  const FeatureSet clean = FeatureExtractor(params, true).extract(pano);
+  const FeatureSet noisy = FeatureExtractor(params, true).extract(withNoise(pano, 3.0, 1.2, 3));
+  ASSERT_GT(clean.size(), 300u);
+  EXPECT_GT(fractionFound(clean, noisy, 0), 0.5);
+  EXPECT_GT(noisy.size(), clean.size() * 2 / 3);
+}
+
+// A frame with few features gets a second, finer pass that adds regions and keeps the first
+// pass's; a frame with enough does not.
+TEST(Features, FewFeaturesGetASecondFinerPass)
+{
+  const cv::Mat pano = photoPanorama();
+  ASSERT_FALSE(pano.empty());
+  FeatureParams params = photoParams();
+  params.width = 0;
+  params.max_features = 0;
+  FeatureParams single = params;
+  single.fine_delta = 0;
+  // The photo at 30 % of its contrast, which the contrast-limited equalisation restores only in
+  // part: a dim, low-texture scene.
+  cv::Mat faint;
+  pano.convertTo(faint, -1, 0.3, 0.7 * 128.0);
+  const FeatureSet one = FeatureExtractor(single, true).extract(faint);
+  const FeatureSet two = FeatureExtractor(params, true).extract(faint);
+  ASSERT_LT(static_cast<int>(one.size()), params.fine_below);
+  EXPECT_GT(two.size(), one.size() * 3 / 2);
+  EXPECT_GT(fractionFound(one, two, 0), 0.95);
+  // The photo itself has enough features: the second pass does not run.
+  const FeatureSet rich_one = FeatureExtractor(single, true).extract(pano);
+  const FeatureSet rich_two = FeatureExtractor(params, true).extract(pano);
+  ASSERT_GE(static_cast<int>(rich_one.size()), params.fine_below);
+  EXPECT_EQ(rich_two.size(), rich_one.size());
 }
