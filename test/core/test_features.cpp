@@ -362,6 +362,7 @@ TEST(Features, NoisyPhotoKeepsItsFeatures)
   FeatureParams params = photoParams();
   params.width = 0;
   params.max_features = 0;
+  params.fine_delta = 0;  // the floor alone
   const FeatureSet clean = FeatureExtractor(params, true).extract(pano);
   const FeatureSet noisy = FeatureExtractor(params, true).extract(withNoise(pano, 3.0, 1.2, 3));
   ASSERT_GT(clean.size(), 300u);
@@ -370,7 +371,8 @@ TEST(Features, NoisyPhotoKeepsItsFeatures)
 }
 
 // A frame with few features gets a second, finer pass that adds regions and keeps the first
-// pass's; a frame with enough does not.
+// pass's; a frame with enough does not. A frame that is plain at a glance gets only the finer
+// pass, which finds nearly all that the first would have.
 TEST(Features, FewFeaturesGetASecondFinerPass)
 {
   const cv::Mat pano = photoPanorama();
@@ -378,6 +380,7 @@ TEST(Features, FewFeaturesGetASecondFinerPass)
   FeatureParams params = photoParams();
   params.width = 0;
   params.max_features = 0;
+  params.fine_texture = 0.0;  // the first pass always runs: the second one only by its count
   FeatureParams single = params;
   single.fine_delta = 0;
   // The photo at 30 % of its contrast, which the contrast-limited equalisation restores only in
@@ -394,4 +397,11 @@ TEST(Features, FewFeaturesGetASecondFinerPass)
   const FeatureSet rich_two = FeatureExtractor(params, true).extract(pano);
   ASSERT_GE(static_cast<int>(rich_one.size()), params.fine_below);
   EXPECT_EQ(rich_two.size(), rich_one.size());
+  // Every frame counted as plain: only the finer pass, about as many features as both passes,
+  // most of the first pass's among them.
+  FeatureParams plain = params;
+  plain.fine_texture = 1.0;
+  const FeatureSet fine_only = FeatureExtractor(plain, true).extract(faint);
+  EXPECT_GT(fine_only.size(), two.size() * 3 / 4);
+  EXPECT_GT(fractionFound(one, fine_only, 0), 0.85);
 }

@@ -31,7 +31,7 @@ struct FeatureParams
   int fine_delta = 3;                 ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
   int fine_min_area = 10;             ///< smallest region of the second pass (px, at the feature scale)
   int fine_below = 150;               ///< the second pass runs when the first keeps fewer features than this
-  double fine_texture = 0.5;          ///< frames with less than this share of structured blocks get only the finer pass
+  double fine_texture = 0.55;         ///< frames with less than this share of structured blocks get only the finer pass
   int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
   bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
   double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
