@@ -21,7 +21,7 @@ mser_fine_delta: 3
 mser_fine_min_area: 10
 # the second pass runs when the first keeps fewer features than this (0 = never) [count]; range 0 .. 1e+06
 mser_fine_below: 150
-# frames where less than this share of 24 px blocks shows structure get only the finer pass (0 = always the first pass first) [fraction]; range 0 .. 1
+# frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass (0 = always the first pass first) [fraction]; range 0 .. 1
 mser_fine_texture: 0.55
 # keep at most this many features per frame (0 = all) [count]; range 0 .. 1e+06
 max_features: 1500

@@ -244,6 +244,9 @@ TEST(Features, AffinePatchesMatchAForeshortenedViewBetterThanCircles)
   FeatureParams params = photoParams();
   params.width = 0;
   params.max_features = 0;
+  // One detector for both images: the squashed one is plain enough for the finer pass, whose
+  // smallest regions this comparison of descriptors is not about.
+  params.fine_delta = 0;
   params.affine_patches = false;
   const FeatureExtractor circles(params, false);
   params.affine_patches = true;

@@ -132,7 +132,7 @@ void visitParams(P& p, Visitor&& visit)
                    "the second pass runs when the first keeps fewer features than this (0 = never)", 0, 1e6 },
         p.features.fine_below);
   visit(ParamInfo{ "mser_fine_texture", "fraction",
-                   "frames where less than this share of 24 px blocks shows structure get only the finer pass "
+                   "frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass "
                    "(0 = always the first pass first)",
                    0.0, 1.0 },
         p.features.fine_texture);

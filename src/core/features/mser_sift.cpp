@@ -36,12 +36,15 @@ constexpr double kPatchDiameter = 8.0;
 /// 15 x (kSiftSizeFactor * kPatchDiameter / 2) = 30 px, plus a margin of 2.5 blur sigmas.
 constexpr int kPatchSide = 40;
 
-/// Noise estimation: blocks of kNoiseBlock x kNoiseBlock px (feature scale) ... 24 px: smaller
-/// blocks miss noise correlated over 4 px or more (the plane fit takes part of it), larger ones
-/// find no plain block between the edges of a textured frame.
+/// Noise estimation: square blocks of kNoiseBlock px per kNoiseBlockWidth px of image width (at
+/// least kMinNoiseBlock) ... 24 px at 1024: smaller blocks miss noise correlated over 4 px or more
+/// (the plane fit takes part of it), larger ones find no plain block between the edges of a
+/// textured frame. A narrower image shows the same scene smaller, so its blocks shrink with it.
 constexpr int kNoiseBlock = 24;
+constexpr int kNoiseBlockWidth = 1024;
+constexpr int kMinNoiseBlock = 8;
 /// ... of which the flattest kFlatQuantile give the noise level.
-constexpr double kFlatQuantile = 0.2;
+constexpr double kFlatQuantile = 0.05;
 /// A block whose residual exceeds this (grey levels, before equalisation) has structure: an
 /// edge, a print, foliage (see FeatureParams::fine_texture).
 constexpr double kTexturedLevels = 10.0;
@@ -237,17 +240,18 @@ struct BlockStatistics
 BlockStatistics blockStatistics(const cv::Mat& grey)
 {
   CV_Assert(grey.type() == CV_8UC1);
-  constexpr int kBlock = kNoiseBlock;
-  const int bw = grey.cols / kBlock, bh = grey.rows / kBlock;
+  const int side =
+      std::max(kMinNoiseBlock, static_cast<int>(std::lround(static_cast<double>(kNoiseBlock) * grey.cols / kNoiseBlockWidth)));
+  const int bw = grey.cols / side, bh = grey.rows / side;
   std::vector<double> sigmas;
   sigmas.reserve(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh));
-  // Block coordinates centred on the block: u, v in [-(kBlock-1)/2, (kBlock-1)/2].
-  const double half = 0.5 * (kBlock - 1);
+  // Block coordinates centred on the block: u, v in [-(side-1)/2, (side-1)/2].
+  const double half = 0.5 * (side - 1);
   double suu = 0.0;
-  for (int i = 0; i < kBlock; ++i)
+  for (int i = 0; i < side; ++i)
     suu += (i - half) * (i - half);
-  suu *= kBlock;  // sum of u^2 over the block (= sum of v^2)
-  const double n = static_cast<double>(kBlock) * kBlock;
+  suu *= side;  // sum of u^2 over the block (= sum of v^2)
+  const double n = static_cast<double>(side) * side;
   int textured = 0;
   for (int by = 0; by < bh; ++by)
   {
@@ -255,11 +259,11 @@ BlockStatistics blockStatistics(const cv::Mat& grey)
     {
       double s = 0.0, ss = 0.0, su = 0.0, sv = 0.0;
       int clipped = 0;
-      for (int y = 0; y < kBlock; ++y)
+      for (int y = 0; y < side; ++y)
       {
-        const uchar* row = grey.ptr<uchar>(by * kBlock + y) + bx * kBlock;
+        const uchar* row = grey.ptr<uchar>(by * side + y) + bx * side;
         const double v = y - half;
-        for (int x = 0; x < kBlock; ++x)
+        for (int x = 0; x < side; ++x)
         {
           const double g = row[x];
           clipped += row[x] == 0 || row[x] == 255 ? 1 : 0;

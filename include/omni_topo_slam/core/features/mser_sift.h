@@ -24,7 +24,7 @@
  * keeps fewer than `fine_below` regions (plain corridors, dim rooms), MSER runs again with a finer
  * step and a smaller least area, under the same noise floor, and its regions join the first
  * pass's (both polarities, duplicates removed). A frame that is plain at a glance (less than
- * `fine_texture` of its 24 px blocks show structure) goes straight to the finer pass instead:
+ * `fine_texture` of its noise blocks show structure) goes straight to the finer pass instead:
  * its regions include nearly all of the first pass's, and an MSER pass is most of the stage's
  * cost. Frames with enough features pay nothing for it.
  *
@@ -71,10 +71,10 @@ private:
 
 /**
  * @brief Noise of a grey (CV_8UC1) image's flattest areas: the standard deviation (grey levels)
- * left in 24 x 24 px blocks once each block's best plane is removed (so smooth shading is not
- * noise), at the 20th percentile over the blocks (so texture is not noise while a fifth of the
- * image is plain). Blocks with a pixel at 0 or 255 are skipped: clipping hides the noise.
- * 0 when the image has no such block.
+ * left in square blocks (24 px per 1024 px of image width, at least 8) once each block's best
+ * plane is removed (so smooth shading is not noise), at the 5th percentile over the blocks (so
+ * texture is not noise while a twentieth of the image is plain). Blocks with a pixel at 0 or 255
+ * are skipped: clipping hides the noise. 0 when the image has no such block.
  */
 double flatNoiseLevel(const cv::Mat& grey);
 
