@@ -451,7 +451,11 @@ BuiltMap* MapStoreTest::built_ = nullptr;
 TEST(SiftDescriptors, AreIntegersInByteRangeSoUint8StorageIsLossless)
 {
   // OpenCV's SIFT scales by 512 and saturate_casts to uchar before writing floats.
-  FeatureExtractor extractor(testParams().features, true);
+  FeatureParams params = testParams().features;
+  // The scenes' background is a faint random field under noise of kNoiseSigma, which the noise
+  // floor rightly takes for noise; here only the descriptors' values matter, of many regions.
+  params.noise_floor = 0.0;
+  FeatureExtractor extractor(params, true);
   const FeatureSet set = extractor.extract(view(0, 0, 1), nullptr);
   ASSERT_GT(set.size(), 100u);
   ASSERT_EQ(set.descriptors.type(), CV_32F);
