@@ -237,6 +237,11 @@ FrameResult Pipeline::process(const FrameInput& input)
   // The ranking index follows the views of the place the frame went to (its kept members
   // changed, or its representative, or it is new).
   const auto index_start = std::chrono::steady_clock::now();
+  for (const auto& absorbed : d.absorbed)
+  {
+    place_index_.setViews(absorbed.first, {});
+    indexed_views_.erase(absorbed.first);
+  }
   indexViews(d.place);
   // Stages: candidate ranking (beside the first comparison), similarity with representatives
   // and members (the decision's wall time but for any wait for the ranking), index upkeep.

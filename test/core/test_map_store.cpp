@@ -1066,5 +1066,59 @@ TEST_F(MapStoreTest, LoadIntoAPipelineWithAnotherMapReplacesIt)
   expectSameMapState(small, *p);
 }
 
+TEST_F(MapStoreTest, APlaceAbsorbedIntoAnEstablishedOneLeavesNoRowsAndItsIdIsNotReused)
+{
+  // Scene 0 is seen at 100 s (place 0). 40 s later scene 3 opens a place of its own (1), and
+  // then a frame made of half of each matches both: place 0 is established (last seen well
+  // before place 1 opened), so the frame goes back to it and place 1, a duplicate opened on
+  // this visit, is absorbed. The store must follow: no row of place 1, its frames in place 0,
+  // and the next new place, after a reload, must not get id 1 again.
+  const auto at = [](const cv::Mat& image, double stamp, FrameIndex frame) {
+    FrameInput in;
+    in.image = image;
+    in.stamp = stamp;
+    in.frame = frame;
+    return in;
+  };
+  cv::Mat both;
+  cv::hconcat(view(0, 0, 7).colRange(0, kWidth / 2), view(3, 0, 8).colRange(kWidth / 2, kWidth), both);
+  TempFolder folder;
+  const std::string db = folder / "map.db";
+  Pipeline pipeline(testParams());
+  {
+    MapStore store(db, false, testParams().matching);
+    const std::vector<FrameInput> inputs = { at(view(0, 0, 1), 100.0, 0), at(view(0, 3, 2), 100.2, 1),
+                                             at(view(3, 0, 3), 140.0, 2), at(view(3, 4, 4), 140.2, 3),
+                                             at(both, 140.4, 4) };
+    FrameResult last;
+    for (const FrameInput& in : inputs)
+    {
+      last = pipeline.process(in);
+      ASSERT_TRUE(last.accepted) << last.error;
+      store.commitFrame(last, pipeline);
+    }
+    ASSERT_EQ(last.decision.absorbed.size(), 1u) << "similarity " << last.decision.similarity;
+    EXPECT_EQ(last.decision.absorbed.front(), std::make_pair(PlaceId{ 1 }, PlaceId{ 0 }));
+    EXPECT_EQ(last.decision.place, 0);
+  }
+  const MapSnapshot snapshot = pipeline.snapshot();
+  ASSERT_EQ(snapshot.nodes.size(), 1u);
+  for (const FrameRecord& f : snapshot.frames)
+    EXPECT_EQ(f.node, 0) << "frame " << f.frame;
+  EXPECT_EQ(snapshot.nodes.front().members.size(), 5u);
+  EXPECT_EQ(snapshot.next_place_id, 2);
+
+  Pipeline restored(testParams());
+  std::unique_ptr<MapStore> store = loadMapFile(db, false, restored);
+  ASSERT_NE(store, nullptr);
+  expectSameMapState(pipeline, restored);
+  EXPECT_EQ(restored.map().nextPlaceId(), 2);
+  // A new scene opens place 2, not 1.
+  const FrameResult next = restored.process(at(view(4, 0, 9), 141.0, 5));
+  ASSERT_TRUE(next.accepted);
+  EXPECT_TRUE(next.decision.new_place);
+  EXPECT_EQ(next.decision.place, 2);
+}
+
 }  // namespace
 }  // namespace omni_topo_slam

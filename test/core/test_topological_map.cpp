@@ -569,3 +569,54 @@ TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
     EXPECT_EQ(d.place, margin > 1.0 ? 2 : 0) << "margin " << margin;
   }
 }
+
+TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
+{
+  // Places 0 = {0} and 1 = {1} (edge 0-1), seen at 100-101 s. At 150 s frame 50 fails place 1
+  // and opens place 2 (edge 1-2); frame 51 matches place 2 (0.9) and place 0 (0.5), last seen
+  // 49 s before place 2 opened. It goes to place 0, and place 2, a duplicate, is absorbed: its
+  // frames move to place 0, its edge 1-2 becomes a second traversal of 0-1, its kept features
+  // are released, and its id is not given to the next place.
+  ScriptedSimilarity s;
+  s.set(51, 50, 0.9);
+  s.set(51, 0, 0.5);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
+  for (bool absorb : { false, true })
+  {
+    MapParams p = scriptParams();
+    p.established_gap = 15.0;
+    p.absorb_duplicates = absorb;
+    TopologicalMap map(p);
+    map.addFrame(frame(0), false, {}, sim);
+    map.addFrame(frame(1), false, {}, sim);
+    ASSERT_TRUE(map.addFrame(frame(50), false, {}, sim).new_place);
+    const auto d = map.addFrame(frame(51), false, ranked, sim);
+    EXPECT_EQ(d.place, 0);
+    EXPECT_TRUE(d.loop_closure);
+    if (!absorb)
+    {
+      EXPECT_TRUE(d.absorbed.empty());
+      EXPECT_EQ(map.numPlaces(), 3u);
+      continue;
+    }
+    ASSERT_EQ(d.absorbed.size(), 1u);
+    EXPECT_EQ(d.absorbed.front(), std::make_pair(PlaceId{ 2 }, PlaceId{ 0 }));
+    EXPECT_EQ(map.numPlaces(), 2u);
+    EXPECT_EQ(map.place(2), nullptr);
+    EXPECT_EQ(members(map, 0), (std::vector<FrameIndex>{ 0, 50, 51 }));
+    for (const FrameRecord& f : map.frames())
+      EXPECT_EQ(f.node, f.frame == 1 ? 1 : 0) << "frame " << f.frame;
+    ASSERT_EQ(map.edges().size(), 1u);
+    EXPECT_EQ(map.edges().begin()->first, std::make_pair(PlaceId{ 0 }, PlaceId{ 1 }));
+    EXPECT_EQ(map.edges().begin()->second, 2);
+    EXPECT_NE(std::find(d.released.begin(), d.released.end(), 50), d.released.end());
+    EXPECT_EQ(map.currentPlace(), 0);
+    EXPECT_EQ(map.nextPlaceId(), 3);
+    EXPECT_EQ(map.snapshot().next_place_id, 3);
+    // A restored map keeps counting from 3 as well.
+    TopologicalMap restored(p);
+    restored.restore(map.snapshot(), {}, {});
+    EXPECT_EQ(restored.nextPlaceId(), 3);
+  }
+}

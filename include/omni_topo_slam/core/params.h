@@ -65,6 +65,7 @@ struct MapParams
   double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
   double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
   double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
+  bool absorb_duplicates = true;      ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
 
@@ -253,6 +254,9 @@ void visitParams(P& p, Visitor&& visit)
                    "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
                    1.0, 100.0 },
         p.map.jump_margin);
+  visit(ParamInfo{ "absorb_duplicates", "bool",
+                   "merge a place opened on this visit into the established place a frame finds it duplicates" },
+        p.map.absorb_duplicates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "transport", "text", "image transport of the input", -inf, inf, { "raw", "compressed" } },

@@ -284,6 +284,9 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     decision.loop_closure = true;  // (at a session start: relocalised in a known place)
     if (current_ != kNoPlace)
       addEdge(current_, rival);
+    // The frame matched both: the place opened on this visit duplicates the established one.
+    if (established && here_matches && params_.absorb_duplicates && places_.at(current_).record.label.empty())
+      absorb(current_, rival, decision);
   }
   else if (here_matches)
   {
@@ -301,6 +304,38 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     if (previous != kNoPlace)
       addEdge(previous, decision.place);
   }
+}
+
+void TopologicalMap::absorb(PlaceId from, PlaceId into, MapDecision& decision)
+{
+  Place& gone = places_.at(from);
+  Place& keeper = places_.at(into);
+  keeper.record.members.insert(keeper.record.members.end(), gone.record.members.begin(), gone.record.members.end());
+  // The absorbed place is young: its frames are among the last ones.
+  const FrameIndex first = *std::min_element(gone.record.members.begin(), gone.record.members.end());
+  for (auto it = frames_.rbegin(); it != frames_.rend() && it->frame >= first; ++it)
+  {
+    if (it->node == from)
+      it->node = into;
+  }
+  decision.released.insert(decision.released.end(), gone.kept.begin(), gone.kept.end());
+  for (auto it = edges_.begin(); it != edges_.end();)
+  {
+    const auto [a, b] = it->first;
+    if (a != from && b != from)
+    {
+      ++it;
+      continue;
+    }
+    const PlaceId other = a == from ? b : a;
+    if (other != into)
+      edges_[other < into ? std::make_pair(other, into) : std::make_pair(into, other)] += it->second;
+    it = edges_.erase(it);
+  }
+  if (pending_place_ == from)
+    pending_place_ = into;
+  places_.erase(from);
+  decision.absorbed.emplace_back(from, into);
 }
 
 double TopologicalMap::stampOf(FrameIndex frame) const
@@ -557,6 +592,7 @@ MapSnapshot TopologicalMap::snapshot() const
   for (const auto& [key, count] : edges_)
     snap.edges.push_back(EdgeRecord{ key.first, key.second, count });
   snap.frames = frames_;
+  snap.next_place_id = next_id_;
   return snap;
 }
 
@@ -582,6 +618,7 @@ void TopologicalMap::restore(const MapSnapshot& snapshot, const std::map<PlaceId
   for (const auto& edge : snapshot.edges)
     edges_[{ std::min(edge.a, edge.b), std::max(edge.a, edge.b) }] = edge.traversals;
   frames_ = snapshot.frames;
+  next_id_ = std::max(next_id_, snapshot.next_place_id);
   current_ = frames_.empty() ? kNoPlace : frames_.back().node;
 }
 

@@ -46,6 +46,11 @@ bool PlaceIndex::isLive(const Block& block) const
 
 void PlaceIndex::setViews(PlaceId place, const std::vector<View>& views)
 {
+  if (views.empty())
+  {
+    live_.erase(place);  // its rows stop voting; they go at the next full build
+    return;
+  }
   auto& live = live_[place];
   std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> next;
   for (const auto& [frame, features] : views)

@@ -6,7 +6,9 @@
  *   PRAGMA application_id = 0x4F54534D ("OTSM"), PRAGMA user_version = 1 (the schema version).
  *
  *   meta(key TEXT PRIMARY KEY, value TEXT)
- *       'application' = 'omni_topo_slam/map', 'schema_version' = '1'.
+ *       'application' = 'omni_topo_slam/map', 'schema_version' = '1', and 'next_place_id' (the id
+ *       the next new place gets: ids of places absorbed into others are not reused; absent in
+ *       older files, where it is one more than the largest stored id).
  *   sessions(id INTEGER PRIMARY KEY, started_stamp REAL)
  *       one row per mapping session (the map's session number); the stamp (s) is NULL when
  *       unknown (a map saved from memory).
@@ -55,6 +57,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <set>
@@ -131,6 +134,12 @@ CREATE TABLE features(
 
 constexpr const char* kInsertMeta = "INSERT INTO meta(key, value) VALUES(?, ?)";
 constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
+constexpr const char* kUpsertMeta =
+    "INSERT INTO meta(key, value) VALUES(?, ?) ON CONFLICT(key) DO UPDATE SET value = excluded.value";
+constexpr const char* kNextPlaceIdKey = "next_place_id";
+constexpr const char* kMovePlaceFrames = "UPDATE frames SET place = ? WHERE place = ?";
+constexpr const char* kDeletePlaceRow = "DELETE FROM places WHERE id = ?";
+constexpr const char* kDeletePlaceEdges = "DELETE FROM edges WHERE a = ? OR b = ?";
 constexpr const char* kInsertFrame =
     "INSERT INTO frames(frame, position, stamp, place, has_pose, x, y, yaw, similarity, new_place, "
     "loop_closure, low_confidence, base_frame, num_compared, num_regions, num_features, num_tentative, "
@@ -960,6 +969,18 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline)
   const FrameRecord& record = map.frames().back();
 
   Transaction tx(db_, path_, true);
+  // A place absorbed into another: its frames move, its rows and edges go (the edges it had
+  // are the keeper's now, written below with the frame's place).
+  for (const auto& [from, into] : d.absorbed)
+  {
+    statements_->use(kMovePlaceFrames).bind(into).bind(from).run();
+    statements_->use(kDeletePlaceRow).bind(from).run();
+    statements_->use(kDeleteKept).bind(from).run();
+    statements_->use(kDeleteSims).bind(from).run();
+    statements_->use(kDeletePlaceEdges).bind(from).bind(from).run();
+  }
+  if (d.new_place || !d.absorbed.empty())
+    writeNextPlaceId(map.nextPlaceId());
   writeFrame(record, static_cast<std::int64_t>(map.frames().size()) - 1, &result);
   ensureSession(map.session(), record.stamp);
   std::set<PlaceId> places{ d.place };
@@ -1003,7 +1024,15 @@ void MapStore::catchUp(const Pipeline& pipeline)
   // first ones. Otherwise (a reset or a load whose rewrite failed) nothing stored is reusable.
   const bool prefix = stored <= static_cast<std::int64_t>(map.frames().size()) &&
                       (stored == 0 || map.frames()[static_cast<std::size_t>(stored - 1)].frame == last_stored);
-  if (!prefix)
+  // A stored place the map no longer has was absorbed into another meanwhile: its stored frames
+  // belong elsewhere now, so the stored rows are rewritten too.
+  bool absorbed = false;
+  {
+    Query q = statements_->use("SELECT id FROM places");
+    while (q.step() && !absorbed)
+      absorbed = map.place(narrowed<PlaceId>(path_, q.integer(0), "places.id")) == nullptr;
+  }
+  if (!prefix || absorbed)
   {
     replaceContent(pipeline);
     tx.commit();
@@ -1031,6 +1060,7 @@ void MapStore::catchUp(const Pipeline& pipeline)
     writePlace(pipeline, entry.first);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
+  writeNextPlaceId(map.nextPlaceId());
   tx.commit();
 }
 
@@ -1084,6 +1114,12 @@ void MapStore::replaceContent(const Pipeline& pipeline)
     writePlace(pipeline, entry.first);
   for (const auto& [edge, traversals] : map.edges())
     writeEdge(edge.first, edge.second, traversals);
+  writeNextPlaceId(map.nextPlaceId());
+}
+
+void MapStore::writeNextPlaceId(PlaceId id)
+{
+  statements_->use(kUpsertMeta).bind(std::string(kNextPlaceIdKey)).bind(std::to_string(id)).run();
 }
 
 void MapStore::startSession(int session, double stamp)
@@ -1319,6 +1355,19 @@ StoredMap MapStore::read(const MatchParams& match_params) const
   out.snapshot.nodes.reserve(places.size());
   for (auto& entry : places)
     out.snapshot.nodes.push_back(std::move(entry.second));
+  {
+    Query q = statements_->use(kSelectMeta);
+    q.bind(std::string(kNextPlaceIdKey));
+    if (q.step())
+    {
+      const std::string text = q.text(0);
+      char* end = nullptr;
+      const long long id = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || *end != '\0' || id < 0 || id > std::numeric_limits<PlaceId>::max())
+        inconsistent(path_, concat("meta '", kNextPlaceIdKey, "' is '", text, "', not a place id"));
+      out.snapshot.next_place_id = static_cast<PlaceId>(id);
+    }
+  }
   return out;
 }
 

@@ -54,6 +54,9 @@ struct MapSnapshot
   std::vector<PlaceRecord> nodes;
   std::vector<EdgeRecord> edges;
   std::vector<FrameRecord> frames;
+  /// The id the next new place gets; 0 = one more than the largest id in `nodes` (a place that
+  /// was absorbed into another may have held a larger one, and ids are never reused).
+  PlaceId next_place_id = 0;
 
   /// The place with this id, or nullptr.
   const PlaceRecord* findPlace(PlaceId id) const;

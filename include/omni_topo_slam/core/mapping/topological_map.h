@@ -25,6 +25,10 @@
  *    current place was opened, however similar the current place is. On a revisit the place
  *    opened a moment ago always matches best (its representative is a frame just behind), so
  *    "strictly more similar" alone would keep the robot in a chain of new duplicate places.
+ *  - Duplicates are absorbed (absorb_duplicates): when a frame matches both the current place
+ *    and an established rival and goes to the rival, the current place (opened on this visit,
+ *    after the rival was last seen) is a duplicate of it: its members and edges move to the
+ *    rival and it disappears (MapDecision::absorbed). Place ids are never reused.
  *  - Neighbours first (jump_margin > 1): among the rivals, a neighbour of c that matches is
  *    chosen over a place elsewhere unless that one's C is more than jump_margin times its C.
  *    Along the route the next place is a neighbour; a look-alike (a twin facade) is not.
@@ -72,6 +76,8 @@ struct MapDecision
   std::vector<std::pair<PlaceId, FrameIndex>> representative_changes;
   /// Frames whose features the map no longer needs (evicted or superseded).
   std::vector<FrameIndex> released;
+  /// Places absorbed into another: (absorbed place, the place that took its members and edges).
+  std::vector<std::pair<PlaceId, PlaceId>> absorbed;
 };
 
 /** @brief A place to compare a frame with in step 2, and which of its frames. */
@@ -147,6 +153,8 @@ public:
 
   /// A plain copy for JSON, messages and evaluation.
   MapSnapshot snapshot() const;
+  /// The id the next new place gets (ids are never reused, even of absorbed places).
+  PlaceId nextPlaceId() const { return next_id_; }
   /// Replaces the whole state (used when loading). `kept` lists per place the kept members;
   /// `session` is the last session recorded (a session may have opened no place).
   void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
@@ -163,6 +171,8 @@ private:
   double stampOf(FrameIndex frame) const;
   double lastVisit(PlaceId id) const;
   double firstStamp(PlaceId id) const;
+  /// Moves the members and edges of place `from` to `into` and removes `from`.
+  void absorb(PlaceId from, PlaceId into, MapDecision& decision);
   /// Whether a and b are the same place or joined by an edge (false if either is kNoPlace).
   bool adjacent(PlaceId a, PlaceId b) const;
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);

@@ -46,6 +46,7 @@ public:
   explicit PlaceIndex(const MatchParams& params);
 
   /// Sets the views of a place (a new place, or a changed set); views not listed stop voting.
+  /// No views: the place is gone (absorbed into another).
   void setViews(PlaceId place, const std::vector<View>& views);
   void clear();
   /// Replaces everything by these places' views with one build (loading a map).

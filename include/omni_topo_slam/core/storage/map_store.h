@@ -157,6 +157,8 @@ private:
   void exec(const std::string& sql) const;
   void writeFrame(const FrameRecord& record, std::int64_t position, const FrameResult* result);
   void writePlace(const Pipeline& pipeline, PlaceId id);
+  /// Records the id the next new place gets (meta 'next_place_id').
+  void writeNextPlaceId(PlaceId id);
   void writeEdge(PlaceId a, PlaceId b, int traversals);
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
