@@ -113,6 +113,8 @@ member_anchor: 0.5
 established_gap: 15
 # a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins) [ratio]; range 1 .. 100
 jump_margin: 1.25
+# merge a place opened on this visit into the established place a frame finds it duplicates
+absorb_duplicates: true
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 

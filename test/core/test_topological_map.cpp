@@ -456,12 +456,13 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   EXPECT_TRUE(d.loop_closure);
 }
 
-TEST(TopologicalMap, AFrameCloseToARecentMemberJoinsThePlaceWithinTheAnchor)
+TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAnchor)
 {
-  // Place 0 = {0, 1, 2} with R = 1 (C 0.9 between neighbours, 0.5 between 0 and 2). Frame 3 is
-  // beyond R (C(3, 1) = 0.2 < 0.3) but close to member 2 (0.8). With member_checks 1 and anchor
-  // 0.5 (C(3, R) >= 0.15) it joins place 0 on member 2's evidence; without member checks, or
-  // with an anchor it misses (0.8 * 0.3 = 0.24 > 0.2), it opens a new place.
+  // Place 0 = {0, 1, 2} with R = 1 (C 0.9 between neighbours, 0.5 between 0 and 2): members 0
+  // and 2 bound it. Frame 3 is beyond R (C(3, 1) = 0.2 < 0.3) but close to member 2 (0.8). With
+  // member_checks 2 and anchor 0.5 (C(3, R) >= 0.15) it joins place 0 on member 2's evidence;
+  // with one check only member 0 (the older of the two equally far) is compared; without
+  // member checks, or with an anchor it misses (0.8 * 0.3 = 0.24 > 0.2), it opens a new place.
   ScriptedSimilarity s;
   s.set(1, 0, 0.9);
   s.set(2, 1, 0.9);
@@ -476,7 +477,7 @@ TEST(TopologicalMap, AFrameCloseToARecentMemberJoinsThePlaceWithinTheAnchor)
     double anchor;
     bool joins;
   };
-  for (const Case& c : { Case{ 1, 0.5, true }, Case{ 0, 0.5, false }, Case{ 1, 0.8, false } })
+  for (const Case& c : { Case{ 2, 0.5, true }, Case{ 1, 0.5, false }, Case{ 0, 0.5, false }, Case{ 2, 0.8, false } })
   {
     MapParams p = scriptParams();
     p.member_checks = c.checks;
@@ -490,7 +491,7 @@ TEST(TopologicalMap, AFrameCloseToARecentMemberJoinsThePlaceWithinTheAnchor)
     if (c.joins)
     {
       EXPECT_EQ(d.place, 0);
-      EXPECT_DOUBLE_EQ(d.similarity, 0.8);  // the evidence that decided
+      EXPECT_DOUBLE_EQ(d.similarity, 0.2);  // C(frame, R): the member decided, R is the place
       EXPECT_EQ(d.base_frame, 2);
       EXPECT_FALSE(d.loop_closure);
       // Valgren's update used C(3, R) = 0.2, not the member's 0.8: the row minima are 0: 0.1,
@@ -521,7 +522,7 @@ TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
     map.addFrame(frame(50), false, {}, sim);
     const auto d = map.addFrame(frame(51), false, ranked, sim);
     EXPECT_EQ(d.place, gap > 0.0 ? 0 : 1) << "gap " << gap;
-    EXPECT_DOUBLE_EQ(d.similarity, gap > 0.0 ? 0.5 : 0.9);
+    EXPECT_DOUBLE_EQ(d.similarity, gap > 0.0 ? 0.5 : 0.9);  // C(51, R) of the place it joined
   }
 }
 

@@ -120,8 +120,9 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   };
 
   // Step 1: the current place (temporal prior): its representative, then, when that fails but
-  // is not far off, its most recent kept members. A frame close to the place's last members
-  // but beyond R's reach joins; the anchor on C(I, R) bounds how far the place can stretch.
+  // is not far off, the kept members that bound the place (its views). A frame close to the
+  // place's edge but beyond R's reach joins; the anchor on C(I, R) bounds how far the place can
+  // stretch.
   double here_rep = -1.0;   // C(I, R(c))
   double here_best = -1.0;  // the evidence for staying: C(I, R(c)) or a member's C
   FrameIndex here_base = -1;
@@ -135,14 +136,10 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     ++decision.num_compared;
     if (here_rep < tau && params_.member_checks > 0 && here_rep >= params_.member_anchor * tau)
     {
-      std::vector<FrameIndex> recent;
-      for (auto it = here.kept.rbegin(); it != here.kept.rend() && static_cast<int>(recent.size()) < params_.member_checks; ++it)
-      {
-        if (*it != here.record.representative)
-          recent.push_back(*it);
-      }
-      ask(recent);
-      for (FrameIndex m : recent)
+      std::vector<FrameIndex> bounds = views(current_, static_cast<std::size_t>(params_.member_checks) + 1);
+      bounds.erase(bounds.begin());  // R, compared already
+      ask(bounds);
+      for (FrameIndex m : bounds)
       {
         const double c = similarity(frame.frame, m);
         ++decision.num_compared;
@@ -280,7 +277,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     decision.base_frame = rival_base;
     join(target, frame, rival_rep, similarity, prefetch, decision);
     decision.place = rival;
-    decision.similarity = rival_s;
+    decision.similarity = rival_rep;
     decision.loop_closure = true;  // (at a session start: relocalised in a known place)
     if (current_ != kNoPlace)
       addEdge(current_, rival);
@@ -294,7 +291,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     decision.base_frame = here_base;
     join(places_.at(current_), frame, here_rep, similarity, prefetch, decision);
     decision.place = current_;
-    decision.similarity = here_best;
+    decision.similarity = here_rep;
   }
   else
   {

@@ -16,10 +16,10 @@
  *    largest C (a rival wins only if strictly more similar than c). A traversal that opened
  *    places of its own next to older ones thus merges back as soon as an older place matches.
  *  - Places that do not split (member_checks > 0): when C(I, R(c)) misses the threshold but
- *    reaches member_anchor * join_threshold, I is also compared with c's most recent kept
- *    members, and stays if one of them matches. Close walls change a view fast: a frame just
- *    past the representative's reach, next to the place's last frames, belongs to it; the
- *    anchor on C(I, R) keeps the place from creeping along the route.
+ *    reaches member_anchor * join_threshold, I is also compared with the member_checks kept
+ *    members that bound c (views()), and stays if one of them matches. Close walls change a
+ *    view fast: a frame just past the representative's reach, next to the place's edge,
+ *    belongs to it; the anchor on C(I, R) keeps the place from creeping along the route.
  *  - Established places win (established_gap > 0): when the current place and a rival both
  *    match, the rival wins if it was last visited more than established_gap seconds before the
  *    current place was opened, however similar the current place is. On a revisit the place
@@ -66,8 +66,8 @@ struct MapDecision
   bool new_place = false;
   bool loop_closure = false;
   bool low_confidence = false;
-  /// The evidence of the decision: C(frame, R(place)), or C with the member that kept the frame
-  /// in its place (1 for a new place, 0 if low confidence).
+  /// C(frame, R(place)), whichever frame of the place decided (1 for a new place, 0 if low
+  /// confidence): how well the frame matches the place's centre, its confidence as a revisit.
   double similarity = 0.0;
   FrameIndex base_frame = -1;      ///< the representative (or member) compared to reach the decision
   int num_compared = 0;            ///< representatives and members compared in steps 1-2
