@@ -201,6 +201,7 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
   msg.num_features = result.num_features;
   msg.num_tentative = result.num_tentative;
   msg.num_inliers = result.num_inliers;
+  msg.relative_heading = result.heading;
   msg.num_compared = result.decision.num_compared;
   msg.stage_names.reserve(result.times.stages.size());
   msg.stage_ms.reserve(result.times.stages.size());
@@ -228,13 +229,17 @@ omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& 
   msg.place = omni_topo_slam::kNoPlace;
   msg.num_features = result.num_features;
   msg.num_compared = static_cast<std::int32_t>(result.ranked.size());
+  msg.relative_heading = std::numeric_limits<double>::quiet_NaN();
   if (!result.ranked.empty())
   {
     const omni_topo_slam::RankedPlace& best = result.ranked.front();
     msg.similarity = best.similarity;
     msg.num_inliers = best.inliers;
     if (best.similarity >= join_threshold)
+    {
       msg.place = best.place;
+      msg.relative_heading = best.heading;
+    }
   }
   msg.stage_names.push_back("localization");
   msg.stage_ms.push_back(total_ms);
@@ -251,6 +256,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   response.message = result.error;
   response.best_place = omni_topo_slam::kNoPlace;
   response.best_similarity = 0.0;
+  response.best_relative_heading = std::numeric_limits<double>::quiet_NaN();
   response.ranked.clear();
   if (!result.ok)
     return;
@@ -260,6 +266,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
     msg.place = ranked.place;
     msg.similarity = ranked.similarity;
     msg.num_inliers = ranked.inliers;
+    msg.relative_heading = ranked.heading;
     response.ranked.push_back(msg);
   }
   if (result.ranked.empty())
@@ -271,6 +278,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   if (response.best_similarity >= join_threshold)
   {
     response.best_place = result.ranked.front().place;
+    response.best_relative_heading = result.ranked.front().heading;
     response.message = concat("best place ", response.best_place, " (similarity ", response.best_similarity, ")");
   }
   else

@@ -141,6 +141,9 @@ Params testParams()
   p.features.mask_bottom = 0.0;     // the scenes are photos, not a robot's view with ground below
   p.features.equalize_clip = 0.0;   // plain equalisation, as the scenes were designed with
   p.map.max_member_features = 3;    // members are evicted (released) within a few frames
+  // Loops close on the first frame that sees them: the evidence streak of a pending jump is not
+  // stored, so only then does a restored pipeline decide every next frame as the original.
+  p.map.loop_consistency = 1;
   // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
   // so two indexes over the same descriptors answer approximate queries differently; only an
   // exhaustive search (checks >= descriptors) makes the original and the restored pipeline
@@ -451,7 +454,11 @@ BuiltMap* MapStoreTest::built_ = nullptr;
 TEST(SiftDescriptors, AreIntegersInByteRangeSoUint8StorageIsLossless)
 {
   // OpenCV's SIFT scales by 512 and saturate_casts to uchar before writing floats.
-  FeatureExtractor extractor(testParams().features, true);
+  FeatureParams params = testParams().features;
+  // The scenes' background is a faint random field under noise of kNoiseSigma, which the noise
+  // floor rightly takes for noise; here only the descriptors' values matter, of many regions.
+  params.noise_floor = 0.0;
+  FeatureExtractor extractor(params, true);
   const FeatureSet set = extractor.extract(view(0, 0, 1), nullptr);
   ASSERT_GT(set.size(), 100u);
   ASSERT_EQ(set.descriptors.type(), CV_32F);
@@ -1057,6 +1064,60 @@ TEST_F(MapStoreTest, LoadIntoAPipelineWithAnotherMapReplacesIt)
   std::unique_ptr<Pipeline> p = copyOfBuilt();
   loadMapFile(db, true, *p);
   expectSameMapState(small, *p);
+}
+
+TEST_F(MapStoreTest, APlaceAbsorbedIntoAnEstablishedOneLeavesNoRowsAndItsIdIsNotReused)
+{
+  // Scene 0 is seen at 100 s (place 0). 40 s later scene 3 opens a place of its own (1), and
+  // then a frame made of half of each matches both: place 0 is established (last seen well
+  // before place 1 opened), so the frame goes back to it and place 1, a duplicate opened on
+  // this visit, is absorbed. The store must follow: no row of place 1, its frames in place 0,
+  // and the next new place, after a reload, must not get id 1 again.
+  const auto at = [](const cv::Mat& image, double stamp, FrameIndex frame) {
+    FrameInput in;
+    in.image = image;
+    in.stamp = stamp;
+    in.frame = frame;
+    return in;
+  };
+  cv::Mat both;
+  cv::hconcat(view(0, 0, 7).colRange(0, kWidth / 2), view(3, 0, 8).colRange(kWidth / 2, kWidth), both);
+  TempFolder folder;
+  const std::string db = folder / "map.db";
+  Pipeline pipeline(testParams());
+  {
+    MapStore store(db, false, testParams().matching);
+    const std::vector<FrameInput> inputs = { at(view(0, 0, 1), 100.0, 0), at(view(0, 3, 2), 100.2, 1),
+                                             at(view(3, 0, 3), 140.0, 2), at(view(3, 4, 4), 140.2, 3),
+                                             at(both, 140.4, 4) };
+    FrameResult last;
+    for (const FrameInput& in : inputs)
+    {
+      last = pipeline.process(in);
+      ASSERT_TRUE(last.accepted) << last.error;
+      store.commitFrame(last, pipeline);
+    }
+    ASSERT_EQ(last.decision.absorbed.size(), 1u) << "similarity " << last.decision.similarity;
+    EXPECT_EQ(last.decision.absorbed.front(), std::make_pair(PlaceId{ 1 }, PlaceId{ 0 }));
+    EXPECT_EQ(last.decision.place, 0);
+  }
+  const MapSnapshot snapshot = pipeline.snapshot();
+  ASSERT_EQ(snapshot.nodes.size(), 1u);
+  for (const FrameRecord& f : snapshot.frames)
+    EXPECT_EQ(f.node, 0) << "frame " << f.frame;
+  EXPECT_EQ(snapshot.nodes.front().members.size(), 5u);
+  EXPECT_EQ(snapshot.next_place_id, 2);
+
+  Pipeline restored(testParams());
+  std::unique_ptr<MapStore> store = loadMapFile(db, false, restored);
+  ASSERT_NE(store, nullptr);
+  expectSameMapState(pipeline, restored);
+  EXPECT_EQ(restored.map().nextPlaceId(), 2);
+  // A new scene opens place 2, not 1.
+  const FrameResult next = restored.process(at(view(4, 0, 9), 141.0, 5));
+  ASSERT_TRUE(next.accepted);
+  EXPECT_TRUE(next.decision.new_place);
+  EXPECT_EQ(next.decision.place, 2);
 }
 
 }  // namespace

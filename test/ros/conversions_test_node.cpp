@@ -558,6 +558,35 @@ TEST(QueryToMsg, BestPlaceOnlyAtOrAboveTheJoinThreshold)
   EXPECT_EQ(res.message, "the map is empty");
 }
 
+TEST(LocalizationToMsg, NamesTheBestPlaceAndItsHeadingOnlyAtOrAboveTheJoinThreshold)
+{
+  omni_topo_slam::QueryResult result;
+  result.ok = true;
+  result.num_features = 120;
+  result.ranked = { { 4, 0.30, 50, 1.25, 17 }, { 2, 0.10, 9, -0.5, 3 } };
+  std_msgs::Header header;
+  header.frame_id = "camera";
+  omni_topo_slam::PlaceEvent msg = localizationToMsg(result, 0.12, header, 42, 7.5, 1, 0);
+  EXPECT_TRUE(msg.localization);
+  EXPECT_EQ(msg.frame, 42);
+  EXPECT_EQ(msg.place, 4);
+  EXPECT_DOUBLE_EQ(msg.similarity, 0.30);
+  EXPECT_EQ(msg.num_inliers, 50);
+  EXPECT_DOUBLE_EQ(msg.relative_heading, 1.25);
+  EXPECT_FALSE(msg.new_place);
+
+  // Below the threshold the place is unknown, and so is the heading; the similarity still says how close.
+  msg = localizationToMsg(result, 0.31, header, 43, 7.5, 1, 0);
+  EXPECT_EQ(msg.place, -1);
+  EXPECT_DOUBLE_EQ(msg.similarity, 0.30);
+  EXPECT_TRUE(std::isnan(msg.relative_heading));
+
+  result.ranked.clear();
+  msg = localizationToMsg(result, 0.12, header, 44, 7.5, 1, 0);
+  EXPECT_EQ(msg.place, -1);
+  EXPECT_TRUE(std::isnan(msg.relative_heading));
+}
+
 // ----------------------------------------------------------------------------- visualisation
 
 TEST(Markers, OneSpherePerPlaceEdgesLabelsAndTheCurrentPlaceHighlighted)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "omni_topo_slam/core/matching/gtm.h"
+#include "omni_topo_slam/core/matching/panoramic_verification.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
 
 namespace omni_topo_slam
@@ -27,6 +28,11 @@ struct FeatureParams
   int mser_min_area = 30;             ///< smallest MSER (px, at the feature scale)
   double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
   double mser_max_variation = 0.25;   ///< MSER maximal relative area variation
+  double noise_floor = 0.8;           ///< MSER steps stay >= this x the flattest areas' noise, equalisation gain included (0 = off)
+  int fine_delta = 3;                 ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
+  int fine_min_area = 10;             ///< smallest region of the second pass (px, at the feature scale)
+  int fine_below = 150;               ///< the second pass runs when the first keeps fewer features than this
+  double fine_texture = 0.55;         ///< frames with less than this share of structured blocks get only the finer pass
   int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
   bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
   double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
@@ -42,6 +48,7 @@ struct MatchParams
   int kdtree_trees = 4;               ///< randomised KD-trees in the index
   int kdtree_checks = 64;             ///< leaves visited per query
   int rank_checks = 64;               ///< leaves visited per query of the place index (ranking candidates)
+  int rank_views = 4;                 ///< views per place in the place index (its representative and the members that bound it)
 };
 
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
@@ -53,6 +60,12 @@ struct MapParams
   int max_member_features = 12;       ///< members per place whose features are kept for R updates
   int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
   int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
+  int loop_consistency = 2;           ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
+  int member_checks = 3;              ///< recent kept members of the current place compared when its R fails (0 = R only)
+  double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
+  double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
+  double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
+  bool absorb_duplicates = true;      ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
 
@@ -87,6 +100,7 @@ struct Params
   JsegParams segmentation;
   MatchParams matching;
   GtmParams gtm;
+  VerifyParams verify;
   MapParams map;
   RuntimeParams runtime;
 };
@@ -122,6 +136,25 @@ void visitParams(P& p, Visitor&& visit)
         p.features.mser_max_area);
   visit(ParamInfo{ "mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
         p.features.mser_max_variation);
+  visit(ParamInfo{ "mser_noise_floor", "noise sigmas",
+                   "MSER steps stay at least this many times the noise of the frame's flattest areas, by bounding "
+                   "the equalisation's gain or raising the step (0 = off)",
+                   0.0, 100.0 },
+        p.features.noise_floor);
+  visit(ParamInfo{ "mser_fine_delta", "grey levels",
+                   "MSER stability step of a second, finer pass on frames with few features (0 = no second pass)", 0,
+                   255 },
+        p.features.fine_delta);
+  visit(ParamInfo{ "mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale", 1, 1e6 },
+        p.features.fine_min_area);
+  visit(ParamInfo{ "mser_fine_below", "count",
+                   "the second pass runs when the first keeps fewer features than this (0 = never)", 0, 1e6 },
+        p.features.fine_below);
+  visit(ParamInfo{ "mser_fine_texture", "fraction",
+                   "frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass "
+                   "(0 = always the first pass first)",
+                   0.0, 1.0 },
+        p.features.fine_texture);
   visit(ParamInfo{ "max_features", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
         p.features.max_features);
   visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" },
@@ -163,6 +196,10 @@ void visitParams(P& p, Visitor&& visit)
         p.matching.kdtree_checks);
   visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1, 4096 },
         p.matching.rank_checks);
+  visit(ParamInfo{ "rank_views", "count",
+                   "views per place in the index that ranks candidate places: the representative and the members that bound the place",
+                   1, 100 },
+        p.matching.rank_views);
   // GTM
   visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" },
         p.gtm.enabled);
@@ -178,6 +215,20 @@ void visitParams(P& p, Visitor&& visit)
         p.gtm.grouping);
   visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
         p.gtm.min_matches);
+  // Panoramic verification
+  visit(ParamInfo{ "verify_enabled", "bool",
+                   "count only matches that agree on one azimuth shift (the heading change) up to parallax" },
+        p.verify.enabled);
+  visit(ParamInfo{ "verify_azimuth_tolerance", "deg", "azimuth residual a verified match may have", 0.1, 90.0 },
+        p.verify.azimuth_tolerance);
+  visit(ParamInfo{ "verify_vertical_tolerance", "fraction",
+                   "share of the image height a verified match's row may move", 0.001, 1.0 },
+        p.verify.vertical_tolerance);
+  visit(ParamInfo{ "verify_max_parallax", "deg",
+                   "largest azimuth parallax of the translation term (0 = a pure shift)", 0.0, 90.0 },
+        p.verify.max_parallax);
+  visit(ParamInfo{ "verify_before_gtm", "bool", "verify the tentative matches before GTM (else GTM's survivors)" },
+        p.verify.before_gtm);
   // Map
   visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
         p.map.join_threshold);
@@ -193,6 +244,29 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "revisit_candidates", "count",
                    "other places verified even when the current place matches (0 = only when it fails)", 0, 1e6 },
         p.map.revisit_candidates);
+  visit(ParamInfo{ "loop_consistency", "count",
+                   "consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once)",
+                   1, 100 },
+        p.map.loop_consistency);
+  visit(ParamInfo{ "member_checks", "count",
+                   "most recent kept members of the current place compared when its representative fails (0 = representative only)",
+                   0, 10000 },
+        p.map.member_checks);
+  visit(ParamInfo{ "member_anchor", "ratio",
+                   "joining the current place through a member needs C(frame, representative) >= this * join_threshold",
+                   0.0, 1.0 },
+        p.map.member_anchor);
+  visit(ParamInfo{ "established_gap", "s",
+                   "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
+                   0.0, 1e6 },
+        p.map.established_gap);
+  visit(ParamInfo{ "jump_margin", "ratio",
+                   "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
+                   1.0, 100.0 },
+        p.map.jump_margin);
+  visit(ParamInfo{ "absorb_duplicates", "bool",
+                   "merge a place opened on this visit into the established place a frame finds it duplicates" },
+        p.map.absorb_duplicates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "image_transport", "text",

@@ -177,6 +177,8 @@ private:
   void writeThumbnail(FrameIndex frame, const std::vector<unsigned char>& jpeg);
   /// Removes the features and the thumbnail of a frame no place keeps any more.
   void releaseFrame(FrameIndex frame);
+  /// Records the id the next new place gets (meta 'next_place_id').
+  void writeNextPlaceId(PlaceId id);
   void writeEdge(PlaceId a, PlaceId b, int traversals);
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
