@@ -89,6 +89,8 @@ verify_vertical_tolerance: 0.08
 verify_max_parallax: 15
 # verify the tentative matches before GTM (else GTM's survivors)
 verify_before_gtm: false
+# share of the frame's textured 30-degree azimuth sectors that must hold a verified match, else the place does not match (0 = off) [fraction]; range 0 .. 1
+verify_min_coverage: 0
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1

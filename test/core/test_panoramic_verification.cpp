@@ -213,3 +213,36 @@ TEST(PanoramicVerification, DisabledKeepsEverythingAndDegenerateInputIsHandled)
   EXPECT_THROW(verifyPanoramic(one, {}, kSize, kSize, VerifyParams{}), std::invalid_argument);
   EXPECT_THROW(verifyPanoramic(one, one, cv::Size(), kSize, VerifyParams{}), std::invalid_argument);
 }
+
+TEST(AzimuthCoverage, CountsTheTexturedSectorsThatHoldAMatch)
+{
+  // 12 sectors of 100 px in a 1200 px panorama; four features in each of sectors 0..5, one in
+  // sector 6 (too few to count as textured), none beyond.
+  const int width = 1200;
+  std::vector<cv::Point2f> features;
+  for (int s = 0; s < 6; ++s)
+    for (int i = 0; i < 4; ++i)
+      features.emplace_back(100.0f * s + 10.0f + 20.0f * i, 50.0f);
+  features.emplace_back(650.0f, 50.0f);
+  EXPECT_DOUBLE_EQ(azimuthCoverage(features, {}, width), 0.0);
+  // Matches in sectors 0 and 3 (two in 3): 2 of the 6 textured sectors.
+  EXPECT_DOUBLE_EQ(azimuthCoverage(features, { { 15, 5 }, { 310, 5 }, { 330, 5 } }, width), 2.0 / 6.0);
+  // A match in the untextured sector 6 or beyond does not count; every textured one does.
+  std::vector<cv::Point2f> all = { { 650, 5 }, { 1100, 5 } };
+  for (int s = 0; s < 6; ++s)
+    all.emplace_back(100.0f * s + 50.0f, 5.0f);
+  EXPECT_DOUBLE_EQ(azimuthCoverage(features, all, width), 1.0);
+}
+
+TEST(AzimuthCoverage, WrapsColumnsAndHandlesNothingTextured)
+{
+  const int width = 1200;
+  // The last sector, reached by x = 1199 and by x = -1 (the seam wraps); x = 1200 is sector 0.
+  const std::vector<cv::Point2f> last = { { 1150, 0 }, { 1160, 0 }, { 1199, 0 } };
+  EXPECT_DOUBLE_EQ(azimuthCoverage(last, { { -1, 0 } }, width), 1.0);
+  EXPECT_DOUBLE_EQ(azimuthCoverage(last, { { 1200, 0 } }, width), 0.0);
+  EXPECT_DOUBLE_EQ(azimuthCoverage({}, { { 10, 0 } }, width), 0.0);
+  EXPECT_DOUBLE_EQ(azimuthCoverage(last, last, 0), 0.0);
+  const std::vector<cv::Point2f> nan = { { std::nanf(""), 0 } };
+  EXPECT_DOUBLE_EQ(azimuthCoverage(last, nan, width), 0.0);
+}

@@ -608,6 +608,9 @@ TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
     EXPECT_EQ(members(map, 0), (std::vector<FrameIndex>{ 0, 50, 51 }));
     for (const FrameRecord& f : map.frames())
       EXPECT_EQ(f.node, f.frame == 1 ? 1 : 0) << "frame " << f.frame;
+    // Frame 50 opened place 2 (similarity 1); as a revisit of place 0 it is as sure as frame 51.
+    EXPECT_DOUBLE_EQ(map.frames()[2].similarity, 0.5);
+    EXPECT_DOUBLE_EQ(map.frames()[3].similarity, 0.5);
     ASSERT_EQ(map.edges().size(), 1u);
     EXPECT_EQ(map.edges().begin()->first, std::make_pair(PlaceId{ 0 }, PlaceId{ 1 }));
     EXPECT_EQ(map.edges().begin()->second, 2);

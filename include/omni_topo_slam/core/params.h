@@ -229,6 +229,11 @@ void visitParams(P& p, Visitor&& visit)
         p.verify.max_parallax);
   visit(ParamInfo{ "verify_before_gtm", "bool", "verify the tentative matches before GTM (else GTM's survivors)" },
         p.verify.before_gtm);
+  visit(ParamInfo{ "verify_min_coverage", "fraction",
+                   "share of the frame's textured 30-degree azimuth sectors that must hold a verified match, "
+                   "else the place does not match (0 = off)",
+                   0.0, 1.0 },
+        p.verify.min_coverage);
   // Map
   visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
         p.map.join_threshold);

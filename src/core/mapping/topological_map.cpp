@@ -308,12 +308,15 @@ void TopologicalMap::absorb(PlaceId from, PlaceId into, MapDecision& decision)
   Place& gone = places_.at(from);
   Place& keeper = places_.at(into);
   keeper.record.members.insert(keeper.record.members.end(), gone.record.members.begin(), gone.record.members.end());
-  // The absorbed place is young: its frames are among the last ones.
+  // The absorbed place is young: its frames are among the last ones. As revisits of the keeper
+  // they are no surer than the frame that found it (its C with the keeper's representative).
   const FrameIndex first = *std::min_element(gone.record.members.begin(), gone.record.members.end());
   for (auto it = frames_.rbegin(); it != frames_.rend() && it->frame >= first; ++it)
   {
-    if (it->node == from)
-      it->node = into;
+    if (it->node != from)
+      continue;
+    it->node = into;
+    it->similarity = std::min(it->similarity, decision.similarity);
   }
   decision.released.insert(decision.released.end(), gone.kept.begin(), gone.kept.end());
   for (auto it = edges_.begin(); it != edges_.end();)

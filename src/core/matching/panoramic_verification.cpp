@@ -1,6 +1,7 @@
 #include "omni_topo_slam/core/matching/panoramic_verification.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -229,6 +230,38 @@ PanoramicFit verifyPanoramic(const std::vector<cv::Point2f>& p, const std::vecto
   const double tests = shifts * parallaxes * parallaxes;
   fit.log10_nfa = std::log10(tests) + log10BinomialTail(static_cast<int>(n), static_cast<int>(k), share);
   return fit;
+}
+
+double azimuthCoverage(const std::vector<cv::Point2f>& features, const std::vector<cv::Point2f>& matched, int width)
+{
+  if (width <= 0)
+    return 0.0;
+  const auto sectorOf = [width](const cv::Point2f& pt) {
+    if (!std::isfinite(pt.x))
+      return -1;
+    const double u = std::fmod(static_cast<double>(pt.x) / width, 1.0);
+    return std::min(kCoverageSectors - 1, static_cast<int>((u < 0.0 ? u + 1.0 : u) * kCoverageSectors));
+  };
+  std::array<int, kCoverageSectors> texture{}, hits{};
+  for (const auto& pt : features)
+  {
+    if (const int s = sectorOf(pt); s >= 0)
+      ++texture[static_cast<std::size_t>(s)];
+  }
+  for (const auto& pt : matched)
+  {
+    if (const int s = sectorOf(pt); s >= 0)
+      ++hits[static_cast<std::size_t>(s)];
+  }
+  int textured = 0, covered = 0;
+  for (std::size_t s = 0; s < texture.size(); ++s)
+  {
+    if (texture[s] < kTexturedSectorFeatures)
+      continue;
+    ++textured;
+    covered += hits[s] > 0 ? 1 : 0;
+  }
+  return textured == 0 ? 0.0 : static_cast<double>(covered) / textured;
 }
 
 }  // namespace omni_topo_slam

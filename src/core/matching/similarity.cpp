@@ -109,8 +109,24 @@ std::vector<Correspondence> SimilarityMeasure::verify(const std::vector<Correspo
   result.log10_nfa = fit.log10_nfa;
   std::vector<Correspondence> inliers;
   inliers.reserve(fit.inliers.size());
+  std::vector<cv::Point2f> matched;
+  matched.reserve(fit.inliers.size());
   for (int i : fit.inliers)
+  {
     inliers.push_back(matches[static_cast<std::size_t>(i)]);
+    matched.push_back(p[static_cast<std::size_t>(i)]);
+  }
+  // Matches that all sit in one part of the panorama are a look-alike there, not this place.
+  std::vector<cv::Point2f> features;
+  features.reserve(cur.keypoints.size());
+  for (const auto& k : cur.keypoints)
+    features.push_back(k.pt);
+  result.coverage = azimuthCoverage(features, matched, cur.image_width);
+  if (result.coverage < verify_.min_coverage)
+  {
+    inliers.clear();
+    result.heading = std::numeric_limits<double>::quiet_NaN();
+  }
   return inliers;
 }
 

@@ -154,7 +154,8 @@ constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
 constexpr const char* kUpsertMeta =
     "INSERT INTO meta(key, value) VALUES(?, ?) ON CONFLICT(key) DO UPDATE SET value = excluded.value";
 constexpr const char* kNextPlaceIdKey = "next_place_id";
-constexpr const char* kMovePlaceFrames = "UPDATE frames SET place = ? WHERE place = ?";
+constexpr const char* kMovePlaceFrames =
+    "UPDATE frames SET place = ?, similarity = MIN(similarity, ?) WHERE place = ?";
 constexpr const char* kDeletePlaceRow = "DELETE FROM places WHERE id = ?";
 constexpr const char* kDeletePlaceEdges = "DELETE FROM edges WHERE a = ? OR b = ?";
 constexpr const char* kInsertFrame =
@@ -1024,7 +1025,7 @@ void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline,
   // are the keeper's now, written below with the frame's place).
   for (const auto& [from, into] : d.absorbed)
   {
-    statements_->use(kMovePlaceFrames).bind(into).bind(from).run();
+    statements_->use(kMovePlaceFrames).bind(into).bind(d.similarity).bind(from).run();
     statements_->use(kDeletePlaceRow).bind(from).run();
     statements_->use(kDeleteKept).bind(from).run();
     statements_->use(kDeleteSims).bind(from).run();

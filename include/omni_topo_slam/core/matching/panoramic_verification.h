@@ -48,6 +48,9 @@ struct VerifyParams
   double vertical_tolerance = 0.08;  ///< fraction of the image height a match's row may move
   double max_parallax = 15.0;        ///< deg: largest amplitude of the translation term (0 = shift only)
   bool before_gtm = false;           ///< used by SimilarityMeasure: verify before GTM, not after
+  /// Used by SimilarityMeasure: the share of the current image's textured azimuth sectors that
+  /// must hold a verified match, else nothing is verified (0 = off). See azimuthCoverage.
+  double min_coverage = 0.0;
 };
 
 /** @brief The outcome of verifying one set of correspondences. */
@@ -72,6 +75,22 @@ struct PanoramicFit
  */
 PanoramicFit verifyPanoramic(const std::vector<cv::Point2f>& p, const std::vector<cv::Point2f>& q,
                              const cv::Size& size_p, const cv::Size& size_q, const VerifyParams& params);
+
+/// Azimuth sectors of azimuthCoverage (30 degrees each).
+constexpr int kCoverageSectors = 12;
+/// Features a sector needs to count as textured in azimuthCoverage.
+constexpr int kTexturedSectorFeatures = 3;
+
+/**
+ * @brief How much of the panorama's texture a set of matches spans: of the kCoverageSectors
+ * azimuth sectors holding at least kTexturedSectorFeatures of `features`, the share that holds
+ * at least one of `matched` (x in [0, width), the columns of a 360-degree panorama); 0 when no
+ * sector is textured.
+ *
+ * A revisit matches all around the robot; a look-alike facade elsewhere matches only where the
+ * facade is, however many matches it has there.
+ */
+double azimuthCoverage(const std::vector<cv::Point2f>& features, const std::vector<cv::Point2f>& matched, int width);
 
 /// log10 of P(Binomial(n, p) >= k), exact (summed in log space); 0 for k <= 0.
 double log10BinomialTail(int n, int k, double p);

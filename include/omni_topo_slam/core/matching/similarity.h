@@ -56,6 +56,8 @@ struct Similarity
   /// when the verification did not run or had nothing to fit.
   double heading = std::numeric_limits<double>::quiet_NaN();
   double log10_nfa = 0.0;              ///< significance of the verified inliers (PanoramicFit)
+  /// azimuthCoverage of the verified inliers in the current image (NaN when not verified).
+  double coverage = std::numeric_limits<double>::quiet_NaN();
   std::vector<Correspondence> matches; ///< the surviving matches (query = current, train = base)
 };
 
