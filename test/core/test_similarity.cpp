@@ -1,6 +1,8 @@
 // C(i,j) = verified matches / min(NP_i, NP_j) on hand-made feature sets with known matches.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <opencv2/core.hpp>
 
 #include "omni_topo_slam/core/matching/descriptor_index.h"
@@ -196,4 +198,47 @@ TEST(Similarity, FeatureWithoutRegionIsRefusedUntilDropped)
   dropUnassigned(s.current);
   EXPECT_EQ(s.current.size(), 29u);
   EXPECT_NO_THROW(IndexedFeatures(s.current, MatchParams{}));
+}
+
+TEST(Similarity, MatchesConfinedToOnePartOfThePanoramaFailTheCoverage)
+{
+  // The current image has 8 features in each of the 12 azimuth sectors. Against base A it
+  // shares all 8 of sectors 0-2 only (a look-alike facade: 24 matches, one shift); against base B
+  // 2 per sector all around (a revisit: 24 matches as well). Both are the same count and C.
+  cv::RNG rng(11);
+  FeatureSet current = emptySet(), facade = emptySet(), revisit = emptySet();
+  const float sector = kWidth / 12.0f;
+  for (int s = 0; s < 12; ++s)
+  {
+    for (int i = 0; i < 8; ++i)
+    {
+      const cv::Point2f pt(s * sector + 10.0f + 20.0f * i, 100.0f + 40.0f * i);
+      const cv::Mat d = randomDescriptor(rng);
+      add(current, pt, d);
+      // Unrelated base features keep both bases as large as the current image.
+      add(facade, s < 3 ? pt : cv::Point2f(pt.x, pt.y + 5.0f), s < 3 ? noisy(d, rng) : randomDescriptor(rng));
+      add(revisit, pt, i < 2 ? noisy(d, rng) : randomDescriptor(rng));
+    }
+  }
+  GtmParams gtm;
+  gtm.enabled = false;
+  VerifyParams verify;
+  const IndexedFeatures cur(current, MatchParams{});
+  const IndexedFeatures a(facade, MatchParams{}), b(revisit, MatchParams{});
+  const Similarity off_a = SimilarityMeasure(MatchParams{}, gtm, verify, true).compare(cur, a);
+  const Similarity off_b = SimilarityMeasure(MatchParams{}, gtm, verify, true).compare(cur, b);
+  EXPECT_EQ(off_a.inliers, 24);
+  EXPECT_EQ(off_b.inliers, 24);
+  EXPECT_DOUBLE_EQ(off_a.coverage, 3.0 / 12.0);
+  EXPECT_DOUBLE_EQ(off_b.coverage, 1.0);
+
+  verify.min_coverage = 0.5;
+  const SimilarityMeasure gated(MatchParams{}, gtm, verify, true);
+  const Similarity on_a = gated.compare(cur, a), on_b = gated.compare(cur, b);
+  EXPECT_EQ(on_a.inliers, 0);
+  EXPECT_DOUBLE_EQ(on_a.value, 0.0);
+  EXPECT_TRUE(std::isnan(on_a.heading));
+  EXPECT_EQ(on_b.inliers, 24);
+  EXPECT_DOUBLE_EQ(on_b.value, 24.0 / 96.0);
+  EXPECT_NEAR(on_b.heading, 0.0, 1e-6);
 }
