@@ -60,10 +60,11 @@ the --grid values and prints the metrics of each run (one line per run and world
   --ablation          instead of the grid: the ablation rows, each adding one part of the
                       method to the previous one (features only, + JSEG regions, + GTM as the
                       paper has it, + circular geometry, + the ground mask and other early
-                      changes, + panoramic verification, + place views, + member checks,
-                      + loop consistency = the defaults of --config), then the defaults without
-                      each of JSEG, GTM, the circular geometry, the verification, the views, the
-                      member checks and the loop consistency; prints a Markdown table and, with --pr-prefix, draws
+                      changes, + the front end for real images, + panoramic verification,
+                      + azimuth coverage, + place views, + member checks, + neighbours first,
+                      + established places and absorbed duplicates, + loop consistency = the
+                      defaults of --config), then the defaults without each of these parts;
+                      prints a Markdown table and, with --pr-prefix, draws
                       each world's precision-recall curves to PREFIX<world>_<seed>.png
   --pr-prefix PREFIX  where --ablation writes its precision-recall PNGs
   --maps-dir DIR      write each run's map (JSON) and its world's ground truth (CSV) there,
@@ -590,9 +591,15 @@ const std::vector<AblationStep>& ablationSteps()
         { "feature_equalize_clip", "0" },
         { "revisit_candidates", "0" } },
       false },
+    { "+ front end for real images (noise floor, finer pass)",
+      { { "mser_noise_floor", "0" }, { "mser_fine_delta", "0" } },
+      true },
     { "+ panoramic verification", { { "verify_enabled", "false" } }, true },
+    { "+ azimuth coverage", { { "verify_min_coverage", "0" } }, true },
     { "+ place views in the index", { { "rank_views", "1" } }, true },
     { "+ member checks", { { "member_checks", "0" } }, true },
+    { "+ neighbours first", { { "jump_margin", "1" } }, true },
+    { "+ established places, absorbed duplicates", { { "established_gap", "0" }, { "absorb_duplicates", "false" } }, true },
     { "+ loop consistency (defaults)", { { "loop_consistency", "1" } }, true },
   };
   return steps;
@@ -628,7 +635,7 @@ std::vector<std::pair<std::string, Params>> cumulativeRows(const Params& base)
 }
 
 /// The defaults without one part each (JSEG, GTM, the circular geometry, the panoramic
-/// verification, the place views, the member checks, the loop consistency): that part's effect
+/// verification ... the loop consistency, as listed in ablationSteps): that part's effect
 /// with everything else in place.
 std::vector<std::pair<std::string, Params>> leaveOneOutRows(const Params& base)
 {
