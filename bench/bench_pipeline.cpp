@@ -35,7 +35,7 @@
  *   candidates      17.5 / 15.3 / 28.2 at 50 / 150 / 300 places (before the queries were split
  *                   over the cores; interleaved A/B after: 36-39 -> 26-29 at 50, 28-54 -> 25-32 at 300)
  *   cv::MSER           279         41
- * The README's speed section has the whole-sequence figures (scripts/bench).
+ * doc/evaluation.md ("Speed and scale") has the whole-sequence figures (scripts/bench).
  */
 #include <benchmark/benchmark.h>
 

@@ -1,7 +1,7 @@
 /**
  * @file tune_defaults.cpp
  * @brief Runs the pipeline on generated worlds in-process (no bag) for a grid of parameter
- * values and scores each run with the contract's metrics: the harness behind the documented
+ * values and scores each run with the package's metrics (doc/evaluation.md): the harness behind the documented
  * procedure that chooses the defaults (scripts/tune) and behind the ablation table.
  *
  * Frames are rendered once per world and kept in memory, so every grid point sees identical

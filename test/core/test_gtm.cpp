@@ -190,9 +190,9 @@ GtmParams paramsWithK(int k)
 }
 
 // -----------------------------------------------------------------------------------------------
-// Naive reference: the pseudo-code of algorithms.md 6.8, rebuilding both graphs from scratch in
+// Naive reference: the algorithm of gtm.h's file comment, rebuilding both graphs from scratch in
 // every iteration from full distance matrices. Distances use the signed circular difference
-// dx_c = ((a - b + W/2) mod W) - W/2 of algorithms.md section 1.
+// dx_c = ((a - b + W/2) mod W) - W/2 of a panorama whose x wraps at its width W.
 // -----------------------------------------------------------------------------------------------
 struct ReferenceResult
 {

@@ -31,8 +31,8 @@ struct Floor
   double tolerance;  ///< allowed drop
 };
 // Raised on 2026-12-14 (from 0.597 / 0.142 / 0.778): a place keeps the members that bound it, and
-// the procedure then chose join_threshold 0.12 under its precision floor (README, "Choosing the
-// defaults").
+// the procedure then chose join_threshold 0.12 under its precision floor (doc/evaluation.md,
+// "Choosing the defaults").
 const Floor kRevisitPrecision{ "revisit precision", 0.908, 0.10 };
 const Floor kRevisitRecall{ "revisit recall", 0.212, 0.06 };
 const Floor kNodePrecision{ "node precision", 0.802, 0.10 };

@@ -17,7 +17,7 @@ namespace omni_topo_slam
 {
 namespace
 {
-/// Measurement region = kSiftSizeFactor x the region's equivalent diameter (algorithms.md 3.3).
+/// Measurement region = kSiftSizeFactor x the region's equivalent diameter: the keypoint size SIFT describes.
 constexpr double kSiftSizeFactor = 0.5;
 /// Regions more elongated than this (major/minor axis) are unstable and dropped.
 constexpr double kMaxElongation = 8.0;

@@ -1,7 +1,7 @@
 /**
  * @file metrics.h
  * @brief Scores a topological map (or a loop-closure detector's output) against ground-truth
- * poses, with the definitions of interface.md "Metrics".
+ * poses, with the definitions below (also in doc/evaluation.md, "The metrics").
  *
  * With R = EvalParams::radius and T = EvalParams::min_gap, distances planar (x, y) and times the
  * ground-truth stamps:

@@ -33,7 +33,7 @@
  * descriptors match the same ground anywhere: on the generated campus they were 60 % of all
  * features but carried 2 % of the GTM inliers between frames 2 m apart, and 80 % of those
  * between frames 15+ m apart. Cutting them raised C at 2-3.5 m from ~0.1 to ~0.25 while the
- * hardest far-apart pairs fell (tune_defaults --study; the README's "Choosing the defaults").
+ * hardest far-apart pairs fell (tune_defaults --study; doc/evaluation.md, "Choosing the defaults").
  */
 #pragma once
 

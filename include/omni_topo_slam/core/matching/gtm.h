@@ -4,7 +4,7 @@
  * on panoramas whose x axis wraps.
  *
  * Input: n correspondences p[i] <-> q[i]. Output: the indices of the correspondences whose
- * K-nearest-neighbour graphs agree in both images. See algorithms.md sections 6 and 8.
+ * K-nearest-neighbour graphs agree in both images. Its place in the similarity: doc/recognition.md.
  *
  * Algorithm (one image at a time, the same for p and q):
  *  1. eta = median (or mean) of the m = n(n-1)/2 pairwise distances, computed once; the median is
@@ -67,7 +67,7 @@ enum class GtmThreshold
   Mean     ///< mean of all pairwise distances (the seed paper's "average distance")
 };
 
-/** @brief Which adjacency matrix the residual compares (algorithms.md sections 6.1 and 6.3). */
+/** @brief Which adjacency matrix the residual compares: the GTM paper's directed one, or undirected. */
 enum class GtmAdjacency
 {
   Directed,   ///< A(i, j) = 1 iff j is in i's K-NN (the GTM paper)
@@ -77,7 +77,7 @@ enum class GtmAdjacency
               ///< (tune_defaults --study)
 };
 
-/** @brief Which correspondences form one GTM graph (algorithms.md section 8). */
+/** @brief Which correspondences form one GTM graph (`gtm_grouping`; doc/recognition.md). */
 enum class GtmGrouping
 {
   Region,  ///< one graph per JSEG region of the current image (Romero & Cazorla)

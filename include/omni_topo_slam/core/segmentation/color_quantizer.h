@@ -1,6 +1,6 @@
 /**
  * @file color_quantizer.h
- * @brief JSEG stage A: perceptual colour quantisation into a class map (algorithms.md 2.1),
+ * @brief JSEG stage A: perceptual colour quantisation into a class map (the JSEG paper's first step),
  * after Deng, Kenney, Moore & Manjunath, "Peer group filtering and perceptual color image
  * quantization" (ISCAS 1999).
  *

@@ -1,6 +1,6 @@
 /**
  * @file jimage.h
- * @brief J-images of a colour-class map (JSEG stage B; algorithms.md sections 2.2-2.4).
+ * @brief J-images of a colour-class map (JSEG stage B: the J criterion and its multiscale windows).
  *
  * For the lattice points z of a window and their classes, J = (S_T - S_W) / S_W with
  * S_T = sum ||z - m||^2 and S_W = sum_c sum_{z in class c} ||z - m_c||^2. J is ~0 inside a

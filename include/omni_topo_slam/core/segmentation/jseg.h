@@ -1,7 +1,7 @@
 /**
  * @file jseg.h
  * @brief JSEG colour-texture segmentation (Deng & Manjunath, TPAMI 23(8), 2001) for panoramas
- * whose x axis wraps. See algorithms.md section 2.
+ * whose x axis wraps. Each stage is described in the header named below.
  *
  * Pipeline (stage names as recorded in Segmentation::times):
  *  - "resize":   the image is resized by `scale` (INTER_AREA); everything below runs on the copy;

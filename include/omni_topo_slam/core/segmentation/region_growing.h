@@ -1,7 +1,7 @@
 /**
  * @file region_growing.h
  * @brief JSEG spatial segmentation: valley determination, valley growing and the multiscale loop
- * (algorithms.md sections 2.5-2.7), on precomputed J-images.
+ * (as in Deng & Manjunath 2001), on precomputed J-images.
  *
  * At the starting scale S the whole image is one region; at each scale s = S, S-1, ... down to
  * S - num_scales + 1 every current region R is refined on its own:

@@ -1,7 +1,7 @@
 /**
  * @file region_merge.h
  * @brief JSEG stage C: agglomerative merging of adjacent regions by colour-class histogram
- * (algorithms.md section 2.8).
+ * (the last step of JSEG, Deng & Manjunath 2001).
  *
  * Each region's histogram over the colour classes is normalised to sum 1; the distance of two
  * adjacent regions is the Euclidean distance of their histograms (at most sqrt(2)). The closest

@@ -1,6 +1,6 @@
 /**
  * @file map_json.h
- * @brief The map JSON interchange format ("omni_topo_slam/map", version 1; see interface.md).
+ * @brief The map JSON interchange format ("omni_topo_slam/map", version 1; see doc/persistence.md).
  *
  * {"format": "omni_topo_slam/map", "version": 1,
  *  "nodes":  [{"id": 0, "representative": 7, "members": [0, 1, 2, 7], "min_similarity": 0.31,
@@ -9,7 +9,7 @@
  *  "edge_traversals": [3],
  *  "frames": [{"frame": 0, "stamp": 1290000000.2, "node": 0, "similarity": 1.0, ...}]}
  *
- * Readers must accept the minimal form (only the keys of interface.md); optional keys are
+ * Readers must accept the minimal form (only the required keys, doc/persistence.md); optional keys are
  * "label", "session", "pose", "edge_traversals" and the per-frame extras.
  */
 #pragma once
