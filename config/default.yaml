@@ -107,7 +107,7 @@ max_candidates: 8
 revisit_candidates: 2
 # consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once) [count]; range 1 .. 100
 loop_consistency: 2
-# most recent kept members of the current place compared when its representative fails (0 = representative only) [count]; range 0 .. 10000
+# members that bound the current place (its views) compared when its representative fails (0 = representative only) [count]; range 0 .. 10000
 member_checks: 3
 # joining the current place through a member needs C(frame, representative) >= this * join_threshold [ratio]; range 0 .. 1
 member_anchor: 0.5
@@ -115,6 +115,8 @@ member_anchor: 0.5
 established_gap: 15
 # a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins) [ratio]; range 1 .. 100
 jump_margin: 1.25
+# a jump to a place that is not a neighbour (and a "where am I" answer) needs verified matches in this share of the frame's textured 30-degree azimuth sectors (0 = off) [fraction]; range 0 .. 1
+loop_min_coverage: 0
 # merge a place opened on this visit into the established place a frame finds it duplicates
 absorb_duplicates: true
 # the image x axis wraps (360 degree panorama)

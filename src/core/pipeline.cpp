@@ -1,7 +1,9 @@
 #include "omni_topo_slam/core/pipeline.h"
 
 #include <algorithm>
+#include <cmath>
 #include <future>
+#include <limits>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -188,9 +190,10 @@ FrameResult Pipeline::process(const FrameInput& input)
     for (std::size_t k = 0; k < missing.size(); ++k)
       compared[missing[k]] = std::move(results[k]);
   };
-  const auto similarity = [&](FrameIndex query, FrameIndex base) -> double {
+  const auto similarity = [&](FrameIndex query, FrameIndex base) -> PairSimilarity {
     prefetch(query, { base });
-    return compared.at(base).value;
+    const Similarity& s = compared.at(base);
+    return PairSimilarity(s.value, std::isfinite(s.coverage) ? s.coverage : 1.0);
   };
 
   const auto map_start = std::chrono::steady_clock::now();
@@ -304,7 +307,10 @@ QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
     if (it == features_.end())
       continue;
     const Similarity s = similarity_.compare(*ex.features, *it->second);
-    out.ranked.push_back(RankedPlace{ candidate.place, s.value, s.inliers, s.heading, base });
+    // Without a current place every answer is a jump: a look-alike needs the map's coverage too.
+    const bool covered = !(s.coverage < params_.map.loop_min_coverage);
+    out.ranked.push_back(RankedPlace{ candidate.place, covered ? s.value : 0.0, covered ? s.inliers : 0,
+                                      covered ? s.heading : std::numeric_limits<double>::quiet_NaN(), base });
   }
   std::stable_sort(out.ranked.begin(), out.ranked.end(),
                    [](const RankedPlace& a, const RankedPlace& b) { return a.similarity > b.similarity; });

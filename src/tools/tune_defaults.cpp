@@ -595,7 +595,7 @@ const std::vector<AblationStep>& ablationSteps()
       { { "mser_noise_floor", "0" }, { "mser_fine_delta", "0" } },
       true },
     { "+ panoramic verification", { { "verify_enabled", "false" } }, true },
-    { "+ azimuth coverage", { { "verify_min_coverage", "0" } }, true },
+    { "+ azimuth coverage", { { "verify_min_coverage", "0" }, { "loop_min_coverage", "0" } }, true },
     { "+ place views in the index", { { "rank_views", "1" } }, true },
     { "+ member checks", { { "member_checks", "0" } }, true },
     { "+ neighbours first", { { "jump_margin", "1" } }, true },

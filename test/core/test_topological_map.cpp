@@ -456,6 +456,37 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   EXPECT_TRUE(d.loop_closure);
 }
 
+TEST(TopologicalMap, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
+{
+  // Places 0 = {0}, 1 = {1}, 2 = {2} in a row (edges 0-1, 1-2). Frame 3 matches place 2 (0.4)
+  // and place 0 (0.9), which is not a neighbour of 2: taken only when the matches with frame 0
+  // reach loop_min_coverage of the panorama (a look-alike matches in one part of it). Frame 3
+  // matching place 1 instead, a neighbour, is taken whatever the coverage.
+  for (const double coverage : { 0.25, 0.75 })
+  {
+    for (const FrameIndex target : { FrameIndex{ 0 }, FrameIndex{ 1 } })
+    {
+      ScriptedSimilarity s;
+      s.set(3, 2, 0.4);
+      s.set(3, target, 0.9);
+      const auto sim = [&s, target, coverage](FrameIndex q, FrameIndex b) {
+        return PairSimilarity(s(q, b), b == target ? coverage : 1.0);
+      };
+      MapParams p = scriptParams();
+      p.loop_min_coverage = 0.5;
+      p.revisit_candidates = 1;
+      TopologicalMap map(p);
+      for (FrameIndex f : { 0, 1, 2 })
+        ASSERT_TRUE(map.addFrame(frame(f), false, {}, sim).new_place);
+      const auto ranked = [target] { return std::vector<Candidate>{ { static_cast<PlaceId>(target), -1 } }; };
+      const auto d = map.addFrame(frame(3), false, ranked, sim);
+      const bool taken = target == 1 || coverage >= 0.5;
+      EXPECT_EQ(d.place, taken ? target : 2) << "target " << target << " coverage " << coverage;
+      EXPECT_EQ(d.loop_closure, taken) << "target " << target << " coverage " << coverage;
+    }
+  }
+}
+
 TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAnchor)
 {
   // Place 0 = {0, 1, 2} with R = 1 (C 0.9 between neighbours, 0.5 between 0 and 2): members 0

@@ -61,10 +61,11 @@ struct MapParams
   int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
   int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
   int loop_consistency = 2;           ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
-  int member_checks = 3;              ///< recent kept members of the current place compared when its R fails (0 = R only)
+  int member_checks = 3;              ///< members bounding the current place (its views) compared when its R fails (0 = R only)
   double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
   double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
   double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
+  double loop_min_coverage = 0.0;     ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
   bool absorb_duplicates = true;      ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
@@ -254,7 +255,7 @@ void visitParams(P& p, Visitor&& visit)
                    1, 100 },
         p.map.loop_consistency);
   visit(ParamInfo{ "member_checks", "count",
-                   "most recent kept members of the current place compared when its representative fails (0 = representative only)",
+                   "members that bound the current place (its views) compared when its representative fails (0 = representative only)",
                    0, 10000 },
         p.map.member_checks);
   visit(ParamInfo{ "member_anchor", "ratio",
@@ -269,6 +270,11 @@ void visitParams(P& p, Visitor&& visit)
                    "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
                    1.0, 100.0 },
         p.map.jump_margin);
+  visit(ParamInfo{ "loop_min_coverage", "fraction",
+                   "a jump to a place that is not a neighbour (and a \"where am I\" answer) needs verified matches in this "
+                   "share of the frame's textured 30-degree azimuth sectors (0 = off)",
+                   0.0, 1.0 },
+        p.map.loop_min_coverage);
   visit(ParamInfo{ "absorb_duplicates", "bool",
                    "merge a place opened on this visit into the established place a frame finds it duplicates" },
         p.map.absorb_duplicates);

@@ -130,7 +130,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   {
     const Place& here = places_.at(current_);
     ask({ here.record.representative });
-    here_rep = similarity(frame.frame, here.record.representative);
+    here_rep = similarity(frame.frame, here.record.representative).value;
     here_best = here_rep;
     here_base = here.record.representative;
     ++decision.num_compared;
@@ -141,7 +141,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
       ask(bounds);
       for (FrameIndex m : bounds)
       {
-        const double c = similarity(frame.frame, m);
+        const double c = similarity(frame.frame, m).value;
         ++decision.num_compared;
         if (c > here_best)
         {
@@ -204,7 +204,10 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     FrameIndex neighbour_base = -1;
     for (std::size_t i = 0; i < to_verify.size(); ++i)
     {
-      const double c = similarity(frame.frame, bases[i]);
+      // A jump needs matches all around the panorama: a look-alike elsewhere matches only where
+      // it looks alike. Along the graph the sequence is the evidence.
+      const PairSimilarity r = similarity(frame.frame, bases[i]);
+      const double c = adjacent(current_, to_verify[i]) || r.coverage >= params_.loop_min_coverage ? r.value : 0.0;
       ++decision.num_compared;
       if (c > rival_s)
       {
@@ -271,7 +274,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     if (rival_base != target.record.representative)
     {
       ask({ target.record.representative });
-      rival_rep = similarity(frame.frame, target.record.representative);
+      rival_rep = similarity(frame.frame, target.record.representative).value;
       ++decision.num_compared;
     }
     decision.base_frame = rival_base;
@@ -408,7 +411,7 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
     double c = s;
     if (j != rep)
     {
-      c = similarity(record.frame, j);
+      c = similarity(record.frame, j).value;
       ++decision.num_member_updates;
     }
     place.sim[ordered(record.frame, j)] = c;
@@ -502,7 +505,7 @@ std::vector<std::pair<PlaceId, double>> TopologicalMap::rank(FrameIndex query, c
 {
   std::vector<std::pair<PlaceId, double>> ranked;
   const auto consider = [&](const Place& place) {
-    ranked.emplace_back(place.record.id, similarity(query, place.record.representative));
+    ranked.emplace_back(place.record.id, similarity(query, place.record.representative).value);
   };
   if (candidates.empty())
   {

@@ -96,12 +96,21 @@ struct Place
   std::map<std::pair<FrameIndex, FrameIndex>, double> sim;
 };
 
+/** @brief C of a frame with a frame of the map, and how much of the panorama its matches span. */
+struct PairSimilarity
+{
+  double value = 0.0;     ///< C(query, base)
+  double coverage = 1.0;  ///< share of the query's textured azimuth sectors its verified matches reach (1: unknown)
+  /// Implicit on purpose: a plain C (coverage unknown) is a PairSimilarity.
+  PairSimilarity(double c = 0.0, double share = 1.0) : value(c), coverage(share) {}
+};
+
 /** @brief The incremental topological map. Not thread-safe: one writer. */
 class TopologicalMap
 {
 public:
-  /// C(query, base): similarity of frame `query` to frame `base`.
-  using SimilarityFn = std::function<double(FrameIndex query, FrameIndex base)>;
+  /// C(query, base): similarity of frame `query` to frame `base` (and the coverage of its matches).
+  using SimilarityFn = std::function<PairSimilarity(FrameIndex query, FrameIndex base)>;
   /// The places to compare in step 2, best first, each with the view to compare; called when
   /// step 2 runs. An empty function (or an empty result) means every place, by representative.
   using CandidateFn = std::function<std::vector<Candidate>()>;
