@@ -13,10 +13,11 @@ int32 num_regions               # JSEG regions in the frame
 int32 num_features              # features (MSER + SIFT) in the frame
 int32 num_tentative             # tentative descriptor matches with the chosen representative
 int32 num_inliers               # matches surviving GTM and the panoramic verification with it
-float64 relative_heading        # rad in (-pi, pi]: heading of the frame relative to the compared
-                                # representative's (positive: turned left, counter-clockwise, for
-                                # panoramas whose x runs left to right); NaN for a new place or
-                                # when unknown
+float64 relative_heading        # rad in (-pi, pi]: heading of the frame relative to compared_frame's
+                                # (positive: turned left, counter-clockwise, for panoramas whose x
+                                # runs left to right); NaN for a new place or when unknown
+int64 compared_frame            # the map frame similarity and heading refer to: the place's
+                                # representative or a member that bounds it; -1 for a new place
 int32 num_compared              # representatives compared with the frame
 string[] stage_names            # pipeline stages, in order (e.g. "segmentation", "features")
 float64[] stage_ms              # milliseconds spent in stage_names[i]

@@ -202,6 +202,7 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
   msg.num_tentative = result.num_tentative;
   msg.num_inliers = result.num_inliers;
   msg.relative_heading = result.heading;
+  msg.compared_frame = result.decision.new_place ? -1 : result.decision.base_frame;
   msg.num_compared = result.decision.num_compared;
   msg.stage_names.reserve(result.times.stages.size());
   msg.stage_ms.reserve(result.times.stages.size());
@@ -230,6 +231,7 @@ omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& 
   msg.num_features = result.num_features;
   msg.num_compared = static_cast<std::int32_t>(result.ranked.size());
   msg.relative_heading = std::numeric_limits<double>::quiet_NaN();
+  msg.compared_frame = -1;
   if (!result.ranked.empty())
   {
     const omni_topo_slam::RankedPlace& best = result.ranked.front();
@@ -239,6 +241,7 @@ omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& 
     {
       msg.place = best.place;
       msg.relative_heading = best.heading;
+      msg.compared_frame = best.frame;
     }
   }
   msg.stage_names.push_back("localization");

@@ -501,6 +501,8 @@ TEST(EventToMsg, CopiesDecisionCountsAndStagesInOrder)
   result.decision.loop_closure = true;
   result.decision.similarity = 0.33;
   result.decision.num_compared = 4;
+  result.decision.base_frame = 17;
+  result.heading = -0.75;
   result.num_regions = 11;
   result.num_features = 500;
   result.num_tentative = 80;
@@ -525,6 +527,11 @@ TEST(EventToMsg, CopiesDecisionCountsAndStagesInOrder)
   EXPECT_DOUBLE_EQ(msg.total_ms, 43.0);
   EXPECT_EQ(msg.rejected_frames, 3);
   EXPECT_EQ(msg.dropped_frames, 2);
+  EXPECT_EQ(msg.compared_frame, 17);
+  EXPECT_DOUBLE_EQ(msg.relative_heading, -0.75);
+  // A new place was compared with nothing.
+  result.decision.new_place = true;
+  EXPECT_EQ(eventToMsg(result, header, 3, 2).compared_frame, -1);
 }
 
 TEST(QueryToMsg, BestPlaceOnlyAtOrAboveTheJoinThreshold)
@@ -573,6 +580,7 @@ TEST(LocalizationToMsg, NamesTheBestPlaceAndItsHeadingOnlyAtOrAboveTheJoinThresh
   EXPECT_DOUBLE_EQ(msg.similarity, 0.30);
   EXPECT_EQ(msg.num_inliers, 50);
   EXPECT_DOUBLE_EQ(msg.relative_heading, 1.25);
+  EXPECT_EQ(msg.compared_frame, 17);
   EXPECT_FALSE(msg.new_place);
 
   // Below the threshold the place is unknown, and so is the heading; the similarity still says how close.
@@ -580,6 +588,7 @@ TEST(LocalizationToMsg, NamesTheBestPlaceAndItsHeadingOnlyAtOrAboveTheJoinThresh
   EXPECT_EQ(msg.place, -1);
   EXPECT_DOUBLE_EQ(msg.similarity, 0.30);
   EXPECT_TRUE(std::isnan(msg.relative_heading));
+  EXPECT_EQ(msg.compared_frame, -1);
 
   result.ranked.clear();
   msg = localizationToMsg(result, 0.12, header, 44, 7.5, 1, 0);
