@@ -94,7 +94,7 @@ verify_min_coverage: 0
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
-join_threshold: 0.12
+join_threshold: 0.08
 # recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
 recompute_threshold: 0.05
 # frames with fewer features stay in the current place [count]; range 0 .. 1e+06

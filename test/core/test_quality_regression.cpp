@@ -16,48 +16,63 @@ using namespace omni_topo_slam;
 
 namespace
 {
-/// The sequence: campus seed 303 (neither a tuning nor a held-out seed), 512x155, lap 0 and the
-/// first third of the relit, offset lap 1: 1,040 frames, about 40 s on a 2-core machine.
-constexpr std::uint64_t kSeed = 303;
-constexpr int kWidth = 512;
-constexpr int kHeight = 155;
-constexpr long kFrames = 1040;
-
 /** @brief A floor on one figure: measured value and tolerance. */
 struct Floor
 {
-  const char* figure;
-  double measured;   ///< with the defaults of 2026-12-14, second choice (affine patches, join_threshold 0.12)
+  double measured;   ///< with the defaults when the floor was set
   double tolerance;  ///< allowed drop
 };
-// Raised on 2026-12-14 (from 0.597 / 0.142 / 0.778): a place keeps the members that bound it, and
-// the procedure then chose join_threshold 0.12 under its precision floor (doc/evaluation.md,
-// "Choosing the defaults").
-const Floor kRevisitPrecision{ "revisit precision", 0.908, 0.10 };
-const Floor kRevisitRecall{ "revisit recall", 0.212, 0.06 };
-const Floor kNodePrecision{ "node precision", 0.802, 0.10 };
-/// Nodes per place must stay below this (the old defaults scored 7; the oracle 1.0).
-constexpr double kMaxNodesPerPlace = 2.0;
 
-void expectAtLeast(double value, const Floor& floor)
+/** @brief One regression sequence: a world, its seed and size, its floors. */
+struct Case
+{
+  const char* world;
+  std::uint64_t seed;
+  long frames;
+  Floor revisit_precision;
+  Floor revisit_recall;
+  Floor node_precision;
+  double max_nodes_per_place;  ///< the oracle scores 1.0
+};
+
+// Seed 303 is neither a tuning seed (101) nor the held-out one (202). 512x155: lap 0 and the
+// first part of the relit, offset lap 1 (about 40 s per world on a 2-core machine).
+constexpr int kWidth = 512;
+constexpr int kHeight = 155;
+// Set on 2026-12-18 with the defaults the procedure chose then (join_threshold 0.08 with the
+// panoramic verification, loop consistency, member checks, views and absorbed duplicates;
+// doc/evaluation.md, "Current figures"). Campus precision was lowered from a floor of 0.808
+// (0.908 measured with join_threshold 0.12) to 0.717: the chosen defaults trade it for recall
+// (0.212 then, 0.723 now) and fewer split places; the museum, the third world, is new.
+const Case kCases[] = {
+  { "campus", 303, 1040, { 0.797, 0.08 }, { 0.723, 0.08 }, { 0.843, 0.08 }, 2.0 },
+  { "museum", 303, 1040, { 0.858, 0.08 }, { 0.726, 0.08 }, { 0.898, 0.08 }, 3.5 },
+};
+
+void expectAtLeast(const char* world, const char* figure, double value, const Floor& floor)
 {
   EXPECT_GE(value, floor.measured - floor.tolerance)
-      << floor.figure << " " << value << " fell below " << floor.measured << " - " << floor.tolerance;
+      << world << ": " << figure << " " << value << " fell below " << floor.measured << " - " << floor.tolerance;
 }
+
+class QualityRegression : public ::testing::TestWithParam<Case>
+{
+};
 }  // namespace
 
-TEST(QualityRegression, CampusSequenceKeepsItsFigures)
+TEST_P(QualityRegression, SequenceKeepsItsFigures)
 {
+  const Case& c = GetParam();
   synth::SynthOptions options;
-  options.world = "campus";
-  options.seed = kSeed;
+  options.world = c.world;
+  options.seed = c.seed;
   options.laps = 3;
   options.width = kWidth;
   options.height = kHeight;
-  options.max_frames = kFrames;
+  options.max_frames = c.frames;
   const synth::SyntheticSequence sequence(options);
   const std::vector<GroundTruthFrame> truth = sequence.groundTruth();
-  ASSERT_EQ(truth.size(), static_cast<std::size_t>(kFrames));
+  ASSERT_EQ(truth.size(), static_cast<std::size_t>(c.frames));
 
   Pipeline pipeline{ Params{} };
   for (std::size_t i = 0; i < truth.size(); ++i)
@@ -67,12 +82,15 @@ TEST(QualityRegression, CampusSequenceKeepsItsFigures)
   }
   const MapEvaluation e = evaluateMap(pipeline.snapshot(), truth);
   ASSERT_GT(e.overall.revisits.ground_truth, 100u) << "the sequence must hold revisits to score";
-  std::cout << "quality: revisit precision " << e.overall.revisitPrecision() << ", recall " << e.overall.revisitRecall()
-            << ", node precision " << e.overall.nodePrecision() << ", nodes per place " << e.overall.nodesPerPlace()
-            << std::endl;
-  expectAtLeast(e.overall.revisitPrecision(), kRevisitPrecision);
-  expectAtLeast(e.overall.revisitRecall(), kRevisitRecall);
-  expectAtLeast(e.overall.nodePrecision(), kNodePrecision);
-  EXPECT_LE(e.overall.nodesPerPlace(), kMaxNodesPerPlace);
-  EXPECT_GE(e.overall.nodesPerPlace(), 0.5);  // and not lumped into a few huge places
+  std::cout << "quality " << c.world << ": revisit precision " << e.overall.revisitPrecision() << ", recall "
+            << e.overall.revisitRecall() << ", node precision " << e.overall.nodePrecision() << ", nodes per place "
+            << e.overall.nodesPerPlace() << std::endl;
+  expectAtLeast(c.world, "revisit precision", e.overall.revisitPrecision(), c.revisit_precision);
+  expectAtLeast(c.world, "revisit recall", e.overall.revisitRecall(), c.revisit_recall);
+  expectAtLeast(c.world, "node precision", e.overall.nodePrecision(), c.node_precision);
+  EXPECT_LE(e.overall.nodesPerPlace(), c.max_nodes_per_place) << c.world;
+  EXPECT_GE(e.overall.nodesPerPlace(), 0.4) << c.world << ": not lumped into a few huge places";
 }
+
+INSTANTIATE_TEST_SUITE_P(Worlds, QualityRegression, ::testing::ValuesIn(kCases),
+                         [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.world); });

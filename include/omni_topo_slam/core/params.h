@@ -54,7 +54,7 @@ struct MatchParams
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
 struct MapParams
 {
-  double join_threshold = 0.12;       ///< tau_join: join a place if C(I, R) >= this
+  double join_threshold = 0.08;       ///< tau_join: join a place if C(I, R) >= this
   double recompute_threshold = 0.05;  ///< Th_min: recompute R when Th_min <= C <= N_R
   int min_features = 40;              ///< fewer features: low confidence, stay in current place
   int max_member_features = 12;       ///< members per place whose features are kept for R updates
