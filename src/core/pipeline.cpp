@@ -330,6 +330,18 @@ void Pipeline::reset()
   details_ = FrameDetails{};
 }
 
+void Pipeline::setMapParams(const MapParams& map)
+{
+  if (map.wrap != params_.map.wrap)
+    throw std::invalid_argument("parameter 'panorama_wrap' cannot change on a running pipeline: the features "
+                                "and similarities of the map were computed with it");
+  Params next = params_;
+  next.map = map;
+  validate(next);
+  map_.setParams(map);
+  params_ = next;
+}
+
 void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
                        const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
                        std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session)

@@ -1,6 +1,9 @@
 // The whole per-frame method on photographic "panoramas": revisits, new places, queries, bad input.
 #include <malloc.h>
 
+#include <stdexcept>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -188,4 +191,42 @@ TEST(Pipeline, RepeatedFramesLeaveNoHeapBehind)
   const double per_frame = (heapInUse() - before) / 120.0;
   EXPECT_EQ(pipeline.map().numPlaces(), 1u);
   EXPECT_LT(per_frame, 64.0) << "bytes of heap left per frame";
+}
+
+// join_threshold tuned between frames (what ~set_parameters does on the node): the next frame
+// is decided with it; a value the registry refuses changes nothing, and neither does panorama_wrap.
+TEST(Pipeline, MapParamsChangeBetweenFramesAndRefusedValuesChangeNothing)
+{
+  Pipeline pipeline(testParams());
+  ASSERT_TRUE(feed(pipeline, strip(0, 0), 0).accepted);
+  const auto a1 = feed(pipeline, strip(0, 20), 1);
+  ASSERT_FALSE(a1.record.new_place) << "similarity " << a1.record.similarity;
+  ASSERT_LT(a1.record.similarity, 1.0);
+
+  MapParams map = pipeline.params().map;
+  map.join_threshold = 1.0;  // no frame of another pose is that similar
+  pipeline.setMapParams(map);
+  EXPECT_EQ(pipeline.params().map.join_threshold, 1.0);
+  EXPECT_EQ(pipeline.map().params().join_threshold, 1.0);
+  const auto a2 = feed(pipeline, strip(0, 10), 2);
+  EXPECT_TRUE(a2.record.new_place) << "similarity " << a2.record.similarity;
+
+  MapParams bad = map;
+  bad.join_threshold = -0.1;
+  EXPECT_THROW(pipeline.setMapParams(bad), std::invalid_argument);
+  bad = map;
+  bad.wrap = !map.wrap;
+  bad.join_threshold = 0.12;
+  try
+  {
+    pipeline.setMapParams(bad);
+    ADD_FAILURE() << "panorama_wrap changed on a running pipeline";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("panorama_wrap"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(pipeline.params().map.join_threshold, 1.0);
+  EXPECT_EQ(pipeline.map().params().join_threshold, 1.0);
+  EXPECT_EQ(pipeline.params().map.wrap, map.wrap);
 }

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 #include "omni_topo_slam/core/mapping/topological_map.h"
 
@@ -654,4 +656,65 @@ TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
     restored.restore(map.snapshot(), {}, {});
     EXPECT_EQ(restored.nextPlaceId(), 3);
   }
+}
+
+TEST(TopologicalMap, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing)
+{
+  // Place 0 = {0, 1} (R = 0). Frame 2 is as similar to both members as frame 1 was to frame 0.
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.4);
+  s.set(2, 0, 0.4);
+  s.set(2, 1, 0.4);
+  s.set(3, 2, 0.4);
+  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  TopologicalMap kept(scriptParams());  // join_threshold 0.3 throughout
+  kept.addFrame(frame(0), false, {}, sim);
+  ASSERT_FALSE(kept.addFrame(frame(1), false, {}, sim).new_place);
+  TopologicalMap tuned = kept;
+
+  // At 0.3 frame 2 joins place 0; at 0.5, set between frames 1 and 2, it opens place 1.
+  MapParams p = scriptParams();
+  p.join_threshold = 0.5;
+  tuned.setParams(p);
+  EXPECT_DOUBLE_EQ(tuned.params().join_threshold, 0.5);
+  const auto joined = kept.addFrame(frame(2), false, {}, sim);
+  EXPECT_FALSE(joined.new_place);
+  EXPECT_EQ(joined.place, 0);
+  const auto opened = tuned.addFrame(frame(2), false, {}, sim);
+  EXPECT_TRUE(opened.new_place);
+  EXPECT_EQ(opened.place, 1);
+
+  // Out of the registry's range, or against its cross-check: refused, naming the parameter and
+  // its range, and nothing changes (not even the valid join_threshold given beside).
+  MapParams bad = p;
+  bad.join_threshold = 1.5;
+  try
+  {
+    tuned.setParams(bad);
+    ADD_FAILURE() << "join_threshold 1.5 was accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'join_threshold' = 1.5 is out of range [0, 1]"), std::string::npos) << what;
+  }
+  bad = p;
+  bad.join_threshold = 0.3;
+  bad.recompute_threshold = 0.6;  // above join_threshold
+  try
+  {
+    tuned.setParams(bad);
+    ADD_FAILURE() << "recompute_threshold above join_threshold was accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'recompute_threshold'"), std::string::npos) << what;
+    EXPECT_NE(what.find("must not exceed 'join_threshold'"), std::string::npos) << what;
+  }
+  EXPECT_DOUBLE_EQ(tuned.params().join_threshold, 0.5);
+  EXPECT_DOUBLE_EQ(tuned.params().recompute_threshold, 0.1);
+  // Still 0.5: frame 3 (0.4 to frame 2) opens a place, where 0.3 would have joined it.
+  EXPECT_TRUE(tuned.addFrame(frame(3), false, {}, sim).new_place);
+  EXPECT_EQ(tuned.numPlaces(), 3u);
 }

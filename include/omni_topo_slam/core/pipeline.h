@@ -123,6 +123,15 @@ public:
   const FrameDetails& lastDetails() const { return details_; }
 
   const Params& params() const { return params_; }
+  /**
+   * @brief Changes the map's decision parameters between two frames (e.g. join_threshold tuned
+   * live): the next process() and query() use them. Not while a frame is processed: the
+   * pipeline has one writer, so the caller serialises this with process() as with reset().
+   * @throws std::invalid_argument naming the parameter for a value out of its range (validate()
+   * of params.h) or for panorama_wrap, which shapes the stored features and cannot change on a
+   * running pipeline; nothing changes then
+   */
+  void setMapParams(const MapParams& map);
   /// Size of the images the map was built from (0x0 before the first frame).
   cv::Size imageSize() const { return image_size_; }
 

@@ -171,6 +171,17 @@ public:
   void clear();
 
   const MapParams& params() const { return params_; }
+  /// Replaces the decision parameters between two frames: the next addFrame (and rank) uses
+  /// them; the places, members and a pending jump's count stay as they are.
+  /// @throws std::invalid_argument naming the parameter and its allowed range (validate() of
+  /// params.h) for a value out of range; nothing changes then
+  void setParams(const MapParams& params)
+  {
+    Params all;
+    all.map = params;
+    validate(all);
+    params_ = params;
+  }
 
 private:
   /// Steps 1-4 for a frame with enough features and a non-empty map.
