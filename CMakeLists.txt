@@ -54,7 +54,8 @@ endif()
 # exported below (CATKIN_DEPENDS) and declared in package.xml.
 set(OMNI_TOPO_CATKIN_DEPENDS
   roscpp rosbag nodelet pluginlib image_transport cv_bridge sensor_msgs geometry_msgs nav_msgs
-  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs)
+  std_msgs std_srvs visualization_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros tf2_msgs
+  dynamic_reconfigure)
 find_package(catkin REQUIRED COMPONENTS ${OMNI_TOPO_CATKIN_DEPENDS} message_generation)
 # The tools' command lines (Boost.Program_options, also a dependency of rosbag).
 find_package(Boost REQUIRED COMPONENTS program_options)
@@ -64,6 +65,8 @@ add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg
 add_service_files(DIRECTORY srv FILES GetCurrentPlace.srv QueryPlace.srv GetMap.srv SaveMap.srv
                   LoadMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv SetMode.srv)
 generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
+# The parameters dynamic_reconfigure changes while the node runs (omni_topo_slam/TopoSlamConfig.h).
+generate_dynamic_reconfigure_options(cfg/TopoSlam.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -83,7 +86,7 @@ file(GLOB ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
 add_library(omni_topo_slam_ros ${ROS_SOURCES})
 target_include_directories(omni_topo_slam_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(omni_topo_slam_ros PUBLIC omni_topo_slam_core ${catkin_LIBRARIES})
-add_dependencies(omni_topo_slam_ros ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(omni_topo_slam_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
 add_executable(topo_slam_node src/nodes/topo_slam_node.cpp)
 target_link_libraries(topo_slam_node omni_topo_slam_ros)

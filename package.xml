@@ -34,6 +34,7 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_msgs</depend>
+  <depend>dynamic_reconfigure</depend>
   <!-- System libraries of the core and the tools. -->
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
