@@ -13,8 +13,10 @@
 #include <stdexcept>
 #include <system_error>
 
+#include <dynamic_reconfigure/server.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "omni_topo_slam/TopoSlamConfig.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/route.h"
 #include "omni_topo_slam/ros/map_files.h"
@@ -168,6 +170,56 @@ void routeCoreLogToRosconsole()
   });
 }
 
+/// The live parameters of a dynamic_reconfigure config (cfg/TopoSlam.cfg) written over `params`.
+void applyConfig(const omni_topo_slam::TopoSlamConfig& config, omni_topo_slam::Params& params)
+{
+  auto& m = params.map;
+  m.join_threshold = config.join_threshold;
+  m.recompute_threshold = config.recompute_threshold;
+  m.loop_consistency = config.loop_consistency;
+  m.jump_margin = config.jump_margin;
+  m.loop_min_coverage = config.loop_min_coverage;
+  m.member_anchor = config.member_anchor;
+  m.established_gap = config.established_gap;
+  params.runtime.process_every_n = config.process_every_n;
+  params.runtime.max_rate_hz = config.max_rate_hz;
+}
+
+/// The dynamic_reconfigure config of the live parameters in `params`.
+omni_topo_slam::TopoSlamConfig configOf(const omni_topo_slam::Params& params)
+{
+  omni_topo_slam::TopoSlamConfig config = omni_topo_slam::TopoSlamConfig::__getDefault__();
+  const auto& m = params.map;
+  config.join_threshold = m.join_threshold;
+  config.recompute_threshold = m.recompute_threshold;
+  config.loop_consistency = m.loop_consistency;
+  config.jump_margin = m.jump_margin;
+  config.loop_min_coverage = m.loop_min_coverage;
+  config.member_anchor = m.member_anchor;
+  config.established_gap = m.established_gap;
+  config.process_every_n = params.runtime.process_every_n;
+  config.max_rate_hz = params.runtime.max_rate_hz;
+  return config;
+}
+
+/// "key old -> new" for every parameter whose text differs, joined by ", " ("" if none).
+std::string changedParams(const omni_topo_slam::Params& before, const omni_topo_slam::Params& after)
+{
+  std::vector<std::string> old_values;
+  omni_topo_slam::visitParams(before, [&](const omni_topo_slam::ParamInfo&, const auto& value) {
+    old_values.push_back(omni_topo_slam::paramToString(value));
+  });
+  std::string changes;
+  std::size_t i = 0;
+  omni_topo_slam::visitParams(after, [&](const omni_topo_slam::ParamInfo& info, const auto& value) {
+    const std::string now = omni_topo_slam::paramToString(value);
+    if (now != old_values[i])
+      changes += concat(changes.empty() ? "" : ", ", info.key, " ", old_values[i], " -> ", now);
+    ++i;
+  });
+  return changes;
+}
+
 /// The resolved name of the input topic for the chosen transport.
 std::string inputTopic(const ros::NodeHandle& nh, const omni_topo_slam::Params& params)
 {
@@ -239,6 +291,11 @@ TopoSlamRos::~TopoSlamRos()
   compressed_sub_.shutdown();
   for (auto& service : services_)
     service.shutdown();
+  if (reconfigure_)
+  {
+    reconfigure_->clearCallback();  // waits for a change being applied
+    reconfigure_.reset();
+  }
   map_timer_.stop();
   diagnostics_timer_.stop();
   // The worker finishes (commits, publishes) the frame in flight; waiting frames are discarded.
@@ -372,6 +429,12 @@ void TopoSlamRos::advertise()
   services_.push_back(pnh_.advertiseService("reset", &TopoSlamRos::reset, this));
   services_.push_back(pnh_.advertiseService("pause", &TopoSlamRos::pause, this));
   services_.push_back(pnh_.advertiseService("resume", &TopoSlamRos::resume, this));
+  // dynamic_reconfigure (~set_parameters, ~parameter_descriptions, ~parameter_updates), started
+  // from the values loaded above, so that dynparam get and rqt_reconfigure show the node's own.
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<omni_topo_slam::TopoSlamConfig>>(reconfigure_mutex_, pnh_);
+  reconfigure_->updateConfig(configOf(params_));
+  reconfigure_->setCallback(
+      [this](omni_topo_slam::TopoSlamConfig& config, std::uint32_t level) { reconfigure(config, level); });
 
   diagnostics_.setHardwareID("none");
   diagnostics_.add("topological SLAM", this, &TopoSlamRos::diagnose);
@@ -429,11 +492,10 @@ std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header
   }
   if (paused_)
     return std::nullopt;
-  if (frame % params_.runtime.process_every_n != 0)
-    return std::nullopt;
   {
+    // Under the lock: dynamic_reconfigure changes both (reconfigure()).
     std::lock_guard<std::mutex> lock(input_mutex_);
-    if (!rate_throttle_.admit(stamp))
+    if (frame % params_.runtime.process_every_n != 0 || !rate_throttle_.admit(stamp))
       return std::nullopt;
   }
   return frame;
@@ -1233,6 +1295,40 @@ bool TopoSlamRos::resume(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
   res.success = true;
   res.message = was_paused ? "resumed" : "not paused";
   return true;
+}
+
+void TopoSlamRos::reconfigure(omni_topo_slam::TopoSlamConfig& config, std::uint32_t level)
+{
+  if (level == 0)
+    return;  // nothing differs from the values in force (a plain read of the config)
+  // This callback is the only writer of params_ and the server serialises it: reading needs no lock.
+  omni_topo_slam::Params next = params_;
+  applyConfig(config, next);
+  const std::string changes = changedParams(params_, next);
+  try
+  {
+    omni_topo_slam::validate(next);  // the ranges and cross-checks of the start-up
+    // Between two frames, as ~reset and ~set_mode: the worker holds the lock for a whole frame.
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    pipeline_->setMapParams(next.map);
+    params_.map = next.map;
+  }
+  catch (const std::invalid_argument& e)
+  {
+    ROS_WARN("%s: dynamic_reconfigure: refused %s: %s; the values in force stay", pnh_.getNamespace().c_str(),
+             changes.c_str(), e.what());
+    config = configOf(params_);  // what the server stores and answers
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    if (next.runtime.max_rate_hz != params_.runtime.max_rate_hz)
+      rate_throttle_ = StampThrottle(next.runtime.max_rate_hz);
+    params_.runtime.process_every_n = next.runtime.process_every_n;
+    params_.runtime.max_rate_hz = next.runtime.max_rate_hz;
+  }
+  if (!changes.empty())
+    ROS_INFO("%s: dynamic_reconfigure: %s", pnh_.getNamespace().c_str(), changes.c_str());
 }
 
 // ---------------------------------------------------------------------------------------------

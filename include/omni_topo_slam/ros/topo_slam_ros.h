@@ -10,6 +10,12 @@
  * - Services run on the spinner threads, concurrently with the worker: the pipeline and the
  *   database are guarded by one mutex, so a service waits at most for the frame in flight and a
  *   frame waits for a running service (query_place extracts features under the lock).
+ * - dynamic_reconfigure (~set_parameters, cfg/TopoSlam.cfg) changes the map's thresholds the
+ *   same way, under that mutex, so a change takes effect between two frames, never inside one;
+ *   ~process_every_n and ~max_rate_hz change under the input lock and apply to the next image.
+ *   The server holds each value to its range; a change the registry's validation (params.h)
+ *   refuses (recompute_threshold above join_threshold) is refused whole, with a warning, and the
+ *   server reports the values still in force.
  *
  * Frame indices: the index of a message is the number of image messages received before it,
  * counting those skipped by ~process_every_n, those received while paused, rejected and dropped
@@ -45,6 +51,7 @@
 #include <thread>
 #include <vector>
 
+#include <boost/thread/recursive_mutex.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <image_transport/image_transport.h>
@@ -63,6 +70,17 @@
 #include "omni_topo_slam/ros/frame_queue.h"
 #include "omni_topo_slam/ros/log_throttle.h"
 #include "omni_topo_slam/ros/messages.h"
+
+namespace dynamic_reconfigure
+{
+template <class ConfigType>
+class Server;
+}  // namespace dynamic_reconfigure
+
+namespace omni_topo_slam
+{
+class TopoSlamConfig;  // generated from cfg/TopoSlam.cfg
+}  // namespace omni_topo_slam
 
 namespace omni_topo_slam_ros
 {
@@ -145,6 +163,10 @@ private:
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool resume(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  /// dynamic_reconfigure's callback (spinner thread, serialised by reconfigure_mutex_): validates
+  /// the live parameters and applies them between frames; a refused change resets `config` to
+  /// the values in force.
+  void reconfigure(omni_topo_slam::TopoSlamConfig& config, std::uint32_t level);
 
   // --- diagnostics
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
@@ -155,6 +177,8 @@ private:
 
   ros::NodeHandle nh_;
   ros::NodeHandle pnh_;
+  /// Loaded at start. The live ones change only in reconfigure(): params_.map under map_mutex_,
+  /// runtime.process_every_n and runtime.max_rate_hz under input_mutex_.
   omni_topo_slam::Params params_;
   std::string map_folder_;  ///< ~map_folder, expanded: where the map services may read and write
   std::string image_topic_;  ///< resolved input topic, for messages
@@ -187,10 +211,10 @@ private:
   /// Bumped when a load replaces the map: frames queued before belong to the old one.
   std::atomic<std::uint64_t> generation_{ 0 };
   std::atomic<bool> paused_{ false };
-  std::mutex input_mutex_;  ///< guards the two fields below
+  std::mutex input_mutex_;  ///< guards the fields below and params_.runtime's live ones
   double last_stamp_ = 0.0;
   Clock::time_point last_image_time_;
-  StampThrottle rate_throttle_;  ///< ~max_rate_hz (guarded by input_mutex_)
+  StampThrottle rate_throttle_;  ///< ~max_rate_hz
   // diagnostic_updater's checks: input frequency (ticked per received image, bounds
   // ~diagnostics_min/max_rate_hz) and stamp delay (ticked per processed frame, ~diagnostics_max_delay).
   double diagnostics_min_rate_;
@@ -222,6 +246,8 @@ private:
   ros::Publisher markers_pub_;
   image_transport::Publisher debug_pub_;
   std::vector<ros::ServiceServer> services_;
+  boost::recursive_mutex reconfigure_mutex_;  ///< the reconfigure server's (held during its callback)
+  std::unique_ptr<dynamic_reconfigure::Server<omni_topo_slam::TopoSlamConfig>> reconfigure_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   /// ~place_frame at the current place, latched on /tf_static (null: ~place_frame is empty).
