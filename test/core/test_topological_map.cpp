@@ -383,15 +383,18 @@ TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
   // Frame 11 also matches place 3, which frame 10 opened, better than place 0 (0.9, a frame of a
   // moment ago): that place is the pending frame's ordinary decision, no evidence against the
   // jump, and without a ranking (no revisit candidates) the pending place is verified anyway.
+  // Once the jump is taken, place 3, opened while waiting for it, duplicates place 0: it is
+  // absorbed (unless absorb_duplicates is off), frame 10 with it.
   ScriptedSimilarity s;
   s.set(10, 0, 0.8);
   s.set(11, 0, 0.8);
   s.set(11, 10, 0.9);
   const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
-  for (int consistency : { 1, 2 })
+  for (const auto& [consistency, absorb] : { std::pair{ 1, true }, std::pair{ 2, true }, std::pair{ 2, false } })
   {
     MapParams p = scriptParams();
     p.loop_consistency = consistency;
+    p.absorb_duplicates = absorb;
     TopologicalMap map(p);
     for (FrameIndex f : { 0, 1, 2 })
       map.addFrame(frame(f), false, {}, sim);
@@ -412,6 +415,19 @@ TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
       EXPECT_EQ(d11.place, 0);
       EXPECT_TRUE(d11.loop_closure);
       EXPECT_DOUBLE_EQ(d11.similarity, 0.8);
+      if (absorb)
+      {
+        ASSERT_EQ(d11.absorbed.size(), 1u);
+        EXPECT_EQ(d11.absorbed.front(), std::make_pair(PlaceId{ 3 }, PlaceId{ 0 }));
+        EXPECT_EQ(map.numPlaces(), 3u);
+        EXPECT_EQ(map.frames()[3].node, 0);
+        EXPECT_EQ(map.edges().count({ 0, 2 }), 1u);  // the edge 2-3 became 0-2
+      }
+      else
+      {
+        EXPECT_TRUE(d11.absorbed.empty());
+        EXPECT_EQ(map.numPlaces(), 4u);
+      }
     }
   }
 }

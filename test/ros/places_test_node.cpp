@@ -200,10 +200,13 @@ TEST(Routes, TheFewestPlacesBetweenTwoPlacesOrLabelsAlongDrivenEdges)
   EXPECT_FALSE(r.steps[2].has_pose);  // no tf here
   EXPECT_TRUE(std::isnan(r.length));
 
-  // Back at the dock: the first scene again closes the loop, and the kitchen is one edge away.
-  const auto back = playScenes("/places_route", kImageTopic, { seeds[0] }, 5, 200.0);
-  ASSERT_EQ(back.size(), 1u);
-  ASSERT_EQ(back[0].place, 0) << "the revisit did not close the loop";
+  // Back at the dock: the first scene again, twice (a jump to a place that is not a neighbour
+  // waits for loop_consistency frames in a row), closes the loop; the place the first of them
+  // opened duplicates the dock and is absorbed, and the kitchen is one edge away.
+  const auto back = playScenes("/places_route", kImageTopic, { seeds[0], seeds[0] }, 5, 200.0);
+  ASSERT_EQ(back.size(), 2u);
+  ASSERT_EQ(back[1].place, 0) << "the revisit did not close the loop";
+  ASSERT_EQ(getMap(node).places.size(), 5u) << "the duplicate of the dock stayed";
   r = route(node, -1, -1, "dock", "kitchen");
   ASSERT_TRUE(r.success) << r.message;
   EXPECT_EQ(placesOf(r), (std::vector<int>{ 0, 4 }));

@@ -284,8 +284,11 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     decision.loop_closure = true;  // (at a session start: relocalised in a known place)
     if (current_ != kNoPlace)
       addEdge(current_, rival);
-    // The frame matched both: the place opened on this visit duplicates the established one.
-    if (established && here_matches && params_.absorb_duplicates && places_.at(current_).record.label.empty())
+    // The place opened on this visit duplicates the one joined now: the frame matched both and
+    // the rival is the established place, or the place was opened by frames that were waiting
+    // for this jump (a detour; after a restart, the first frame's place).
+    if (params_.absorb_duplicates && ((established && here_matches) || detour) &&
+        places_.at(current_).record.label.empty())
       absorb(current_, rival, decision);
   }
   else if (here_matches)
