@@ -116,7 +116,7 @@ established_gap: 15
 # a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins) [ratio]; range 1 .. 100
 jump_margin: 1.25
 # a jump to a place that is not a neighbour (and a "where am I" answer) needs verified matches in this share of the frame's textured 30-degree azimuth sectors (0 = off) [fraction]; range 0 .. 1
-loop_min_coverage: 0
+loop_min_coverage: 0.5
 # merge a place opened on this visit into the established place a frame finds it duplicates
 absorb_duplicates: true
 # the image x axis wraps (360 degree panorama)

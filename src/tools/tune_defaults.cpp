@@ -78,8 +78,9 @@ The choice (printed after the grid): each run scores
 i.e. its revisit F1, discounted where it misses the node, edge and nodes-per-place targets of
 the quality issue. A grid point's score is its worst run (every world must work). The choice is
 the best-scoring point among those whose revisit precision reaches --precision-floor (default
-0.9) in every run, since a false loop closure costs a map more than a missed one; only when no
-point reaches it, the best-scoring point of all. Ties go to the earlier grid point.
+0.9) in every run, since a false loop closure costs a map more than a missed one. When no point
+reaches it, the floor becomes the best worst precision any point reaches, less 0.02, and the
+same rule applies. Ties go to the earlier grid point.
 With --leave-one-out the same rule also chooses on every subset of all worlds but one, and the
 figures on the world left out tell how the choice fares on a world it never saw.
 )";
@@ -464,6 +465,9 @@ RunFigures figuresOf(const std::string& world, std::uint64_t seed, const MapEval
   return { world, seed, score(e), std::isfinite(precision) ? precision : 0.0, e.overall };
 }
 
+/// How far below the best worst precision a point may be when no point reaches the floor.
+constexpr double kPrecisionSlack = 0.02;
+
 /** @brief A grid point chosen by the rule of the usage text. */
 struct Choice
 {
@@ -476,7 +480,10 @@ struct Choice
 /**
  * @brief The choice among grid points (figures[r]: every run of point r) over the runs whose
  * world is not `left_out` (empty: all runs): the best worst score among the points whose worst
- * revisit precision reaches `floor`, else the best worst score of all; ties to the earlier point.
+ * revisit precision reaches `floor`. When none does, the floor drops to the best worst precision
+ * reached, less kPrecisionSlack, and the same rule applies: precision still comes first (a point
+ * that is only a little less precise is not given up for a much better score); ties to the
+ * earlier point.
  */
 Choice choose(const std::vector<std::vector<RunFigures>>& figures, const std::string& left_out, double floor)
 {
@@ -504,7 +511,13 @@ Choice choose(const std::vector<std::vector<RunFigures>>& figures, const std::st
   c.index = best(true);
   c.floor_met = c.index < figures.size();
   if (!c.floor_met)
-    c.index = best(false);
+  {
+    floor = -std::numeric_limits<double>::infinity();
+    for (const double p : worst_precision)
+      floor = std::max(floor, p);
+    floor -= kPrecisionSlack;
+    c.index = best(true);
+  }
   c.worst_score = worst[c.index];
   c.worst_precision = worst_precision[c.index];
   return c;

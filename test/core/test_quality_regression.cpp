@@ -39,14 +39,14 @@ struct Case
 // first part of the relit, offset lap 1 (about 40 s per world on a 2-core machine).
 constexpr int kWidth = 512;
 constexpr int kHeight = 155;
-// Set on 2026-12-18 with the defaults the procedure chose then (join_threshold 0.08 with the
-// panoramic verification, loop consistency, member checks, views and absorbed duplicates;
-// doc/evaluation.md, "Current figures"). Campus precision was lowered from a floor of 0.808
-// (0.908 measured with join_threshold 0.12) to 0.717: the chosen defaults trade it for recall
-// (0.212 then, 0.723 now) and fewer split places; the museum, the third world, is new.
+// Set on 2026-12-18 with the defaults the procedure chose then (join_threshold 0.08 and
+// loop_min_coverage 0.5 with the panoramic verification, loop consistency, member checks, views
+// and absorbed duplicates; doc/evaluation.md, "Current figures"). Every campus floor was raised:
+// recall from 0.152 (0.212 measured at join_threshold 0.12) to 0.48, precision from 0.808 to
+// 0.95, node precision from 0.702 to 0.917. The museum, the third world, is new.
 const Case kCases[] = {
-  { "campus", 303, 1040, { 0.797, 0.08 }, { 0.723, 0.08 }, { 0.843, 0.08 }, 2.0 },
-  { "museum", 303, 1040, { 0.858, 0.08 }, { 0.726, 0.08 }, { 0.898, 0.08 }, 3.5 },
+  { "campus", 303, 1040, { 1.000, 0.05 }, { 0.560, 0.08 }, { 0.967, 0.05 }, 2.0 },
+  { "museum", 303, 1040, { 0.831, 0.08 }, { 0.703, 0.08 }, { 0.904, 0.08 }, 3.5 },
 };
 
 void expectAtLeast(const char* world, const char* figure, double value, const Floor& floor)

@@ -65,7 +65,7 @@ struct MapParams
   double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
   double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
   double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
-  double loop_min_coverage = 0.0;     ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
+  double loop_min_coverage = 0.5;     ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
   bool absorb_duplicates = true;      ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
   bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
 };
