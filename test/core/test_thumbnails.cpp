@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <set>
+#include <stdexcept>
 
 #include <sqlite3.h>
 #include <unistd.h>
@@ -69,7 +70,10 @@ public:
   TempFolder()
   {
     std::string pattern = (fs::temp_directory_path() / "thumbnails_XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data());
+    const char* made = ::mkdtemp(pattern.data());
+    if (made == nullptr)
+      throw std::runtime_error("cannot create a temporary folder from " + pattern);
+    path_ = made;
   }
   ~TempFolder()
   {
