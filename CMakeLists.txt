@@ -44,7 +44,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
-# The sanitizer and fuzz builds (scripts/sanitize, scripts/fuzz) stop here: core only.
+# The sanitizer and fuzz builds (scripts/sanitize, scripts/fuzz) stop here: the ROS-free
+# libraries and their tests only.
 if(OMNI_TOPO_CORE_ONLY)
   include(cmake/core_only.cmake)
   return()
@@ -70,14 +71,15 @@ generate_dynamic_reconfigure_options(cfg/TopoSlam.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES omni_topo_slam_core omni_topo_slam_ros
+  LIBRARIES omni_topo_slam_core omni_topo_slam_eval omni_topo_slam_synth omni_topo_slam_ros
   CATKIN_DEPENDS ${OMNI_TOPO_CATKIN_DEPENDS} message_runtime)
 
 # ---------------------------------------------------------------------------------------------
-# The ROS-free core: std, OpenCV (with its FLANN), Eigen, SQLite, yaml-cpp, nlohmann-json. No catkin.
-# Every .cpp under src/core/ belongs to it (defined in cmake/core_library.cmake).
+# The ROS-free libraries: std, OpenCV (with its FLANN), Eigen, SQLite, yaml-cpp, nlohmann-json. No
+# catkin. omni_topo_slam_core (src/core/, what the node runs), omni_topo_slam_eval (src/eval/) and
+# omni_topo_slam_synth (src/synth/), defined in cmake/libraries.cmake.
 # ---------------------------------------------------------------------------------------------
-include(cmake/core_library.cmake)
+include(cmake/libraries.cmake)
 
 # ---------------------------------------------------------------------------------------------
 # The ROS layer: conversions, parameter loading, the node/nodelet class.
@@ -99,17 +101,28 @@ target_link_libraries(omni_topo_slam_nodelet omni_topo_slam_ros)
 add_library(omni_topo_slam_tools STATIC src/tools/command_line.cpp)
 target_include_directories(omni_topo_slam_tools PUBLIC include ${Boost_INCLUDE_DIRS})
 target_link_libraries(omni_topo_slam_tools PUBLIC Boost::program_options)
-foreach(tool topo_slam_offline make_synthetic_bag evaluate_map query_place)
-  add_executable(${tool} src/tools/${tool}.cpp)
-  target_link_libraries(${tool} omni_topo_slam_ros omni_topo_slam_tools)
-endforeach()
+# Each tool links what it calls: topo_slam_offline and query_place the ROS layer (conversions,
+# markers), topo_slam_offline also the worlds (--synthetic); make_synthetic_bag and evaluate_map
+# only rosbag and the messages besides the ROS-free libraries.
+add_executable(topo_slam_offline src/tools/topo_slam_offline.cpp)
+target_link_libraries(topo_slam_offline omni_topo_slam_ros omni_topo_slam_synth omni_topo_slam_tools)
+add_executable(query_place src/tools/query_place.cpp)
+target_link_libraries(query_place omni_topo_slam_ros omni_topo_slam_tools)
+add_executable(make_synthetic_bag src/tools/make_synthetic_bag.cpp)
+target_include_directories(make_synthetic_bag PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(make_synthetic_bag omni_topo_slam_synth omni_topo_slam_eval omni_topo_slam_tools
+                      ${catkin_LIBRARIES})
+add_executable(evaluate_map src/tools/evaluate_map.cpp)
+target_include_directories(evaluate_map PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(evaluate_map omni_topo_slam_eval omni_topo_slam_tools ${catkin_LIBRARIES})
 
 # The parameter-selection harness: generated worlds in memory, no ROS at all.
 add_executable(tune_defaults src/tools/tune_defaults.cpp)
-target_link_libraries(tune_defaults omni_topo_slam_core)
+target_link_libraries(tune_defaults omni_topo_slam_synth omni_topo_slam_eval omni_topo_slam_core)
 
-install(TARGETS omni_topo_slam_core omni_topo_slam_ros omni_topo_slam_nodelet topo_slam_node
-                topo_slam_offline make_synthetic_bag evaluate_map query_place tune_defaults
+install(TARGETS omni_topo_slam_core omni_topo_slam_eval omni_topo_slam_synth omni_topo_slam_ros
+                omni_topo_slam_nodelet topo_slam_node topo_slam_offline make_synthetic_bag evaluate_map
+                query_place tune_defaults
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -125,7 +138,8 @@ if(CATKIN_ENABLE_TESTING)
   foreach(test_src ${CORE_TESTS})
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src})
-    target_link_libraries(${test_name} omni_topo_slam_core gtest_main)
+    omni_topo_libraries_of(${test_name} test_libraries)
+    target_link_libraries(${test_name} ${test_libraries} gtest_main)
     target_compile_definitions(${test_name} PRIVATE
       OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()
@@ -171,7 +185,8 @@ if(benchmark_FOUND)
   foreach(bench_src ${BENCHES})
     get_filename_component(bench_name ${bench_src} NAME_WE)
     add_executable(${bench_name} ${bench_src})
-    target_link_libraries(${bench_name} omni_topo_slam_core benchmark::benchmark)
+    omni_topo_libraries_of(${bench_name} bench_libraries)
+    target_link_libraries(${bench_name} ${bench_libraries} benchmark::benchmark)
     target_compile_definitions(${bench_name} PRIVATE OMNI_TOPO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()
 endif()

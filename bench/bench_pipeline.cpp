@@ -55,7 +55,7 @@
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;
 using omni_topo_slam::synth::SyntheticSequence;

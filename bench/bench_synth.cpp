@@ -24,7 +24,7 @@
 #include <string>
 #include <tuple>
 
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using omni_topo_slam::synth::SyntheticSequence;
 using omni_topo_slam::synth::SynthOptions;

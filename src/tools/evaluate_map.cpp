@@ -17,12 +17,12 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
-#include "omni_topo_slam/core/eval/map_plot.h"
-#include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/storage/atomic_file.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
+#include "omni_topo_slam/eval/ground_truth.h"
+#include "omni_topo_slam/eval/map_plot.h"
+#include "omni_topo_slam/eval/metrics.h"
 #include "omni_topo_slam/tools/command_line.h"
 
 namespace

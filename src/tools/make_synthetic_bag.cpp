@@ -4,7 +4,7 @@
  * (no ROS master needed): 360-degree panoramas on /camera/image_raw (sensor_msgs/Image, bgr8),
  * the true pose on /ground_truth/odom (nav_msgs/Odometry, map -> base_link) and on /tf, the
  * camera mounting on /tf_static, plus a ground-truth CSV `frame,stamp_sec,x,y,yaw,lap` and
- * optionally one PNG per frame. See include/omni_topo_slam/core/synth/ for the worlds, the
+ * optionally one PNG per frame. See include/omni_topo_slam/synth/ for the worlds, the
  * camera model and the trajectory.
  *
  * Exit codes: 0 success, 2 usage error (bad or missing argument, unwritable output), 1 failure
@@ -29,9 +29,9 @@
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
 #include "omni_topo_slam/core/progress.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/eval/ground_truth.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 #include "omni_topo_slam/tools/command_line.h"
 
 namespace fs = std::filesystem;

@@ -34,7 +34,7 @@
 #include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/visualization.h"
 #include "omni_topo_slam/tools/command_line.h"

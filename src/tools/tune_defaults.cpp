@@ -20,15 +20,15 @@
 #include <string>
 #include <vector>
 
-#include "omni_topo_slam/core/eval/map_plot.h"
-#include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/storage/map_json.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/eval/map_plot.h"
+#include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;
 

@@ -8,9 +8,9 @@
 #include <sstream>
 #include <string>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
 #include "omni_topo_slam/core/storage/atomic_file.h"
 #include "omni_topo_slam/core/storage/map_json.h"
+#include "omni_topo_slam/eval/ground_truth.h"
 
 namespace omni_topo_slam
 {

@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "omni_topo_slam/core/eval/map_plot.h"
-#include "omni_topo_slam/core/eval/metrics.h"
+#include "omni_topo_slam/eval/map_plot.h"
+#include "omni_topo_slam/eval/metrics.h"
 
 namespace omni_topo_slam
 {

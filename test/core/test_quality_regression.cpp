@@ -8,9 +8,9 @@
 
 #include <iostream>
 
-#include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/pipeline.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;
 

@@ -16,7 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "omni_topo_slam/core/pipeline.h"
-#include "omni_topo_slam/core/synth/paint.h"
+#include "omni_topo_slam/synth/paint.h"
 
 using namespace omni_topo_slam;
 

@@ -1,5 +1,5 @@
 /**
- * Tests of the synthetic world renderer (include/omni_topo_slam/core/synth/): the camera model on
+ * Tests of the synthetic world renderer (include/omni_topo_slam/synth/): the camera model on
  * a hand-built world with known geometry, the circular-shift property of yaw, determinism, the
  * trajectory and its ground truth, and the required features of the three worlds (reverse lap,
  * dark tunnel, aliased facades, lighting changes, walkers), the museum's own (a route that crosses
@@ -19,11 +19,11 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "omni_topo_slam/core/synth/renderer.h"
-#include "omni_topo_slam/core/synth/sensor.h"
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
-#include "omni_topo_slam/core/synth/texture.h"
-#include "omni_topo_slam/core/synth/world.h"
+#include "omni_topo_slam/synth/renderer.h"
+#include "omni_topo_slam/synth/sensor.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
+#include "omni_topo_slam/synth/texture.h"
+#include "omni_topo_slam/synth/world.h"
 
 using namespace omni_topo_slam;
 using namespace omni_topo_slam::synth;

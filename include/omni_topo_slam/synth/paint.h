@@ -14,7 +14,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/synth/texture.h"
+#include "omni_topo_slam/synth/texture.h"
 
 namespace omni_topo_slam
 {

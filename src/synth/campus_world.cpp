@@ -18,8 +18,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "omni_topo_slam/core/synth/paint.h"
-#include "omni_topo_slam/core/synth/world_builder.h"
+#include "omni_topo_slam/synth/paint.h"
+#include "omni_topo_slam/synth/world_builder.h"
 
 namespace omni_topo_slam
 {

@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/renderer.h"
+#include "omni_topo_slam/synth/renderer.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,13 +1,13 @@
-#include "omni_topo_slam/core/synth/synthetic_sequence.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "omni_topo_slam/core/synth/sensor.h"
-#include "omni_topo_slam/core/synth/texture.h"
-#include "omni_topo_slam/core/synth/world_builder.h"
+#include "omni_topo_slam/synth/sensor.h"
+#include "omni_topo_slam/synth/texture.h"
+#include "omni_topo_slam/synth/world_builder.h"
 
 namespace omni_topo_slam
 {

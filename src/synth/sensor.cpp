@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/sensor.h"
+#include "omni_topo_slam/synth/sensor.h"
 
 #include <algorithm>
 #include <cmath>

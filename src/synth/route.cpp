@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/route.h"
+#include "omni_topo_slam/synth/route.h"
 
 #include <algorithm>
 #include <cmath>

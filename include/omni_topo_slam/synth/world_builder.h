@@ -12,8 +12,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/synth/texture.h"
-#include "omni_topo_slam/core/synth/world.h"
+#include "omni_topo_slam/synth/texture.h"
+#include "omni_topo_slam/synth/world.h"
 
 namespace omni_topo_slam
 {

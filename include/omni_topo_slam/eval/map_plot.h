@@ -10,9 +10,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
-#include "omni_topo_slam/core/eval/metrics.h"
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
+#include "omni_topo_slam/eval/ground_truth.h"
+#include "omni_topo_slam/eval/metrics.h"
 
 namespace omni_topo_slam
 {

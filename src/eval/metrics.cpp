@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/eval/metrics.h"
+#include "omni_topo_slam/eval/metrics.h"
 
 #include <algorithm>
 #include <cctype>

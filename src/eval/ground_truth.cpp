@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/eval/ground_truth.h"
+#include "omni_topo_slam/eval/ground_truth.h"
 
 #include <algorithm>
 #include <charconv>

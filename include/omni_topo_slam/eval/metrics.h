@@ -42,8 +42,8 @@
 #include <string>
 #include <vector>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
+#include "omni_topo_slam/eval/ground_truth.h"
 
 namespace omni_topo_slam
 {

@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/world.h"
+#include "omni_topo_slam/synth/world.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "omni_topo_slam/core/synth/world_builder.h"
+#include "omni_topo_slam/synth/world_builder.h"
 
 namespace omni_topo_slam
 {

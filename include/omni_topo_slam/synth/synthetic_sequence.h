@@ -26,9 +26,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/eval/ground_truth.h"
-#include "omni_topo_slam/core/synth/renderer.h"
-#include "omni_topo_slam/core/synth/world.h"
+#include "omni_topo_slam/eval/ground_truth.h"
+#include "omni_topo_slam/synth/renderer.h"
+#include "omni_topo_slam/synth/world.h"
 
 namespace omni_topo_slam
 {

@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/eval/map_plot.h"
+#include "omni_topo_slam/eval/map_plot.h"
 
 #include <algorithm>
 #include <cmath>

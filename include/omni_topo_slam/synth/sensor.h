@@ -9,7 +9,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/synth/world.h"
+#include "omni_topo_slam/synth/world.h"
 
 namespace omni_topo_slam
 {

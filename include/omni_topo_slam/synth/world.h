@@ -37,9 +37,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/synth/route.h"
-#include "omni_topo_slam/core/synth/texture.h"
 #include "omni_topo_slam/core/types.h"
+#include "omni_topo_slam/synth/route.h"
+#include "omni_topo_slam/synth/texture.h"
 
 namespace omni_topo_slam
 {

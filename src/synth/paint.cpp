@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/paint.h"
+#include "omni_topo_slam/synth/paint.h"
 
 #include <algorithm>
 #include <cmath>

@@ -35,8 +35,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/synth/world.h"
 #include "omni_topo_slam/core/types.h"
+#include "omni_topo_slam/synth/world.h"
 
 namespace omni_topo_slam
 {

@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/synth/texture.h"
+#include "omni_topo_slam/synth/texture.h"
 
 #include <algorithm>
 #include <filesystem>
