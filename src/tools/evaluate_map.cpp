@@ -21,8 +21,11 @@
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "omni_topo_slam/eval/ground_truth.h"
+#include "omni_topo_slam/eval/loop_closures.h"
 #include "omni_topo_slam/eval/map_plot.h"
 #include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/eval/report.h"
+#include "omni_topo_slam/eval/sweeps.h"
 #include "omni_topo_slam/tools/command_line.h"
 
 namespace

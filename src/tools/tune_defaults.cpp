@@ -28,6 +28,7 @@
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/eval/map_plot.h"
 #include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/eval/sweeps.h"
 #include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;

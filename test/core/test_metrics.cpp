@@ -9,8 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "omni_topo_slam/eval/loop_closures.h"
 #include "omni_topo_slam/eval/map_plot.h"
 #include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/eval/report.h"
+#include "omni_topo_slam/eval/sweeps.h"
 
 namespace omni_topo_slam
 {

@@ -12,7 +12,7 @@
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/eval/ground_truth.h"
-#include "omni_topo_slam/eval/metrics.h"
+#include "omni_topo_slam/eval/sweeps.h"
 
 namespace omni_topo_slam
 {

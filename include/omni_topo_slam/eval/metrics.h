@@ -1,7 +1,9 @@
 /**
  * @file metrics.h
- * @brief Scores a topological map (or a loop-closure detector's output) against ground-truth
- * poses, with the definitions below (also in doc/evaluation.md, "The metrics").
+ * @brief Scores a topological map against ground-truth poses, with the definitions below (also
+ * in doc/evaluation.md, "The metrics"). A loop-closure detector's output is scored by the same
+ * definitions in loop_closures.h, threshold sweeps are in sweeps.h, the JSON and the tables of
+ * evaluate_map in report.h.
  *
  * With R = EvalParams::radius and T = EvalParams::min_gap, distances planar (x, y) and times the
  * ground-truth stamps:
@@ -36,9 +38,6 @@
 #pragma once
 
 #include <cstddef>
-#include <limits>
-#include <optional>
-#include <ostream>
 #include <string>
 #include <vector>
 
@@ -133,119 +132,5 @@ MapEvaluation evaluateMap(const MapSnapshot& map, const std::vector<GroundTruthF
  * @throws std::invalid_argument as evaluateMap does.
  */
 MapSnapshot oracleMap(const std::vector<GroundTruthFrame>& truth, const EvalParams& params = {});
-
-/** @brief One line of a loop-closure detector's output: `query_frame,match_frame[,score]`. */
-struct LoopClosureLine
-{
-  FrameIndex query = -1;
-  FrameIndex match = -1;
-  std::optional<double> score;  ///< higher = more confident
-};
-
-/**
- * @brief Parses detector lines. Blank lines and lines starting with '#' are skipped; so is a
- * first line that is a header (starts with a letter).
- * @param source named in error messages (a file name)
- * @throws std::runtime_error naming the source and line.
- */
-std::vector<LoopClosureLine> parseLoopClosureLines(const std::string& text, const std::string& source);
-
-/// Reads a detector's output file. @throws std::runtime_error naming the file and line.
-std::vector<LoopClosureLine> readLoopClosureCsv(const std::string& path);
-
-/** @brief Revisit counts of one lap. */
-struct LapRevisits
-{
-  int lap = kAllLaps;
-  RevisitCounts revisits;
-};
-
-/** @brief A detector's revisit figures. */
-struct DetectorEvaluation
-{
-  EvalParams params;
-  RevisitCounts overall;
-  std::vector<LapRevisits> per_lap;            ///< by the query's lap; empty when no lap is known
-  std::size_t lines_without_ground_truth = 0;  ///< lines whose query or match the truth lacks
-};
-
-/**
- * @brief Revisit precision and recall of a loop-closure detector.
- *
- * Every line is a prediction for its query; it is correct if the match lies within R of the
- * query and was taken at least T before it (the ground-truth revisit relation). A query with
- * several lines makes several predictions; it is recalled once if any of them is correct.
- * Ground-truth revisits are counted over all ground-truth frames, as for maps. Lines naming a
- * frame the ground truth lacks are not scored (counted apart).
- */
-DetectorEvaluation evaluateLoopClosures(const std::vector<LoopClosureLine>& lines,
-                                        const std::vector<GroundTruthFrame>& truth,
-                                        const EvalParams& params = {});
-
-/** @brief One point of a threshold sweep: the counts with every prediction scoring >= threshold. */
-struct PrPoint
-{
-  double threshold = 0.0;
-  RevisitCounts counts;
-};
-
-/** @brief A precision-recall curve from a threshold sweep. */
-struct PrCurve
-{
-  std::string name;                  ///< what was swept, for legends
-  std::size_t ground_truth = 0;      ///< ground-truth revisits (the recall denominator)
-  std::vector<PrPoint> points;       ///< one per distinct score, thresholds descending
-  /// Best recall of a point with precision 1: 0 if the first point already holds a wrong
-  /// prediction, NaN if there is no ground-truth revisit.
-  double recall_at_full_precision = 0.0;
-  double threshold_at_full_precision = std::numeric_limits<double>::quiet_NaN();  ///< NaN if none
-  double max_f1 = 0.0;                                                     ///< best F1 of a point
-  double threshold_at_max_f1 = std::numeric_limits<double>::quiet_NaN();  ///< NaN if no point
-};
-
-/**
- * @brief Replays the map's revisit decisions against a stricter similarity threshold.
- *
- * What is replayed: the map's node assignments stay as they are; a frame that evaluateMap counts
- * as a predicted revisit stays one at threshold t only if its FrameRecord::similarity (to the
- * representative it joined) is >= t; correctness is unchanged. A frame with no FrameRecord keeps
- * its prediction at every threshold. This APPROXIMATES re-running the mapper with acceptance
- * threshold t: a real re-run would open a new place for each rejected frame, and those places
- * would attract later frames, changing later assignments and similarities; that cascade is not
- * replayed. Thresholds below the run's own acceptance threshold cannot be explored (frames
- * refused then are not revisits here), so the curve starts at the run's operating point.
- */
-PrCurve sweepMapSimilarity(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth,
-                           const EvalParams& params = {});
-
-/**
- * @brief The detector's precision-recall curve over its score: at threshold t only lines with
- * score >= t count. Lines without a score are kept at every threshold.
- */
-PrCurve sweepLoopClosureScores(const std::vector<LoopClosureLine>& lines,
-                               const std::vector<GroundTruthFrame>& truth, const EvalParams& params = {});
-
-/** @brief Everything evaluate_map reports. */
-struct MetricsReport
-{
-  MapEvaluation map;
-  std::optional<MapEvaluation> oracle;
-  std::optional<PrCurve> sweep;
-  std::optional<DetectorEvaluation> detector;
-  std::optional<PrCurve> detector_sweep;
-};
-
-/**
- * @brief The report as JSON with stable keys: revisit_precision, revisit_recall, revisit_f1,
- * node_precision, node_recall, edge_precision, nodes_per_place, num_nodes, num_frames, the counts
- * behind them, per_lap: [...], oracle: {...}, sweep: {...}, loop_closures: {...}. NaN -> null.
- */
-std::string metricsToJson(const MetricsReport& report);
-
-/// Prints a table (overall, then one row per lap) of a map's figures; NaN prints as "-".
-void printEvaluationTable(std::ostream& os, const MapEvaluation& evaluation, const std::string& title);
-
-/// Prints the whole report: map, oracle, sweep and detector figures, for humans.
-void printReport(std::ostream& os, const MetricsReport& report);
 
 }  // namespace omni_topo_slam
