@@ -692,6 +692,207 @@ void printAblationTable(std::ostream& os, const std::vector<std::string>& rows, 
   }
   os << std::flush;
 }
+
+/// A list of (parameters, label) grid points.
+using GridPoints = std::vector<std::pair<Params, std::string>>;
+
+/// --ablation: the cumulative rows, then the defaults without each part, on every world and seed;
+/// a Markdown table per world and seed and, with --pr-prefix, its precision-recall PNG.
+void runAblation(const Options& o, const Params& base)
+{
+  std::vector<std::pair<std::string, Params>> all = cumulativeRows(base);
+  const std::size_t cumulative_rows = all.size();
+  for (auto& row : leaveOneOutRows(base))
+    all.push_back(std::move(row));
+  std::vector<std::pair<std::string, Params>> rows;
+  std::vector<bool> is_cumulative;
+  for (std::size_t r = 0; r < all.size(); ++r)
+  {
+    if (o.rows.empty() || std::find(o.rows.begin(), o.rows.end(), r) != o.rows.end())
+    {
+      rows.push_back(all[r]);
+      is_cumulative.push_back(r < cumulative_rows);
+    }
+  }
+  for (const auto r : o.rows)
+    if (r >= all.size())
+      throw std::invalid_argument(concat("--rows: there are ", all.size(), " rows (0-", all.size() - 1, ")"));
+  std::vector<std::string> names;
+  for (const auto& row : rows)
+    names.push_back(row.first);
+  for (const auto& name : o.worlds)
+  {
+    for (const auto seed : o.seeds)
+    {
+      const World w = render(o, name, seed);
+      std::vector<RunResult> results;
+      for (const auto& [label, params] : rows)
+        results.push_back(runOne(params, w, label, o.quiet, o.timing, o.maps_dir));
+      printAblationTable(std::cout, names, w, results);
+      if (!o.pr_prefix.empty())
+      {
+        std::vector<PrCurve> curves;  // the cumulative rows: how each part moves the curve
+        for (std::size_t r = 0; r < rows.size(); ++r)
+          if (is_cumulative[r])
+            curves.push_back(results[r].sweep);
+        PrPlotOptions plot;
+        plot.title = concat("revisit precision-recall, ", name, " seed ", seed, " (", o.width, "x", o.height, ")");
+        writePng(drawPrecisionRecall(curves, plot), concat(o.pr_prefix, name, "_", seed, ".png"));
+      }
+    }
+  }
+}
+
+/// The grid: every combination of the --grid values over `base`, each validated.
+/// @throws std::invalid_argument for a bad key or value.
+GridPoints gridPoints(const Options& o, const Params& base)
+{
+  GridPoints runs = { { base, "base" } };
+  for (const auto& [key, values] : o.grid)
+  {
+    GridPoints next;
+    for (const auto& [params, label] : runs)
+    {
+      for (const auto& v : values)
+      {
+        Params p = params;
+        setParam(p, key, v);
+        next.emplace_back(p, (label == "base" ? "" : label + " ") + key + "=" + v);
+      }
+    }
+    runs = std::move(next);
+  }
+  for (auto& run : runs)
+    validate(run.first);
+  return runs;
+}
+
+/// --study: C between frame pairs of every world and seed, for each grid point.
+void runStudy(const Options& o, const GridPoints& runs)
+{
+  for (const auto& name : o.worlds)
+  {
+    for (const auto seed : o.seeds)
+    {
+      const World w = render(o, name, seed);
+      FeatureCache cache;
+      for (const auto& [params, label] : runs)
+        study(params, w, label, cache);
+    }
+  }
+}
+
+/// Maps every world and seed with each grid point: figures[r] holds every run of point r.
+std::vector<std::vector<RunFigures>> gridFigures(const Options& o, const GridPoints& runs)
+{
+  std::vector<std::vector<RunFigures>> figures(runs.size());
+  for (const auto& name : o.worlds)
+  {
+    for (const auto seed : o.seeds)
+    {
+      const World w = render(o, name, seed);
+      for (std::size_t r = 0; r < runs.size(); ++r)
+        figures[r].push_back(
+            figuresOf(name, seed, runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing, o.maps_dir).evaluation));
+    }
+  }
+  return figures;
+}
+
+/// Figures of some grid points on the held-out seeds, by (world, seed) and point.
+using HeldOut = std::map<std::pair<std::string, std::uint64_t>, std::map<std::size_t, RunFigures>>;
+
+/// The --leave-one-out table (Markdown): per world left out, the choice on the others, its
+/// figures on the left-out world (the --seeds runs and the held-out seeds), and the point the
+/// left-out world alone would pick.
+void printLeaveOneOutTable(const Options& o, const GridPoints& runs, const std::vector<std::vector<RunFigures>>& figures,
+                           const std::vector<Choice>& without_world, const HeldOut& held_out)
+{
+  std::cout << "\nLeave one world out (revisit P / R, node P, nodes/place, score; precision floor "
+            << fmt(o.precision_floor) << "):\n\n"
+            << "| left out | chosen on the others | worst score there | on the left-out world, seeds";
+  for (const auto seed : o.seeds)
+    std::cout << " " << seed;
+  std::cout << " | held out, seeds";
+  for (const auto seed : o.holdout)
+    std::cout << " " << seed;
+  std::cout << " | the left-out world's own choice, its worst score |\n|---|---|---|---|---|---|\n";
+  for (std::size_t k = 0; k < o.worlds.size(); ++k)
+  {
+    const std::string& name = o.worlds[k];
+    const Choice& c = without_world[k];
+    const auto runsOn = [&](std::size_t r) {
+      std::string text;
+      for (const RunFigures& f : figures[r])
+        if (f.world == name)
+          text += (text.empty() ? "" : "; ") + cell(f.overall, f.score);
+      return text;
+    };
+    std::string held;
+    for (const auto seed : o.holdout)
+    {
+      const RunFigures& f = held_out.at({ name, seed }).at(c.index);
+      held += (held.empty() ? "" : "; ") + cell(f.overall, f.score);
+    }
+    // What the rule would pick on the left-out world alone: the cost of not having seen it.
+    std::vector<std::vector<RunFigures>> only(figures.size());
+    for (std::size_t r = 0; r < figures.size(); ++r)
+      for (const RunFigures& f : figures[r])
+        if (f.world == name)
+          only[r].push_back(f);
+    const Choice own = choose(only, "", o.precision_floor);
+    std::cout << "| " << name << " | " << runs[c.index].second << (c.floor_met ? "" : " (floor not met)") << " | "
+              << fmt(c.worst_score) << " | " << runsOn(c.index) << " | " << (held.empty() ? "-" : held) << " | "
+              << runs[own.index].second << ", " << fmt(own.worst_score) << " |\n";
+  }
+  std::cout << std::flush;
+}
+
+/// The grid (the default mode): maps with every point, the choice by the rule of the usage text,
+/// with --leave-one-out the choice without each world, then the chosen points on --holdout.
+void runGrid(const Options& o, const GridPoints& runs)
+{
+  if (o.leave_one_out && o.worlds.size() < 2)
+    throw std::invalid_argument("--leave-one-out needs at least two --worlds");
+  const std::vector<std::vector<RunFigures>> figures = gridFigures(o, runs);  // per grid point, every run
+  const Choice chosen = choose(figures, "", o.precision_floor);
+  std::cout << "chosen: " << runs[chosen.index].second << " (worst score " << fmt(chosen.worst_score)
+            << ", worst revisit precision " << fmt(chosen.worst_precision)
+            << (chosen.floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor))
+            << ")" << std::endl;
+  // Leave one world out: the choice without it, then what that choice does on it.
+  std::vector<Choice> without_world;
+  if (o.leave_one_out)
+  {
+    for (const auto& name : o.worlds)
+    {
+      without_world.push_back(choose(figures, name, o.precision_floor));
+      std::cout << "chosen without " << name << ": " << runs[without_world.back().index].second << std::endl;
+    }
+  }
+  // Held-out seeds: the overall choice on every world, and each world's leave-one-out choice on
+  // that world (each world and seed rendered once).
+  HeldOut held_out;
+  for (std::size_t k = 0; k < o.worlds.size(); ++k)
+  {
+    const std::string& name = o.worlds[k];
+    for (const auto seed : o.holdout)
+    {
+      const World w = render(o, name, seed);
+      std::vector<std::size_t> points = { chosen.index };
+      if (o.leave_one_out && without_world[k].index != chosen.index)
+        points.push_back(without_world[k].index);
+      for (const std::size_t r : points)
+      {
+        const std::string label = "held-out: " + runs[r].second;
+        const MapEvaluation e = runOne(runs[r].first, w, label, o.quiet, o.timing, o.maps_dir).evaluation;
+        held_out[{ name, seed }][r] = figuresOf(name, seed, e);
+      }
+    }
+  }
+  if (o.leave_one_out)
+    printLeaveOneOutTable(o, runs, figures, without_world, held_out);
+}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -708,169 +909,12 @@ int main(int argc, char** argv)
       if (level >= LogLevel::Warn)
         std::cerr << m << "\n";
     });
-
     if (o.ablation)
-    {
-      std::vector<std::pair<std::string, Params>> all = cumulativeRows(base);
-      const std::size_t cumulative_rows = all.size();
-      for (auto& row : leaveOneOutRows(base))
-        all.push_back(std::move(row));
-      std::vector<std::pair<std::string, Params>> rows;
-      std::vector<bool> is_cumulative;
-      for (std::size_t r = 0; r < all.size(); ++r)
-      {
-        if (o.rows.empty() || std::find(o.rows.begin(), o.rows.end(), r) != o.rows.end())
-        {
-          rows.push_back(all[r]);
-          is_cumulative.push_back(r < cumulative_rows);
-        }
-      }
-      for (const auto r : o.rows)
-        if (r >= all.size())
-          throw std::invalid_argument(concat("--rows: there are ", all.size(), " rows (0-", all.size() - 1, ")"));
-      std::vector<std::string> names;
-      for (const auto& row : rows)
-        names.push_back(row.first);
-      for (const auto& name : o.worlds)
-      {
-        for (const auto seed : o.seeds)
-        {
-          const World w = render(o, name, seed);
-          std::vector<RunResult> results;
-          for (const auto& [label, params] : rows)
-            results.push_back(runOne(params, w, label, o.quiet, o.timing, o.maps_dir));
-          printAblationTable(std::cout, names, w, results);
-          if (!o.pr_prefix.empty())
-          {
-            std::vector<PrCurve> curves;  // the cumulative rows: how each part moves the curve
-            for (std::size_t r = 0; r < rows.size(); ++r)
-              if (is_cumulative[r])
-                curves.push_back(results[r].sweep);
-            PrPlotOptions plot;
-            plot.title = concat("revisit precision-recall, ", name, " seed ", seed, " (", o.width, "x", o.height, ")");
-            writePng(drawPrecisionRecall(curves, plot), concat(o.pr_prefix, name, "_", seed, ".png"));
-          }
-        }
-      }
-      return 0;
-    }
-
-    // The grid: every combination of the listed values.
-    std::vector<std::pair<Params, std::string>> runs = { { base, "base" } };
-    for (const auto& [key, values] : o.grid)
-    {
-      std::vector<std::pair<Params, std::string>> next;
-      for (const auto& [params, label] : runs)
-      {
-        for (const auto& v : values)
-        {
-          Params p = params;
-          setParam(p, key, v);
-          next.emplace_back(p, (label == "base" ? "" : label + " ") + key + "=" + v);
-        }
-      }
-      runs = std::move(next);
-    }
-    for (auto& run : runs)
-      validate(run.first);
-
-    if (o.leave_one_out && !o.study && o.worlds.size() < 2)
-      throw std::invalid_argument("--leave-one-out needs at least two --worlds");
-    std::vector<std::vector<RunFigures>> figures(runs.size());  // per grid point, every run
-    for (const auto& name : o.worlds)
-    {
-      for (const auto seed : o.seeds)
-      {
-        const World w = render(o, name, seed);
-        FeatureCache cache;
-        for (std::size_t r = 0; r < runs.size(); ++r)
-        {
-          if (o.study)
-            study(runs[r].first, w, runs[r].second, cache);
-          else
-            figures[r].push_back(
-                figuresOf(name, seed, runOne(runs[r].first, w, runs[r].second, o.quiet, o.timing, o.maps_dir).evaluation));
-        }
-      }
-    }
-    if (o.study)
-      return 0;
-    const Choice chosen = choose(figures, "", o.precision_floor);
-    std::cout << "chosen: " << runs[chosen.index].second << " (worst score " << fmt(chosen.worst_score)
-              << ", worst revisit precision " << fmt(chosen.worst_precision)
-              << (chosen.floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor))
-              << ")" << std::endl;
-    // Leave one world out: the choice without it, then what that choice does on it.
-    std::vector<Choice> without_world;
-    if (o.leave_one_out)
-    {
-      for (const auto& name : o.worlds)
-      {
-        without_world.push_back(choose(figures, name, o.precision_floor));
-        std::cout << "chosen without " << name << ": " << runs[without_world.back().index].second << std::endl;
-      }
-    }
-    // Held-out seeds: the overall choice on every world, and each world's leave-one-out choice on
-    // that world (each world and seed rendered once).
-    std::map<std::pair<std::string, std::uint64_t>, std::map<std::size_t, RunFigures>> held_out;
-    for (std::size_t k = 0; k < o.worlds.size(); ++k)
-    {
-      const std::string& name = o.worlds[k];
-      for (const auto seed : o.holdout)
-      {
-        const World w = render(o, name, seed);
-        std::vector<std::size_t> points = { chosen.index };
-        if (o.leave_one_out && without_world[k].index != chosen.index)
-          points.push_back(without_world[k].index);
-        for (const std::size_t r : points)
-        {
-          const std::string label = "held-out: " + runs[r].second;
-          const MapEvaluation e = runOne(runs[r].first, w, label, o.quiet, o.timing, o.maps_dir).evaluation;
-          held_out[{ name, seed }][r] = figuresOf(name, seed, e);
-        }
-      }
-    }
-    if (o.leave_one_out)
-    {
-      std::cout << "\nLeave one world out (revisit P / R, node P, nodes/place, score; precision floor "
-                << fmt(o.precision_floor) << "):\n\n"
-                << "| left out | chosen on the others | worst score there | on the left-out world, seeds";
-      for (const auto seed : o.seeds)
-        std::cout << " " << seed;
-      std::cout << " | held out, seeds";
-      for (const auto seed : o.holdout)
-        std::cout << " " << seed;
-      std::cout << " | the left-out world's own choice, its worst score |\n|---|---|---|---|---|---|\n";
-      for (std::size_t k = 0; k < o.worlds.size(); ++k)
-      {
-        const std::string& name = o.worlds[k];
-        const Choice& c = without_world[k];
-        const auto runsOn = [&](std::size_t r) {
-          std::string text;
-          for (const RunFigures& f : figures[r])
-            if (f.world == name)
-              text += (text.empty() ? "" : "; ") + cell(f.overall, f.score);
-          return text;
-        };
-        std::string held;
-        for (const auto seed : o.holdout)
-        {
-          const RunFigures& f = held_out.at({ name, seed }).at(c.index);
-          held += (held.empty() ? "" : "; ") + cell(f.overall, f.score);
-        }
-        // What the rule would pick on the left-out world alone: the cost of not having seen it.
-        std::vector<std::vector<RunFigures>> only(figures.size());
-        for (std::size_t r = 0; r < figures.size(); ++r)
-          for (const RunFigures& f : figures[r])
-            if (f.world == name)
-              only[r].push_back(f);
-        const Choice own = choose(only, "", o.precision_floor);
-        std::cout << "| " << name << " | " << runs[c.index].second << (c.floor_met ? "" : " (floor not met)") << " | "
-                  << fmt(c.worst_score) << " | " << runsOn(c.index) << " | " << (held.empty() ? "-" : held) << " | "
-                  << runs[own.index].second << ", " << fmt(own.worst_score) << " |\n";
-      }
-      std::cout << std::flush;
-    }
+      runAblation(o, base);
+    else if (o.study)
+      runStudy(o, gridPoints(o, base));
+    else
+      runGrid(o, gridPoints(o, base));
     return 0;
   }
   catch (const std::exception& e)
