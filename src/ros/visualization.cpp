@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <set>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "omni_topo_slam/core/debug_image.h"
 #include "omni_topo_slam/core/log.h"
 
 namespace omni_topo_slam_ros
@@ -28,12 +28,8 @@ constexpr double kEdgeWidth = 0.15;  // of an edge driven once (m)
 constexpr int kEdgeWidthClasses = 5;
 constexpr double kTextHeight = 1.6;
 constexpr double kTextOffset = 1.6;
-/// Debug image drawing.
-const cv::Scalar kBoundaryColour(255, 0, 255);
-const cv::Scalar kFeatureColour(0, 220, 255);
-const cv::Scalar kInlierColour(0, 255, 0);
+/// The debug image's caption (the picture itself: omni_topo_slam::drawFrameDetails).
 const cv::Scalar kCaptionColour(255, 255, 255);
-constexpr int kMinFeatureRadius = 2;
 constexpr double kCaptionScale = 0.45;
 constexpr int kCaptionMargin = 3;
 
@@ -57,26 +53,6 @@ visualization_msgs::Marker baseMarker(const std_msgs::Header& header, const char
   m.action = visualization_msgs::Marker::ADD;
   m.pose.orientation.w = 1.0;
   return m;
-}
-
-/// Paints the pixels where the label differs from the right or lower neighbour.
-void drawBoundaries(cv::Mat& canvas, const cv::Mat1i& labels)
-{
-  cv::Mat1i map = labels;
-  if (labels.size() != canvas.size())
-    cv::resize(labels, map, canvas.size(), 0, 0, cv::INTER_NEAREST);
-  cv::Mat boundary = cv::Mat::zeros(canvas.size(), CV_8U);
-  if (map.cols > 1)
-  {
-    cv::Mat left = boundary.colRange(0, map.cols - 1);
-    cv::bitwise_or(left, map.colRange(0, map.cols - 1) != map.colRange(1, map.cols), left);
-  }
-  if (map.rows > 1)
-  {
-    cv::Mat top = boundary.rowRange(0, map.rows - 1);
-    cv::bitwise_or(top, map.rowRange(0, map.rows - 1) != map.rowRange(1, map.rows), top);
-  }
-  canvas.setTo(kBoundaryColour, boundary);
 }
 }  // namespace
 
@@ -203,32 +179,9 @@ std::vector<unsigned char> thumbnailJpeg(const cv::Mat& image, int width)
 
 cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_topo_slam::FrameResult& result)
 {
-  if (details.image.empty())
-    return cv::Mat();
-  cv::Mat canvas;
-  if (details.image.channels() == 1)
-    cv::cvtColor(details.image, canvas, cv::COLOR_GRAY2BGR);
-  else
-    canvas = details.image.clone();
-  if (!details.labels.empty())
-    drawBoundaries(canvas, details.labels);
-
-  // Keypoints refer to an image of features.image_width columns (the frame itself).
-  const auto& features = details.features;
-  const double to_canvas = features.image_width > 0 ? static_cast<double>(canvas.cols) / features.image_width : 1.0;
-  std::set<int> inliers;
-  for (const auto& match : details.match.matches)
-    inliers.insert(match.query);
-  for (std::size_t i = 0; i < features.keypoints.size(); ++i)
-  {
-    const auto& kp = features.keypoints[i];
-    const cv::Point centre(cvRound(kp.pt.x * to_canvas), cvRound(kp.pt.y * to_canvas));
-    const int radius = std::max(kMinFeatureRadius, cvRound(0.5 * kp.size * to_canvas));
-    if (inliers.count(static_cast<int>(i)))
-      cv::circle(canvas, centre, radius, kInlierColour, 2, cv::LINE_AA);
-    else
-      cv::circle(canvas, centre, radius, kFeatureColour, 1, cv::LINE_AA);
-  }
+  cv::Mat canvas = omni_topo_slam::drawFrameDetails(details);
+  if (canvas.empty())
+    return canvas;
 
   // Two short lines fit even a narrow panorama.
   const std::vector<std::string> caption = {

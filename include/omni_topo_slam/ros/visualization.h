@@ -60,10 +60,10 @@ constexpr int kThumbnailQuality = 85;
 std::vector<unsigned char> thumbnailJpeg(const cv::Mat& image, int width);
 
 /**
- * @brief The debug picture of the last frame (BGR): JSEG region boundaries (where a label
- * differs from its right or lower neighbour), every feature as a circle of its scale, the
- * features that survived GTM against the matched representative filled, and a caption with the
- * frame, place, similarity and match counts. An empty image if the details hold none.
+ * @brief The debug picture of the last frame (BGR): omni_topo_slam::drawFrameDetails (JSEG
+ * region boundaries, every feature as a circle of its scale, the features that survived GTM
+ * against the matched representative in bold; seam-aware) and a caption with the frame, place,
+ * similarity and match counts. An empty image if the details hold none.
  */
 cv::Mat drawDebugImage(const omni_topo_slam::FrameDetails& details, const omni_topo_slam::FrameResult& result);
 
