@@ -1,9 +1,12 @@
 // The place index on random descriptors: which place and which of its views a query votes for,
-// views that stop voting when a place drops them, and a rebuild that ranks as the incremental
-// index does.
+// views that stop voting when a place drops them, a rebuild that ranks as the incremental
+// index does, the order and normalisation of the ranking, and the fold of the recent views into
+// a full build that drops the rows of views no longer listed.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <memory>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -128,4 +131,135 @@ TEST(PlaceIndex, ARebuildRanksAsTheIncrementalIndex)
   rebuilt.clear();
   EXPECT_EQ(rebuilt.numPlaces(), 0u);
   EXPECT_TRUE(rebuilt.rank(queryLike(all[0], 25, rng), 0).empty());
+}
+
+namespace
+{
+/// A query of kFeatures descriptors: the first shares[0] copied (perturbed) from sources[0],
+/// the next shares[1] from sources[1], and so on; the rest new.
+FeatureSet queryMixing(const std::vector<cv::Mat>& sources, const std::vector<int>& shares, cv::RNG& rng)
+{
+  cv::Mat d = randomDescriptors(kFeatures, rng);
+  int row = 0;
+  for (std::size_t s = 0; s < sources.size(); ++s)
+    for (int i = 0; i < shares[s]; ++i, ++row)
+    {
+      cv::Mat noise(1, 128, CV_32F);
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, 3.0);
+      d.row(row) = sources[s].row(i) + noise;
+    }
+  return features(d)->features();
+}
+}  // namespace
+
+TEST(PlaceIndex, RanksByDecreasingScoreAndKeepsAtMostTheNumberAsked)
+{
+  cv::RNG rng(4);
+  std::vector<cv::Mat> views;
+  PlaceIndex index(MatchParams{});
+  for (PlaceId p = 0; p < 5; ++p)
+  {
+    views.push_back(randomDescriptors(kFeatures, rng));
+    index.setViews(p, { { 10 * p, features(views.back()) } });
+  }
+  // Places 3, 1, 0, 4 in that order of shared descriptors; place 2 shares none.
+  const FeatureSet q = queryMixing({ views[3], views[1], views[0], views[4] }, { 25, 15, 10, 5 }, rng);
+  const auto all = index.rank(q, 0);
+  ASSERT_EQ(all.size(), 4u);  // place 2 got no vote
+  const PlaceId expected[] = { 3, 1, 0, 4 };
+  for (std::size_t k = 0; k < all.size(); ++k)
+  {
+    EXPECT_EQ(all[k].place, expected[k]) << "rank " << k;
+    EXPECT_EQ(all[k].view, 10 * expected[k]);
+    if (k > 0)
+    {
+      EXPECT_GT(all[k - 1].score, all[k].score);
+    }
+  }
+  const auto two = index.rank(q, 2);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].place, 3);
+  EXPECT_EQ(two[1].place, 1);
+}
+
+TEST(PlaceIndex, AViewScoresItsVotesOverTheSmallerFeatureCount)
+{
+  cv::RNG rng(5);
+  const cv::Mat small = randomDescriptors(20, rng);
+  const cv::Mat large = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  index.setViews(0, { { 1, features(small) } });
+  index.setViews(1, { { 2, features(large) } });
+  // Every descriptor of the small view is in the query: 20 votes / min(60, 20) = 1.
+  const auto towards_small = index.rank(queryMixing({ small }, { 20 }, rng), 1);
+  ASSERT_EQ(towards_small.size(), 1u);
+  EXPECT_EQ(towards_small.front().place, 0);
+  EXPECT_NEAR(towards_small.front().score, 1.0, 0.1);
+  // 20 of the large view's 60: 20 / min(60, 60) = 1/3.
+  const auto towards_large = index.rank(queryMixing({ large }, { 20 }, rng), 1);
+  ASSERT_EQ(towards_large.size(), 1u);
+  EXPECT_EQ(towards_large.front().place, 1);
+  EXPECT_NEAR(towards_large.front().score, 20.0 / kFeatures, 0.1);
+}
+
+TEST(PlaceIndex, NothingToRankGivesNoPlace)
+{
+  cv::RNG rng(6);
+  const cv::Mat a = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  EXPECT_TRUE(index.rank(queryLike(a, 30, rng), 0).empty());  // an empty index
+  index.setViews(0, { { 1, features(a) } });
+  EXPECT_TRUE(index.rank(FeatureSet{}, 0).empty());  // an empty query
+  EXPECT_FALSE(index.rank(queryLike(a, 30, rng), 0).empty());
+}
+
+TEST(PlaceIndex, ListingTheSameViewsAgainIndexesNothingNew)
+{
+  cv::RNG rng(7);
+  const cv::Mat a = randomDescriptors(kFeatures, rng), b = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  index.setViews(0, { { 10, features(a) }, { 11, features(b) } });
+  ASSERT_EQ(index.numDescriptors(), 2u * kFeatures);
+  index.setViews(0, { { 10, features(a) }, { 11, features(b) } });
+  EXPECT_EQ(index.numDescriptors(), 2u * kFeatures);
+  EXPECT_EQ(index.numPlaces(), 1u);
+}
+
+TEST(PlaceIndex, AGonePlaceStopsVotingAndItsRowsGoAtTheNextFullBuild)
+{
+  cv::RNG rng(8);
+  const cv::Mat a = randomDescriptors(kFeatures, rng), b = randomDescriptors(kFeatures, rng);
+  PlaceIndex index(MatchParams{});
+  index.rebuild({ { 0, { { 1, features(a) } } }, { 1, { { 2, features(b) } } } });
+  ASSERT_EQ(index.numDescriptors(), 2u * kFeatures);
+
+  index.setViews(0, {});  // place 0 absorbed into another: gone
+  EXPECT_EQ(index.numPlaces(), 1u);
+  EXPECT_EQ(index.numDescriptors(), 2u * kFeatures);  // its rows are still there...
+  for (const RankedView& r : index.rank(queryLike(a, 40, rng), 0))
+    EXPECT_NE(r.place, 0);  // ...but do not vote
+
+  // New places, until the recent views are folded into one full build over the live views:
+  // then the index holds exactly the live descriptors.
+  std::size_t live = kFeatures;  // place 1
+  bool folded = false;
+  std::vector<cv::Mat> added;
+  for (PlaceId p = 2; p < 400 && !folded; ++p)
+  {
+    added.push_back(randomDescriptors(kFeatures, rng));
+    index.setViews(p, { { 10 * p, features(added.back()) } });
+    live += kFeatures;
+    EXPECT_GE(index.numDescriptors(), live);
+    folded = index.numDescriptors() == live;
+  }
+  ASSERT_TRUE(folded) << "400 places of " << kFeatures << " descriptors and still no full build";
+  // The fold keeps every live view: the first, the last added and place 1 are found.
+  const auto top = [&index](const FeatureSet& q) {
+    const auto ranked = index.rank(q, 1);
+    return ranked.empty() ? kNoPlace : ranked.front().place;
+  };
+  const PlaceId last = static_cast<PlaceId>(added.size()) + 1;
+  EXPECT_EQ(top(queryLike(b, 30, rng)), 1);
+  EXPECT_EQ(top(queryLike(added.front(), 30, rng)), 2);
+  EXPECT_EQ(top(queryLike(added.back(), 30, rng)), last);
 }
