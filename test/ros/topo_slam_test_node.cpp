@@ -2,6 +2,10 @@
 // make_synthetic_bag is published frame by frame (with its tf), waiting for each PlaceEvent, and
 // the node's topics and services are checked against the events, the bag's ground truth and the
 // map topo_slam_offline builds from the same bag.
+//
+// The tests pass in any order (--gtest_shuffle): those on the node of topo_slam.test leave its
+// map as the bag made it (a label aside); those that change a map (pause, a burst of frames,
+// reset, loading) start a node of their own.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -176,6 +180,21 @@ const nav_msgs::Odometry& odometryAt(const ros::Time& stamp)
   return *std::min_element(odometry.begin(), odometry.end(), [&](const auto& a, const auto& b) {
     return std::abs((a.header.stamp - stamp).toSec()) < std::abs((b.header.stamp - stamp).toSec());
   });
+}
+
+/// A topo_slam_node of the test's own on kOwnImageTopic (no database), up or failing the test.
+constexpr const char* kOwnImageTopic = "/own/image_raw";
+std::unique_ptr<NodeProcess> ownNode(const std::string& name)
+{
+  auto node = std::make_unique<NodeProcess>(
+      name, kOwnImageTopic, std::vector<std::string>{ "database:=", "allow_any_path:=true" },
+      run().dir->file(name + ".log"));
+  if (!node->waitUntilUp())
+  {
+    ADD_FAILURE() << name << " did not come up: " << readText(run().dir->file(name + ".log"));
+    return nullptr;
+  }
+  return node;
 }
 
 /// The map's frame -> place assignment.
@@ -460,56 +479,67 @@ TEST_F(TopoSlamNode, LabelsShowInTheMap)
 TEST_F(TopoSlamNode, ADatabaseSavedByTheNodeLoadsBackTheSameMap)
 {
   const PlayedBag& r = run();
+  omni_topo_slam::SetLabel label;  // the label LabelsShowInTheMap sets, whichever runs first
+  label.request.place = 0;
+  label.request.label = "entrance";
+  ASSERT_TRUE(call(service("set_label"), label));
+  ASSERT_TRUE(label.response.success) << label.response.message;
   omni_topo_slam::SaveMap save;
   save.request.path = r.dir->file("node.db");
   ASSERT_TRUE(call(service("save_map"), save));
   ASSERT_TRUE(save.response.success) << save.response.message;
+  // Loaded into another node, so that this one keeps its session and current place.
+  const auto loader = ownNode("topo_slam_loader");
+  ASSERT_TRUE(loader);
   omni_topo_slam::LoadMap load;
   load.request.path = save.request.path;
   load.request.read_only = true;
-  ASSERT_TRUE(call(service("load_map"), load));
+  ASSERT_TRUE(call(loader->service("load_map"), load));
   ASSERT_TRUE(load.response.success) << load.response.message;
   EXPECT_EQ(load.response.places, static_cast<int>(r.map.places.size()));
   omni_topo_slam::GetMap after;
-  ASSERT_TRUE(call(service("get_map"), after));
+  ASSERT_TRUE(call(loader->service("get_map"), after));
   EXPECT_EQ(assignment(after.response.map), assignment(r.map));
+  ASSERT_FALSE(after.response.map.places.empty());
   EXPECT_EQ(after.response.map.places[0].label, "entrance");
 }
 
 TEST_F(TopoSlamNode, PausedFramesAreCountedButNotProcessed)
 {
   const PlayedBag& r = run();
+  const auto node = ownNode("topo_slam_paused");
+  ASSERT_TRUE(node);
   ros::NodeHandle nh;
-  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 10);
-  EventLog events(nh, service("place"));
+  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kOwnImageTopic, 10);
+  EventLog events(nh, node->service("place"));
   ASSERT_TRUE(spinUntil([&] { return image_pub.getNumSubscribers() > 0 && events.publishers() > 0; },
                         std::chrono::seconds(10)));
   std_srvs::Trigger pause;
-  ASSERT_TRUE(call(service("pause"), pause));
+  ASSERT_TRUE(call(node->service("pause"), pause));
   EXPECT_TRUE(pause.response.success);
-  image_pub.publish(r.images[10]);  // frame kFrames: counted, not processed
+  image_pub.publish(r.images[10]);  // frame 0 of this node: counted, not processed
   // Resume only once the node has counted that frame (its diagnostics say so).
   std::string received;
+  const std::string status = node->name() + ": topological SLAM";
   ros::Subscriber diagnostics_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
-      "/diagnostics", 10, [&received](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+      "/diagnostics", 10, [&received, &status](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
         for (const auto& s : m->status)
           for (const auto& kv : s.values)
-            if (s.name.find("topological SLAM") != std::string::npos && kv.key == "frames received")
+            if (s.name.find(status) != std::string::npos && kv.key == "frames received")
               received = kv.value;
       });
-  ASSERT_TRUE(spinUntil([&] { return received == std::to_string(kFrames + 1); }, std::chrono::seconds(15)))
-      << "frames received: " << received;
+  ASSERT_TRUE(spinUntil([&] { return received == "1"; }, std::chrono::seconds(15))) << "frames received: " << received;
   std_srvs::Trigger resume;
-  ASSERT_TRUE(call(service("resume"), resume));
+  ASSERT_TRUE(call(node->service("resume"), resume));
   EXPECT_TRUE(resume.response.success);
-  image_pub.publish(r.images[11]);  // frame kFrames + 1
-  ASSERT_TRUE(events.waitFor(kFrames + 1));
-  EXPECT_EQ(events.find(kFrames), nullptr);
+  image_pub.publish(r.images[11]);  // frame 1
+  ASSERT_TRUE(events.waitFor(1));
+  EXPECT_EQ(events.find(0), nullptr);
   omni_topo_slam::GetMap map;
-  ASSERT_TRUE(call(service("get_map"), map));
-  EXPECT_EQ(map.response.map.frames_processed, kFrames + 1);
-  EXPECT_EQ(placeOfFrame(map.response.map, kFrames), -1);
-  EXPECT_EQ(placeOfFrame(map.response.map, kFrames + 1), events.find(kFrames + 1)->place);
+  ASSERT_TRUE(call(node->service("get_map"), map));
+  EXPECT_EQ(map.response.map.frames_processed, 1);
+  EXPECT_EQ(placeOfFrame(map.response.map, 0), -1);
+  EXPECT_EQ(placeOfFrame(map.response.map, 1), events.find(1)->place);
 }
 
 TEST_F(TopoSlamNode, DiagnosticsReportTheFramesDroppedWhenTheInputIsTooFast)
@@ -518,14 +548,17 @@ TEST_F(TopoSlamNode, DiagnosticsReportTheFramesDroppedWhenTheInputIsTooFast)
   // a few frames) must drop some, count every one, and never both drop and process a frame.
   constexpr int kBurst = 40;
   const PlayedBag& r = run();
+  const auto node = ownNode("topo_slam_burst");
+  ASSERT_TRUE(node);
   ros::NodeHandle nh;
-  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 100);
-  EventLog events(nh, service("place"));
+  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kOwnImageTopic, 100);
+  EventLog events(nh, node->service("place"));
   std::map<std::string, long> counters;
+  const std::string status = node->name() + ": topological SLAM";
   ros::Subscriber diagnostics_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
-      "/diagnostics", 10, [&counters](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+      "/diagnostics", 10, [&counters, &status](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
         for (const auto& s : m->status)
-          if (s.name.find("topological SLAM") != std::string::npos)
+          if (s.name.find(status) != std::string::npos)
             for (const auto& kv : s.values)
               if (kv.key.rfind("frames ", 0) == 0)
                 counters[kv.key] = std::stol(kv.value);
@@ -557,6 +590,22 @@ TEST_F(TopoSlamNode, DiagnosticsReportTheFramesDroppedWhenTheInputIsTooFast)
 
 TEST_F(TopoSlamNode, ResetClearsTheMap)
 {
+  const auto node = ownNode("topo_slam_reset");
+  ASSERT_TRUE(node);
+  const auto service = [&node](const std::string& name) { return node->service(name); };
+  ros::NodeHandle nh;
+  ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kOwnImageTopic, 10);
+  EventLog events(nh, node->service("place"));
+  ASSERT_TRUE(spinUntil([&] { return image_pub.getNumSubscribers() > 0 && events.publishers() > 0; },
+                        std::chrono::seconds(10)));
+  for (int i = 0; i < 3; ++i)
+  {
+    image_pub.publish(run().images[static_cast<std::size_t>(40 * i)]);
+    ASSERT_TRUE(events.waitFor(i));
+  }
+  omni_topo_slam::GetMap before;
+  ASSERT_TRUE(call(service("get_map"), before));
+  ASSERT_FALSE(before.response.map.places.empty());
   std_srvs::Trigger reset;
   ASSERT_TRUE(call(service("reset"), reset));
   EXPECT_TRUE(reset.response.success) << reset.response.message;
