@@ -51,6 +51,13 @@
   <test_depend>rostest</test_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>gtest</test_depend>
+  <!-- The photographs the tests and the synthetic worlds use: /usr/share/backgrounds/mate (unit
+       tests, campus and corridors) and /usr/share/backgrounds from lomiri-wallpapers-16.04
+       (test_real_photos, the museum). Debian package names: rosdep has no keys for them, so
+       rosdep install must be told to skip them (its skip-keys option); scripts/setup installs
+       them with apt-get. -->
+  <test_depend>mate-backgrounds</test_depend>
+  <test_depend>lomiri-wallpapers-16.04</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
