@@ -155,19 +155,12 @@ FrameResult Pipeline::process(const FrameInput& input)
   result.num_features = current->size();
   const bool low_confidence = current->size() < params_.map.min_features;
 
-  // Matching: C against the representatives and members the map asks for. Every C the map
-  // announces (PrefetchFn) is computed ahead, the batch spread over the cores, so the map's own
-  // sequential requests find it in `compared`: the same values, the same decisions.
+  // Matching: C against the representatives and members the map asks for, one batch per step,
+  // spread over the cores. `compared` keeps every C of this frame: a frame asked for again (a
+  // member of the current place compared in step 1 and again for its representative update) is
+  // not recomputed, and the result reports the matches with the frame that decided.
   std::map<FrameIndex, Similarity> compared;
-  const auto baseFeatures = [this](FrameIndex base) -> const IndexedFeatures& {
-    const auto it = features_.find(base);
-    if (it == features_.end())
-      throw std::logic_error(concat("Pipeline: no features stored for frame ", base));
-    return *it->second;
-  };
-  const auto prefetch = [&](FrameIndex query, const std::vector<FrameIndex>& bases) {
-    if (query != input.frame)
-      throw std::logic_error("Pipeline: the map asked for a similarity of another frame");
+  const auto compareWith = [&](const std::vector<FrameIndex>& bases) {
     std::vector<FrameIndex> missing;
     for (FrameIndex b : bases)
     {
@@ -179,7 +172,10 @@ FrameResult Pipeline::process(const FrameInput& input)
     std::vector<const IndexedFeatures*> base_features;
     for (FrameIndex b : missing)
     {
-      base_features.push_back(&baseFeatures(b));
+      const auto it = features_.find(b);
+      if (it == features_.end())
+        throw std::logic_error(concat("Pipeline: no features stored for frame ", b));
+      base_features.push_back(it->second.get());
       base_features.back()->index();
     }
     std::vector<Similarity> results(missing.size());
@@ -190,10 +186,17 @@ FrameResult Pipeline::process(const FrameInput& input)
     for (std::size_t k = 0; k < missing.size(); ++k)
       compared[missing[k]] = std::move(results[k]);
   };
-  const auto similarity = [&](FrameIndex query, FrameIndex base) -> PairSimilarity {
-    prefetch(query, { base });
-    const Similarity& s = compared.at(base);
-    return PairSimilarity(s.value, std::isfinite(s.coverage) ? s.coverage : 1.0);
+  // The map asks only about the frame it is adding: `query` is input.frame.
+  const auto similarity = [&](FrameIndex /*query*/, const std::vector<FrameIndex>& bases) {
+    compareWith(bases);
+    std::vector<PairSimilarity> out;
+    out.reserve(bases.size());
+    for (FrameIndex b : bases)
+    {
+      const Similarity& s = compared.at(b);
+      out.emplace_back(s.value, std::isfinite(s.coverage) ? s.coverage : 1.0);
+    }
+    return out;
   };
 
   const auto map_start = std::chrono::steady_clock::now();
@@ -214,7 +217,7 @@ FrameResult Pipeline::process(const FrameInput& input)
       return ranked;
     });
     if (here)
-      prefetch(input.frame, { here->record.representative });
+      compareWith({ here->record.representative });
   }
   const auto candidates = [&]() {
     const auto start = std::chrono::steady_clock::now();
@@ -225,7 +228,7 @@ FrameResult Pipeline::process(const FrameInput& input)
 
   // A frame's own features must be visible to the map's representative update.
   features_[input.frame] = current;
-  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity, prefetch);
+  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity);
   if (ranking.valid())
     ranking.wait();  // not asked for (e.g. max_candidates 0: every place)
   const double decision_ms = msSince(map_start);

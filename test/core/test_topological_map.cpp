@@ -34,6 +34,19 @@ private:
   int calls_ = 0;
 };
 
+/// The map's batched similarity (TopologicalMap::SimilarityFn) over a function of one pair that
+/// returns C or a PairSimilarity.
+template <class PairFn>
+TopologicalMap::SimilarityFn batched(PairFn pair)
+{
+  return [pair](FrameIndex query, const std::vector<FrameIndex>& bases) {
+    std::vector<PairSimilarity> out;
+    for (FrameIndex b : bases)
+      out.push_back(PairSimilarity(pair(query, b)));
+    return out;
+  };
+}
+
 MapParams scriptParams()
 {
   MapParams p;
@@ -89,7 +102,7 @@ TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
   s.set(8, 6, 0.9);
   s.set(9, 6, 0.95);
   TopologicalMap map(scriptParams());
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
 
   // f0: the first frame opens place 0.
   auto d = map.addFrame(frame(0), false, {}, sim);
@@ -170,44 +183,41 @@ TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
   EXPECT_DOUBLE_EQ(snap.frames[9].similarity, 0.95);
 }
 
-TEST(TopologicalMap, PrefetchAnnouncesEveryComparisonAndChangesNothing)
+TEST(TopologicalMap, AsksForEachStepsComparisonsInOneBatch)
 {
-  // The scripted sequence above, once plain and once with a prefetch hook: every C the map asks
-  // for was announced in a batch before, and the two maps are the same.
+  // The scripted sequence above with rivals while staying: every call of the similarity names
+  // frames of the map, none twice, and asks about the frame being added; step 1 and step 2 each
+  // take one call, so a frame with rivals to check takes more than one.
   ScriptedSimilarity s = scriptedSequence();
   MapParams p = scriptParams();
   p.revisit_candidates = 1;
-  TopologicalMap plain(p), prefetched(p);
-  std::set<std::pair<FrameIndex, FrameIndex>> announced;
-  int batches = 0, unannounced = 0;
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
-  const auto checked = [&](FrameIndex q, FrameIndex b) {
-    unannounced += announced.count({ q, b }) ? 0 : 1;
-    return s(q, b);
-  };
-  const auto prefetch = [&](FrameIndex q, const std::vector<FrameIndex>& bases) {
+  TopologicalMap map(p);
+  FrameIndex adding = -1;
+  int batches = 0, problems = 0;
+  const auto sim = [&](FrameIndex q, const std::vector<FrameIndex>& bases) {
     ++batches;
+    const std::set<FrameIndex> distinct(bases.begin(), bases.end());
+    problems += (q != adding || bases.empty() || distinct.size() != bases.size()) ? 1 : 0;
+    std::vector<PairSimilarity> out;
     for (FrameIndex b : bases)
-      announced.insert({ q, b });
+    {
+      problems += b < adding ? 0 : 1;
+      out.push_back(s(q, b));
+    }
+    return out;
   };
   const auto ranked = [] { return std::vector<Candidate>{}; };  // every place
   for (FrameIndex f = 0; f <= 6; ++f)
   {
-    plain.addFrame(frame(f), false, ranked, sim);
-    prefetched.addFrame(frame(f), false, ranked, checked, prefetch);
+    adding = f;
+    map.addFrame(frame(f), false, ranked, sim);
   }
-  EXPECT_EQ(unannounced, 0);
+  EXPECT_EQ(problems, 0);
   EXPECT_GT(batches, 6);
-  const MapSnapshot a = plain.snapshot(), b = prefetched.snapshot();
-  ASSERT_EQ(a.frames.size(), b.frames.size());
-  for (std::size_t i = 0; i < a.frames.size(); ++i)
-  {
-    EXPECT_EQ(a.frames[i].node, b.frames[i].node) << "frame " << i;
-    EXPECT_DOUBLE_EQ(a.frames[i].similarity, b.frames[i].similarity) << "frame " << i;
-  }
-  ASSERT_EQ(a.nodes.size(), b.nodes.size());
-  for (std::size_t i = 0; i < a.nodes.size(); ++i)
-    EXPECT_EQ(a.nodes[i].representative, b.nodes[i].representative);
+  // The same map as the hand-computed one of the test above.
+  EXPECT_EQ(members(map, 0), (std::vector<FrameIndex>{ 0, 1, 2, 5 }));
+  EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 3, 4 }));
+  EXPECT_EQ(members(map, 2), (std::vector<FrameIndex>{ 6 }));
 }
 
 TEST(TopologicalMap, CandidatesRestrictStepTwo)
@@ -216,7 +226,7 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   s.set(1, 0, 0.0);
   s.set(2, 0, 0.9);  // frame 2 would join place 0 ...
   TopologicalMap map(scriptParams());
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);  // place 1
   map.addFrame(frame(5), false, {}, sim);  // place 2, current
@@ -235,7 +245,7 @@ TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
   s.set(1, 0, 0.0);
   s.set(2, 1, 0.5);
   s.set(2, 0, 0.7);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
   for (int revisit : { 0, 1 })
   {
@@ -279,7 +289,7 @@ TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
   p.max_member_features = 3;
   TopologicalMap map(p);
   // Frames 0..9 all alike (0.5 each): every join recomputes (0.5 <= N_R = 0.5).
-  const auto sim = [](FrameIndex, FrameIndex) { return 0.5; };
+  const auto sim = batched([](FrameIndex, FrameIndex) { return 0.5; });
   std::vector<FrameIndex> released;
   for (FrameIndex i = 0; i < 10; ++i)
   {
@@ -308,7 +318,7 @@ TEST(TopologicalMap, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRout
   p.recompute_threshold = 0.05;
   p.max_member_features = 4;
   TopologicalMap map(p);
-  const auto sim = [](FrameIndex a, FrameIndex b) { return std::max(0.0, 1.0 - std::abs(a - b) / 10.0); };
+  const auto sim = batched([](FrameIndex a, FrameIndex b) { return std::max(0.0, 1.0 - std::abs(a - b) / 10.0); });
   for (FrameIndex i = 0; i < 60; ++i)
     map.addFrame(frame(i), false, {}, sim);
   ASSERT_GE(map.numPlaces(), 5u);
@@ -326,7 +336,7 @@ TEST(TopologicalMap, NewSessionClosesLoopWithoutEdgeFromLastPlace)
   s.set(1, 0, 0.0);
   s.set(2, 0, 0.8);
   TopologicalMap map(scriptParams());
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);
   ASSERT_EQ(map.edges().size(), 1u);
@@ -345,7 +355,7 @@ TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
   s.set(2, 0, 0.1);
   s.set(3, 2, 0.9);
   TopologicalMap map(scriptParams());
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   for (FrameIndex i = 0; i < 4; ++i)
     map.addFrame(frame(i), false, {}, sim);
   map.setLabel(1, "kitchen");
@@ -389,7 +399,7 @@ TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
   s.set(10, 0, 0.8);
   s.set(11, 0, 0.8);
   s.set(11, 10, 0.9);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   for (const auto& [consistency, absorb] : { std::pair{ 1, true }, std::pair{ 2, true }, std::pair{ 2, false } })
   {
     MapParams p = scriptParams();
@@ -440,7 +450,7 @@ TEST(TopologicalMap, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
   s.set(10, 0, 0.8);
   s.set(11, 3, 0.8);
   s.set(12, 0, 0.8);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   MapParams p = scriptParams();
   p.loop_consistency = 2;
   TopologicalMap map(p);
@@ -462,7 +472,7 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   ScriptedSimilarity s;
   s.set(2, 1, 0.4);
   s.set(2, 0, 0.9);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   MapParams p = scriptParams();
   p.loop_consistency = 5;
   p.revisit_candidates = 1;
@@ -487,9 +497,9 @@ TEST(TopologicalMap, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
       ScriptedSimilarity s;
       s.set(3, 2, 0.4);
       s.set(3, target, 0.9);
-      const auto sim = [&s, target, coverage](FrameIndex q, FrameIndex b) {
+      const auto sim = batched([&s, target, coverage](FrameIndex q, FrameIndex b) {
         return PairSimilarity(s(q, b), b == target ? coverage : 1.0);
-      };
+      });
       MapParams p = scriptParams();
       p.loop_min_coverage = 0.5;
       p.revisit_candidates = 1;
@@ -519,7 +529,7 @@ TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAncho
   s.set(3, 2, 0.8);
   s.set(3, 1, 0.2);
   s.set(3, 0, 0.1);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   struct Case
   {
     int checks;
@@ -560,7 +570,7 @@ TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
   ScriptedSimilarity s;
   s.set(51, 50, 0.9);
   s.set(51, 0, 0.5);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
   for (double gap : { 0.0, 15.0 })
   {
@@ -585,7 +595,7 @@ TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
   s.set(2, 1, 0.9);
   s.set(4, 3, 0.9);
   s.set(4, 0, 0.5);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   MapParams p = scriptParams();
   p.established_gap = 15.0;
   TopologicalMap map(p);
@@ -605,7 +615,7 @@ TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
   ScriptedSimilarity s;
   s.set(10, 2, 0.35);
   s.set(10, 0, 0.4);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 }, { 2, -1 } }; };
   for (double margin : { 1.0, 1.25 })
   {
@@ -630,7 +640,7 @@ TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
   ScriptedSimilarity s;
   s.set(51, 50, 0.9);
   s.set(51, 0, 0.5);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
   for (bool absorb : { false, true })
   {
@@ -682,7 +692,7 @@ TEST(TopologicalMap, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNot
   s.set(2, 0, 0.4);
   s.set(2, 1, 0.4);
   s.set(3, 2, 0.4);
-  const auto sim = [&s](FrameIndex q, FrameIndex b) { return s(q, b); };
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   TopologicalMap kept(scriptParams());  // join_threshold 0.3 throughout
   kept.addFrame(frame(0), false, {}, sim);
   ASSERT_FALSE(kept.addFrame(frame(1), false, {}, sim).new_place);

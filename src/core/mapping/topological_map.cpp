@@ -77,7 +77,7 @@ const Place* TopologicalMap::place(PlaceId id) const
 }
 
 MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
-                                     const SimilarityFn& similarity, const PrefetchFn& prefetch)
+                                     const SimilarityFn& similarity)
 {
   MapDecision decision;
   FrameRecord frame = record;
@@ -97,7 +97,7 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
   }
   else
   {
-    decide(frame, candidates, similarity, prefetch, decision);
+    decide(frame, candidates, similarity, decision);
   }
 
   current_ = decision.place;
@@ -111,13 +111,11 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
 }
 
 void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
-                            const PrefetchFn& prefetch, MapDecision& decision)
+                            MapDecision& decision)
 {
   const double tau = params_.join_threshold;
-  const auto ask = [&](const std::vector<FrameIndex>& bases) {
-    if (prefetch && !bases.empty())
-      prefetch(frame.frame, bases);
-  };
+  // C of this frame with one frame of the map (a batch of one).
+  const auto compareWith = [&](FrameIndex base) { return similarity(frame.frame, { base }).front(); };
 
   // Step 1: the current place (temporal prior): its representative, then, when that fails but
   // is not far off, the kept members that bound the place (its views). A frame close to the
@@ -129,8 +127,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   if (current_ != kNoPlace)
   {
     const Place& here = places_.at(current_);
-    ask({ here.record.representative });
-    here_rep = similarity(frame.frame, here.record.representative).value;
+    here_rep = compareWith(here.record.representative).value;
     here_best = here_rep;
     here_base = here.record.representative;
     ++decision.num_compared;
@@ -138,15 +135,15 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     {
       std::vector<FrameIndex> bounds = views(current_, static_cast<std::size_t>(params_.member_checks) + 1);
       bounds.erase(bounds.begin());  // R, compared already
-      ask(bounds);
-      for (FrameIndex m : bounds)
+      const std::vector<PairSimilarity> cs = bounds.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bounds);
+      for (std::size_t i = 0; i < bounds.size(); ++i)
       {
-        const double c = similarity(frame.frame, m).value;
+        const double c = cs[i].value;
         ++decision.num_compared;
         if (c > here_best)
         {
           here_best = c;
-          here_base = m;
+          here_base = bounds[i];
         }
       }
     }
@@ -195,7 +192,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
       to_verify.push_back(ranked[i].place);
       bases.push_back(view_kept ? ranked[i].view : it->second.record.representative);
     }
-    ask(bases);
+    const std::vector<PairSimilarity> rs = bases.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bases);
     // The best rival, and the best neighbour of the current place among them: a neighbour that
     // matches is kept unless a jump beats it by more than jump_margin (a graph prior: along the
     // route the next place is a neighbour; a look-alike elsewhere is not).
@@ -206,7 +203,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     {
       // A jump needs matches all around the panorama: a look-alike elsewhere matches only where
       // it looks alike. Along the graph the sequence is the evidence.
-      const PairSimilarity r = similarity(frame.frame, bases[i]);
+      const PairSimilarity& r = rs[i];
       const double c = adjacent(current_, to_verify[i]) || r.coverage >= params_.loop_min_coverage ? r.value : 0.0;
       ++decision.num_compared;
       if (c > rival_s)
@@ -273,12 +270,11 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     double rival_rep = rival_s;
     if (rival_base != target.record.representative)
     {
-      ask({ target.record.representative });
-      rival_rep = similarity(frame.frame, target.record.representative).value;
+      rival_rep = compareWith(target.record.representative).value;
       ++decision.num_compared;
     }
     decision.base_frame = rival_base;
-    join(target, frame, rival_rep, similarity, prefetch, decision);
+    join(target, frame, rival_rep, similarity, decision);
     decision.place = rival;
     decision.similarity = rival_rep;
     decision.loop_closure = true;  // (at a session start: relocalised in a known place)
@@ -295,7 +291,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   {
     // Step 1': stay. Valgren's update needs C(I, R) itself, whichever member decided.
     decision.base_frame = here_base;
-    join(places_.at(current_), frame, here_rep, similarity, prefetch, decision);
+    join(places_.at(current_), frame, here_rep, similarity, decision);
     decision.place = current_;
     decision.similarity = here_rep;
   }
@@ -391,7 +387,7 @@ PlaceId TopologicalMap::openPlace(const FrameRecord& record, MapDecision& decisi
 }
 
 void TopologicalMap::join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-                          const PrefetchFn& prefetch, MapDecision& decision)
+                          MapDecision& decision)
 {
   place.record.members.push_back(record.frame);
   const bool singleton = place.kept.size() == 1;
@@ -403,22 +399,13 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
 
   // Valgren's update over the kept members: C(I, j) for each, then R = argmax_i min_j C(i, j).
   const FrameIndex rep = place.record.representative;
-  if (prefetch)
-  {
-    std::vector<FrameIndex> members;
-    std::copy_if(place.kept.begin(), place.kept.end(), std::back_inserter(members), [rep](FrameIndex j) { return j != rep; });
-    prefetch(record.frame, members);
-  }
-  for (FrameIndex j : place.kept)
-  {
-    double c = s;
-    if (j != rep)
-    {
-      c = similarity(record.frame, j).value;
-      ++decision.num_member_updates;
-    }
-    place.sim[ordered(record.frame, j)] = c;
-  }
+  std::vector<FrameIndex> members;
+  std::copy_if(place.kept.begin(), place.kept.end(), std::back_inserter(members), [rep](FrameIndex j) { return j != rep; });
+  const std::vector<PairSimilarity> cs = members.empty() ? std::vector<PairSimilarity>{} : similarity(record.frame, members);
+  place.sim[ordered(record.frame, rep)] = s;
+  for (std::size_t i = 0; i < members.size(); ++i)
+    place.sim[ordered(record.frame, members[i])] = cs[i].value;
+  decision.num_member_updates += static_cast<int>(members.size());
   place.kept.push_back(record.frame);
 
   // Bounded memory: evict the kept member that matters least to Valgren's rule (see
@@ -501,30 +488,6 @@ void TopologicalMap::addEdge(PlaceId a, PlaceId b)
   if (a == b)
     return;
   ++edges_[a < b ? std::make_pair(a, b) : std::make_pair(b, a)];
-}
-
-std::vector<std::pair<PlaceId, double>> TopologicalMap::rank(FrameIndex query, const std::vector<PlaceId>& candidates,
-                                                             const SimilarityFn& similarity) const
-{
-  std::vector<std::pair<PlaceId, double>> ranked;
-  const auto consider = [&](const Place& place) {
-    ranked.emplace_back(place.record.id, similarity(query, place.record.representative).value);
-  };
-  if (candidates.empty())
-  {
-    for (const auto& entry : places_)
-      consider(entry.second);
-  }
-  else
-  {
-    for (PlaceId id : candidates)
-    {
-      if (const Place* p = place(id))
-        consider(*p);
-    }
-  }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
-  return ranked;
 }
 
 std::vector<FrameIndex> TopologicalMap::views(PlaceId id, std::size_t count) const

@@ -109,16 +109,15 @@ struct PairSimilarity
 class TopologicalMap
 {
 public:
-  /// C(query, base): similarity of frame `query` to frame `base` (and the coverage of its matches).
-  using SimilarityFn = std::function<PairSimilarity(FrameIndex query, FrameIndex base)>;
+  /// C of frame `query` (always the frame being added) with each of `bases`, frames the map
+  /// holds, in their order, with the coverage of its matches. The map asks once per step with
+  /// every comparison of that step (step 1's representative, then the current place's bounding
+  /// members, step 2's candidates, a representative update's members), so a caller can compute a
+  /// batch in parallel; `bases` is never empty and holds no frame twice.
+  using SimilarityFn = std::function<std::vector<PairSimilarity>(FrameIndex query, const std::vector<FrameIndex>& bases)>;
   /// The places to compare in step 2, best first, each with the view to compare; called when
   /// step 2 runs. An empty function (or an empty result) means every place, by representative.
   using CandidateFn = std::function<std::vector<Candidate>()>;
-  /// Announces the similarities C(query, base) the map is about to ask for, one batch at a time
-  /// (step 1's representative, step 2's places, a representative update's members), so a caller
-  /// can compute each batch ahead, in parallel. Every request is announced first; the map then
-  /// asks for each as before. An empty function does nothing.
-  using PrefetchFn = std::function<void(FrameIndex query, const std::vector<FrameIndex>& bases)>;
 
   explicit TopologicalMap(const MapParams& params);
 
@@ -127,15 +126,10 @@ public:
    * @param record stamp, pose and index of the frame (other fields are filled in)
    * @param low_confidence the frame has too few features: it stays in the current place
    * @param candidates places to compare in step 2 (see CandidateFn)
-   * @param similarity C between two frames the map knows
-   * @param prefetch optional: told which similarities come next (see PrefetchFn)
+   * @param similarity C of the frame with frames the map holds, a batch at a time (see SimilarityFn)
    */
   MapDecision addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
-                       const SimilarityFn& similarity, const PrefetchFn& prefetch = {});
-
-  /// Ranks places by C(query, R(place)) without changing anything (for "where am I").
-  std::vector<std::pair<PlaceId, double>> rank(FrameIndex query, const std::vector<PlaceId>& candidates,
-                                               const SimilarityFn& similarity) const;
+                       const SimilarityFn& similarity);
 
   std::size_t numPlaces() const { return places_.size(); }
   std::size_t numFrames() const { return frames_.size(); }
@@ -171,7 +165,7 @@ public:
   void clear();
 
   const MapParams& params() const { return params_; }
-  /// Replaces the decision parameters between two frames: the next addFrame (and rank) uses
+  /// Replaces the decision parameters between two frames: the next addFrame uses
   /// them; the places, members and a pending jump's count stay as they are.
   /// @throws std::invalid_argument naming the parameter and its allowed range (validate() of
   /// params.h) for a value out of range; nothing changes then
@@ -186,7 +180,7 @@ public:
 private:
   /// Steps 1-4 for a frame with enough features and a non-empty map.
   void decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
-              const PrefetchFn& prefetch, MapDecision& decision);
+              MapDecision& decision);
   /// Stamp of a frame the map holds (NaN if unknown), and a place's last and first visit.
   double stampOf(FrameIndex frame) const;
   double lastVisit(PlaceId id) const;
@@ -197,7 +191,7 @@ private:
   bool adjacent(PlaceId a, PlaceId b) const;
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
   void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-            const PrefetchFn& prefetch, MapDecision& decision);
+            MapDecision& decision);
   void addEdge(PlaceId a, PlaceId b);
   /// Re-derives R and N_R from the kept members' similarities.
   static void updateRepresentative(Place& place);
