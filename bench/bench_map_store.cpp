@@ -24,6 +24,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 
 namespace omni_topo_slam
@@ -178,7 +179,7 @@ void BM_CommitFrame(benchmark::State& state)
       break;
     }
     const auto start = std::chrono::steady_clock::now();
-    store->commitFrame(r, *pipeline);
+    store->commitFrame(pipeline->changeOf(r));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.SetIterationTime(seconds);
     ms.push_back(1e3 * seconds);
@@ -214,7 +215,7 @@ void BM_SaveMapFile(benchmark::State& state)
   }
   const fs::path db = scratch().dir / "saved.db";
   for (auto _ : state)
-    saveMapFile(*finalPipeline(), db.string());
+    saveMapFile(finalPipeline()->state(), db.string());
   state.counters["MB"] = 1e-6 * static_cast<double>(fs::file_size(db));
 }
 BENCHMARK(BM_SaveMapFile)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -24,6 +24,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "fuzz_common.h"
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 
@@ -81,7 +82,7 @@ void useLoadedMap(Pipeline& pipeline, MapStore& store)
     return;
   try
   {
-    store.commitFrame(result, pipeline);
+    store.commitFrame(pipeline.changeOf(result));
   }
   catch (const std::runtime_error&)
   {

@@ -148,7 +148,7 @@ void mapSeeds(const fs::path& json_dir, const fs::path& db_dir)
                                         std::pair<const char*, const Pipeline*>{ "seed_empty", &empty } })
   {
     const fs::path db = db_dir / (std::string(name) + ".db");
-    saveMapFile(*pipeline, db.string());
+    saveMapFile(pipeline->state(), db.string());
     shrinkPages(db);
     fs::rename(db, db_dir / name);  // no extension: libFuzzer names its own finds by hash
   }

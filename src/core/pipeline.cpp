@@ -4,6 +4,7 @@
 #include <cmath>
 #include <future>
 #include <limits>
+#include <set>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -345,21 +346,77 @@ void Pipeline::setMapParams(const MapParams& map)
   params_ = next;
 }
 
-void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-                       const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-                       std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session)
+MapState Pipeline::state() const
 {
-  for (const auto& node : snapshot.nodes)
+  MapState out;
+  out.snapshot = map_.snapshot();
+  for (const auto& [id, place] : map_.places())
   {
-    if (features.find(node.representative) == features.end())
+    out.kept[id] = place.kept;
+    out.sims[id] = place.sim;
+  }
+  out.features = features_;
+  out.session = map_.session();
+  return out;
+}
+
+FrameChange Pipeline::changeOf(const FrameResult& result) const
+{
+  const std::vector<FrameRecord>& frames = map_.frames();
+  if (!result.accepted || frames.empty() || frames.back().frame != result.record.frame)
+    throw std::invalid_argument(concat("Pipeline::changeOf: frame ", result.record.frame,
+                                       result.accepted ? " is not the pipeline's last frame" : " was rejected"));
+  const MapDecision& d = result.decision;
+  FrameChange change;
+  change.record = frames.back();
+  change.position = static_cast<std::int64_t>(frames.size()) - 1;
+  change.counts = FrameCounts{ d.base_frame,         d.num_compared,         result.num_regions,
+                               result.num_features, result.num_tentative, result.num_inliers };
+  std::set<PlaceId> places{ d.place };
+  for (const auto& representative : d.representative_changes)
+    places.insert(representative.first);
+  for (PlaceId id : places)
+  {
+    const Place* place = map_.place(id);
+    if (!place)
+      throw std::invalid_argument(concat("Pipeline::changeOf: the map has no place ", id));
+    change.places.push_back(*place);
+    for (FrameIndex f : place->kept)
+    {
+      if (const auto it = features_.find(f); it != features_.end())
+        change.features.emplace(f, it->second);
+    }
+  }
+  for (const auto& [edge, traversals] : map_.edges())
+  {
+    if (edge.first == d.place || edge.second == d.place)
+      change.edges.push_back(EdgeRecord{ edge.first, edge.second, traversals });
+  }
+  change.absorbed = d.absorbed;
+  change.similarity = d.similarity;
+  for (FrameIndex f : d.released)
+  {
+    if (features_.count(f) == 0)
+      change.released.push_back(f);
+  }
+  change.next_place_id = map_.nextPlaceId();
+  change.session = map_.session();
+  return change;
+}
+
+void Pipeline::restore(MapState state)
+{
+  for (const auto& node : state.snapshot.nodes)
+  {
+    if (state.features.find(node.representative) == state.features.end())
       throw std::invalid_argument(concat("restore: no features for the representative ", node.representative,
                                          " of place ", node.id));
   }
-  map_.restore(snapshot, kept, sims, session);
-  features_ = std::move(features);
+  map_.restore(state.snapshot, state.kept, state.sims, state.session);
+  features_ = std::move(state.features);
   std::map<PlaceId, std::vector<PlaceIndex::View>> views;
   indexed_views_.clear();
-  for (const auto& node : snapshot.nodes)
+  for (const auto& node : state.snapshot.nodes)
   {
     std::vector<FrameIndex>& frames = indexed_views_[node.id];
     frames = map_.views(node.id, static_cast<std::size_t>(params_.matching.rank_views));

@@ -81,12 +81,6 @@ std::string pathProblem(const std::string& path, bool must_exist)
   return "";
 }
 
-bool sameFile(const std::string& a, const std::string& b)
-{
-  std::error_code ec;
-  return fs::equivalent(a, b, ec) && !ec;
-}
-
 /// Bytes of a database and its write-ahead log (0 for "" or a missing file).
 double databaseBytes(const std::string& path)
 {
@@ -141,11 +135,6 @@ std::optional<omni_topo_slam::PlaceId> placeOf(const omni_topo_slam::MapSnapshot
     return std::nullopt;
   }
   return id;
-}
-
-bool isDatabasePath(const std::string& path)
-{
-  return fs::path(path).extension() == ".db";
 }
 
 /// Points the core's log at rosconsole (named logger "ros.omni_topo_slam.core").
@@ -252,7 +241,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   routeCoreLogToRosconsole();
   try
   {
-    pipeline_ = std::make_unique<omni_topo_slam::Pipeline>(params_);
+    omni_topo_slam::validate(params_);
   }
   catch (const std::invalid_argument& e)
   {
@@ -260,7 +249,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     throw;
   }
   localizing_ = params_.runtime.mode == "localization";
-  openDatabase();
+  openSession();
 
   if (!params_.runtime.map_frame.empty())
   {
@@ -276,11 +265,13 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   if (localizing_)
     ROS_INFO("%s: mode localization: each frame is recognised on the map of '%s' (%zu places); nothing is added "
              "to the map or the database (~set_mode mapping extends it)",
-             pnh_.getNamespace().c_str(), store_ ? store_->path().c_str() : "", pipeline_->map().numPlaces());
+             pnh_.getNamespace().c_str(), session_->databasePath().c_str(), session_->map().numPlaces());
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
            params_.runtime.image_transport.c_str(),
-           store_ ? concat("map database '", store_->path(), "'", store_->readOnly() ? " (read-only)" : "").c_str() :
-                    "no database (map in memory only)");
+           session_->hasDatabase() ? concat("map database '", session_->databasePath(), "'",
+                                            session_->databaseReadOnly() ? " (read-only)" : "")
+                                         .c_str() :
+                                     "no database (map in memory only)");
 }
 
 TopoSlamRos::~TopoSlamRos()
@@ -303,62 +294,48 @@ TopoSlamRos::~TopoSlamRos()
   if (worker_.joinable())
     worker_.join();
   std::lock_guard<std::mutex> lock(map_mutex_);
-  if (!store_)
+  const std::string path = session_->databasePath();
+  const omni_topo_slam::SessionClose closed = session_->close();
+  if (!closed.had_database)
     return;
-  if (store_behind_ && !store_->readOnly())
-  {
-    // A last try: the disk may have room again.
-    try
-    {
-      store_->catchUp(*pipeline_);
-      ROS_INFO("%s: stored the %ld frames the database '%s' lacked", pnh_.getNamespace().c_str(),
-               static_cast<long>(unsaved_frames_), store_->path().c_str());
-    }
-    catch (const std::exception& e)
-    {
-      const std::string message = concat("the database '", store_->path(), "' lacks the last ", unsaved_frames_,
-                                         " frames (since frame ", first_unsaved_, "): ", e.what());
-      ROS_ERROR("%s: %s", pnh_.getNamespace().c_str(), message.c_str());
-      if (ros::isShuttingDown())
-        std::cerr << pnh_.getNamespace() << ": " << message << std::endl;
-    }
-  }
-  try
-  {
-    store_->close();
-    ROS_INFO("%s: closed database '%s'", pnh_.getNamespace().c_str(), store_->path().c_str());
-  }
-  catch (const std::exception& e)
-  {
-    ROS_ERROR("%s: closing database '%s': %s", pnh_.getNamespace().c_str(), store_->path().c_str(), e.what());
-    // After ros::shutdown() (the node's signal path) rosconsole prints nothing any more.
+  // After ros::shutdown() (the node's signal path) rosconsole prints nothing any more.
+  const auto error = [this](const std::string& message) {
+    ROS_ERROR("%s: %s", pnh_.getNamespace().c_str(), message.c_str());
     if (ros::isShuttingDown())
-      std::cerr << pnh_.getNamespace() << ": closing database '" << store_->path() << "': " << e.what() << std::endl;
-  }
-  store_.reset();
+      std::cerr << pnh_.getNamespace() << ": " << message << std::endl;
+  };
+  if (closed.caught_up_frames > 0)
+    ROS_INFO("%s: stored the %ld frames the database '%s' lacked", pnh_.getNamespace().c_str(),
+             static_cast<long>(closed.caught_up_frames), path.c_str());
+  if (!closed.catch_up_error.empty())
+    error(closed.catch_up_error);
+  if (closed.close_error.empty())
+    ROS_INFO("%s: closed database '%s'", pnh_.getNamespace().c_str(), path.c_str());
+  else
+    error(closed.close_error);
 }
 
-void TopoSlamRos::openDatabase()
+void TopoSlamRos::openSession()
 {
-  const std::string path = expandPath(params_.runtime.database);
+  omni_topo_slam::SessionOptions options;
+  options.database = expandPath(params_.runtime.database);
+  options.read_only = params_.runtime.read_only;
+  options.localization = localizing_;
+  options.database_max_mb = params_.runtime.database_max_mb;
+  options.session_stamp = ros::WallTime::now().toSec();
+  const std::string& path = options.database;
   if (path.empty())
   {
     ROS_WARN("%s: no database (~database is empty): the map is kept in memory only and lost when the node "
              "stops; ~save_map saves it",
              pnh_.getNamespace().c_str());
+    session_ = std::make_unique<omni_topo_slam::MapSession>(params_, options);
     return;
   }
-  database_path_ = path;
-  // Localisation writes nothing: the database is opened read-only until ~set_mode mapping.
-  const bool read_only = params_.runtime.read_only || localizing_;
-  mode_read_only_ = localizing_ && !params_.runtime.read_only;
   try
   {
     std::error_code ec;
-    if (localizing_ && !fs::exists(path, ec))
-      throw std::runtime_error("mode is localization, which needs the map of an existing database; map it first "
-                               "with mode mapping");
-    if (params_.runtime.new_map && read_only)
+    if (params_.runtime.new_map && (options.read_only || options.localization))
       throw std::runtime_error("new_map and read_only are both set: a new map needs a database to write");
     if (params_.runtime.new_map && fs::exists(path, ec))
     {
@@ -366,42 +343,17 @@ void TopoSlamRos::openDatabase()
       ROS_INFO("%s: new_map: moved the old database '%s' aside to '%s'", pnh_.getNamespace().c_str(), path.c_str(),
                aside.c_str());
     }
-    const bool exists = fs::exists(path, ec);
-    if (!exists && read_only)
-      throw std::runtime_error("read_only is set but the database does not exist");
-    const fs::path folder = fs::path(path).parent_path();
-    if (!exists && !folder.empty() && !fs::exists(folder, ec))
-    {
-      fs::create_directories(folder, ec);
-      if (ec)
-        throw std::runtime_error(concat("cannot create its folder '", folder.string(), "': ", ec.message()));
-    }
-    store_ = std::make_unique<omni_topo_slam::MapStore>(path, read_only, params_.matching);
-    limitDatabase();
-    if (exists)
-    {
-      // A restarted node continues the same map in a new session.
-      if (!store_->empty())
-        store_->loadInto(*pipeline_);
-      pipeline_->startSession();
-      if (!read_only)
-        store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
-      continueFrameIndices();
-      source_ = path;
-      source_read_only_ = read_only;
-      if (read_only)
-        read_only_files_.push_back(path);
+    session_ = std::make_unique<omni_topo_slam::MapSession>(params_, options);
+    continueFrameIndices();
+    if (session_->continued())
       ROS_INFO("%s: continuing the map of '%s': %zu places, %zu frames", pnh_.getNamespace().c_str(), path.c_str(),
-               pipeline_->map().numPlaces(), pipeline_->map().numFrames());
-    }
+               session_->map().numPlaces(), session_->map().numFrames());
     else
-    {
       ROS_INFO("%s: created the database '%s'", pnh_.getNamespace().c_str(), path.c_str());
-    }
   }
   catch (const std::exception& e)
   {
-    store_.reset();
+    session_.reset();
     const std::string message = concat("cannot use database '", path, "': ", e.what());
     ROS_FATAL("%s: %s", pnh_.getNamespace().c_str(), message.c_str());
     throw std::runtime_error(message);
@@ -597,7 +549,7 @@ void TopoSlamRos::localizeFrame(const QueuedFrame& frame)
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (frame.generation != generation_)
       return;  // queued before a load replaced the map
-    query = pipeline_->query(frame.input.image, kLocalizationRanked);
+    query = session_->pipeline().query(frame.input.image, kLocalizationRanked);
     if (query.ok)
     {
       event = localizationToMsg(query, params_.map.join_threshold, frame.header, frame.input.frame,
@@ -627,7 +579,7 @@ void TopoSlamRos::localizeFrame(const QueuedFrame& frame)
 
 omni_topo_slam::PlaceId TopoSlamRos::currentPlace() const
 {
-  return localizing_ ? localized_place_ : pipeline_->map().currentPlace();
+  return localizing_ ? localized_place_ : session_->map().currentPlace();
 }
 
 void TopoSlamRos::processFrame(QueuedFrame frame)
@@ -641,32 +593,35 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   // Encoded outside the lock; stored if the frame becomes a kept member.
   std::vector<unsigned char> thumbnail = thumbnailJpeg(frame.input.image, params_.runtime.thumbnail_width);
   const bool want_debug = debug_pub_.getNumSubscribers() > 0;
-  omni_topo_slam::FrameResult result;
+  omni_topo_slam::SessionFrame processed;
   omni_topo_slam::FrameDetails details;
-  std::int64_t unsaved_frames = 0;
+  std::string database;  ///< the database's path, named when it takes writes again
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
     if (frame.generation != generation_)
       return;  // queued before a load replaced the map
-    pipeline_->setKeepDetails(want_debug);
-    try
+    session_->setKeepDetails(want_debug);
+    processed = session_->process(frame.input, std::move(thumbnail));
+    if (processed.result.accepted)
     {
-      result = pipeline_->process(frame.input);
-    }
-    catch (const std::exception& e)
-    {
-      result.accepted = false;
-      result.error = concat("processing failed: ", e.what());
-    }
-    if (result.accepted)
-    {
-      persistFrame(result, std::move(thumbnail));
-      unsaved_frames = unsaved_frames_;
       ++map_version_;
       if (want_debug)
-        details = pipeline_->lastDetails();
+        details = session_->pipeline().lastDetails();
     }
+    if (processed.recovered_frames > 0)
+      database = session_->databasePath();
   }
+  const omni_topo_slam::FrameResult& result = processed.result;
+  if (!processed.write_error.empty())
+    warnThrottled(true, "database write",
+                  concat("frame ", result.record.frame, " is not stored: ", processed.write_error,
+                         ". Mapping continues in memory (", processed.unsaved_frames, " frames not stored, since frame ",
+                         processed.first_unsaved,
+                         "); every frame retries the database; ~save_map to another path saves the whole map"));
+  if (processed.recovered_frames > 0)
+    ROS_INFO("%s: the database '%s' takes writes again: stored the %ld frames since frame %ld",
+             pnh_.getNamespace().c_str(), database.c_str(),
+             static_cast<long>(processed.recovered_frames), static_cast<long>(processed.recovered_since));
   if (!result.accepted)
   {
     reject(frame.input.frame, result.error);
@@ -677,7 +632,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   // After ros::shutdown() (a signal) the frame is committed; its publishers are gone.
   if (!ros::ok())
     return;
-  place_pub_.publish(eventToMsg(result, frame.header, rejected_, dropped_, unsaved_frames));
+  place_pub_.publish(eventToMsg(result, frame.header, rejected_, dropped_, processed.unsaved_frames));
 
   const auto& d = result.decision;
   const bool place_changed = d.new_place || d.loop_closure || !d.representative_changes.empty();
@@ -702,95 +657,9 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   pushFigure(processing_ms_, result.times.total());
 }
 
-void TopoSlamRos::keepThumbnail(FrameIndex frame, std::vector<unsigned char> thumbnail)
-{
-  if (!thumbnail.empty() && pipeline_->features().count(frame))
-    thumbnails_[frame] = std::move(thumbnail);
-  // Only kept members can become representatives: the others' pictures are of no use.
-  for (auto it = thumbnails_.begin(); it != thumbnails_.end();)
-    it = pipeline_->features().count(it->first) ? std::next(it) : thumbnails_.erase(it);
-}
-
-void TopoSlamRos::persistFrame(const omni_topo_slam::FrameResult& result, std::vector<unsigned char> thumbnail)
-{
-  const FrameIndex frame = result.record.frame;
-  if (!store_ || store_->readOnly())
-  {
-    keepThumbnail(frame, std::move(thumbnail));
-    return;
-  }
-  try
-  {
-    if (store_behind_)
-    {
-      keepThumbnail(frame, std::move(thumbnail));
-      store_->catchUp(*pipeline_, &thumbnails_);
-      thumbnails_.clear();
-    }
-    else
-    {
-      store_->commitFrame(result, *pipeline_, &thumbnail);
-    }
-  }
-  catch (const std::exception& e)
-  {
-    // The failed transaction left the database as it was; the map goes on in memory, and the
-    // pictures the database lacks wait with it.
-    keepThumbnail(frame, std::move(thumbnail));
-    if (unsaved_frames_ == 0)
-      first_unsaved_ = frame;
-    ++unsaved_frames_;
-    store_behind_ = true;
-    store_error_ = e.what();
-    warnThrottled(true, "database write",
-                  concat("frame ", frame, " is not stored: ", e.what(), ". Mapping continues in memory (",
-                         unsaved_frames_, " frames not stored, since frame ", first_unsaved_,
-                         "); every frame retries the database; ~save_map to another path saves the whole map"));
-    return;
-  }
-  if (unsaved_frames_ > 0)
-    ROS_INFO("%s: the database '%s' takes writes again: stored the %ld frames since frame %ld",
-             pnh_.getNamespace().c_str(), store_->path().c_str(), static_cast<long>(unsaved_frames_ + 1),
-             static_cast<long>(first_unsaved_));
-  store_behind_ = false;
-  unsaved_frames_ = 0;
-  store_error_.clear();
-}
-
-void TopoSlamRos::limitDatabase()
-{
-  if (!store_ || store_->readOnly() || params_.runtime.database_max_mb <= 0.0)
-    return;
-  store_->setSizeLimit(static_cast<std::int64_t>(params_.runtime.database_max_mb * 1e6));
-}
-
-std::string TopoSlamRos::persistAll()
-{
-  if (!store_ || store_->readOnly())
-    return "";
-  try
-  {
-    store_->writeAll(*pipeline_, &thumbnails_);
-    thumbnails_.clear();
-    store_behind_ = false;
-    unsaved_frames_ = 0;
-    store_error_.clear();
-    return "";
-  }
-  catch (const std::exception& e)
-  {
-    store_behind_ = true;
-    store_error_ = e.what();
-    return concat("cannot write '", store_->path(), "': ", e.what());
-  }
-}
-
 void TopoSlamRos::continueFrameIndices()
 {
-  const auto& frames = pipeline_->map().frames();
-  if (frames.empty())
-    return;
-  const FrameIndex after_map = frames.back().frame + 1;
+  const FrameIndex after_map = session_->nextFrameIndex();
   FrameIndex current = next_frame_;
   while (current < after_map && !next_frame_.compare_exchange_weak(current, after_map))
   {
@@ -820,7 +689,7 @@ void TopoSlamRos::publishMap()
   const bool want_markers = markers_pub_.getNumSubscribers() > 0;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+    const omni_topo_slam::MapSnapshot snapshot = session_->pipeline().snapshot();
     const omni_topo_slam::PlaceId current = currentPlace();
     msg = mapMsg(snapshot, current);
     version = map_version_;
@@ -868,7 +737,7 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
                                   omni_topo_slam::GetCurrentPlace::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
-  const auto& map = pipeline_->map();
+  const auto& map = session_->map();
   if (localizing_ && localized_place_ == omni_topo_slam::kNoPlace)
   {
     res.success = false;
@@ -921,17 +790,17 @@ bool TopoSlamRos::queryPlace(omni_topo_slam::QueryPlace::Request& req, omni_topo
   const std::size_t max_results =
       req.max_results == 0 ? kDefaultQueryResults : static_cast<std::size_t>(req.max_results);
   std::lock_guard<std::mutex> lock(map_mutex_);
-  queryToMsg(pipeline_->query(converted.image, max_results), params_.map.join_threshold, res);
+  queryToMsg(session_->pipeline().query(converted.image, max_results), params_.map.join_threshold, res);
   return true;
 }
 
 bool TopoSlamRos::getMap(omni_topo_slam::GetMap::Request&, omni_topo_slam::GetMap::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
-  res.map = mapMsg(pipeline_->snapshot(), currentPlace());
-  res.database = store_ ? store_->path() : "";
-  res.read_only = store_ ? store_->readOnly() : source_read_only_;
-  res.source = source_;
+  res.map = mapMsg(session_->pipeline().snapshot(), currentPlace());
+  res.database = session_->databasePath();
+  res.read_only = session_->hasDatabase() ? session_->databaseReadOnly() : session_->sourceReadOnly();
+  res.source = session_->source();
   return true;
 }
 
@@ -948,31 +817,14 @@ bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam:
     return true;
   }
   std::lock_guard<std::mutex> lock(map_mutex_);
-  if (store_ && sameFile(store_->path(), path))
-  {
-    // Renaming a new file over the open database would detach this node from it.
-    res.message = store_->readOnly() ?
-                      concat("'", path, "' is the read-only database this map came from: it is never written; save to another path") :
-                      concat("'", path, "' is the live database (always up to date); save to another path to copy it");
-    return true;
-  }
-  for (const auto& file : read_only_files_)
-    if (sameFile(file, path))
-    {
-      res.message = concat("'", path, "' is a map this node loaded read-only: it is never overwritten; save to another path");
-      return true;
-    }
   std::error_code ec;
   if (fs::path(path).parent_path() == fs::path(map_folder_) && !fs::exists(map_folder_, ec))
     fs::create_directories(map_folder_, ec);
   try
   {
-    omni_topo_slam::Thumbnails thumbnails = store_ ? store_->thumbnails() : omni_topo_slam::Thumbnails{};
-    for (const auto& entry : thumbnails_)
-      thumbnails[entry.first] = entry.second;
-    omni_topo_slam::saveMapFile(*pipeline_, path, &thumbnails);
+    session_->save(path);
     res.success = true;
-    res.message = concat("saved ", pipeline_->map().numPlaces(), " places and ", pipeline_->map().numFrames(),
+    res.message = concat("saved ", session_->map().numPlaces(), " places and ", session_->map().numFrames(),
                          " frames to '", path, "'");
     ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   }
@@ -987,7 +839,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
 {
   res.success = false;
   std::lock_guard<std::mutex> lock(map_mutex_);
-  res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
+  res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   std::string problem;
   const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
   if (problem.empty())
@@ -997,73 +849,34 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
     res.message = problem + " (the map in memory is kept)";
     return true;
   }
-  const bool read_only = req.read_only || params_.runtime.read_only;
-  if (store_ && sameFile(store_->path(), path))
+  if (session_->isDatabase(path))
   {
     res.success = true;
     res.message = concat("'", path, "' is the live database: the map in memory is its content");
     return true;
   }
-  // Writable: mapping continues into that database (loadMapFile hands back the open store).
-  const bool continue_into = isDatabasePath(path) && !read_only;
-  std::unique_ptr<omni_topo_slam::MapStore> store;
+  omni_topo_slam::SessionLoad loaded;
   try
   {
-    // Throws (foreign, corrupt, locked, a .json without features) before touching the pipeline.
-    store = omni_topo_slam::loadMapFile(path, !continue_into, *pipeline_);
+    loaded = session_->load(path, req.read_only || params_.runtime.read_only, ros::WallTime::now().toSec());
   }
   catch (const std::exception& e)
   {
     res.message = concat(e.what(), " (the map in memory is kept)");
     return true;
   }
-  pipeline_->startSession();
-  // The loaded map's pictures: in the database that goes on, or read once from a read-only file.
-  thumbnails_.clear();
-  if (!store && isDatabasePath(path))
-  {
-    try
-    {
-      thumbnails_ = omni_topo_slam::MapStore(path, true, params_.matching).thumbnails();
-    }
-    catch (const std::exception& e)
-    {
-      ROS_WARN("%s: loaded '%s' but not its place pictures: %s", pnh_.getNamespace().c_str(), path.c_str(), e.what());
-    }
-  }
-  std::string detached;
-  if (store_ && !store)
-    detached = concat("; database '", store_->path(), "' is no longer written");
-  // The old database must not receive frames of another map.
-  store_ = std::move(store);
-  store_behind_ = false;
-  unsaved_frames_ = 0;
-  store_error_.clear();
-  if (store_)
-  {
-    try
-    {
-      limitDatabase();
-      store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
-    }
-    catch (const std::exception& e)
-    {
-      ROS_WARN("%s: cannot set up '%s' for writing (size bound, session start): %s", pnh_.getNamespace().c_str(),
-               path.c_str(), e.what());
-    }
-  }
+  for (const std::string& warning : loaded.warnings)
+    ROS_WARN("%s: %s", pnh_.getNamespace().c_str(), warning.c_str());
   ++generation_;
   ++map_version_;
   continueFrameIndices();
-  source_ = path;
-  source_read_only_ = !store_;
-  if (source_read_only_)
-    read_only_files_.push_back(path);
   map_dirty_ = true;
   res.success = true;
-  res.places = static_cast<std::int32_t>(pipeline_->map().numPlaces());
-  res.message = concat("loaded ", res.places, " places and ", pipeline_->map().numFrames(), " frames from '",
-                       path, "'", store_ ? " (mapping continues into it)" : " (read-only)", detached);
+  res.places = static_cast<std::int32_t>(session_->map().numPlaces());
+  res.message = concat("loaded ", res.places, " places and ", session_->map().numFrames(), " frames from '", path, "'",
+                       loaded.continues ? " (mapping continues into it)" : " (read-only)",
+                       loaded.detached.empty() ? std::string() :
+                                                 concat("; database '", loaded.detached, "' is no longer written"));
   ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   return true;
 }
@@ -1077,32 +890,18 @@ bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_sla
     return true;
   }
   std::lock_guard<std::mutex> lock(map_mutex_);
-  if (!pipeline_->setLabel(req.place, req.label))
+  std::string error;
+  if (!session_->setLabel(req.place, req.label, error))
   {
     res.success = false;
-    res.message = concat("no place ", req.place, " (the map has ", pipeline_->map().numPlaces(), " places)");
+    res.message = concat("no place ", req.place, " (the map has ", session_->map().numPlaces(), " places)");
     return true;
   }
   ++map_version_;
   map_dirty_ = true;
-  std::string error;
-  if (store_ && !store_->readOnly())
-  {
-    try
-    {
-      store_->setLabel(req.place, req.label);
-    }
-    catch (const std::exception& e)
-    {
-      // The database lacks the label now: the next frame catches up.
-      store_behind_ = true;
-      store_error_ = e.what();
-      error = concat("cannot write '", store_->path(), "': ", e.what());
-    }
-  }
   res.success = error.empty();
   res.message = error.empty() ? concat("place ", req.place, " labelled '", req.label, "'",
-                                       store_ && store_->readOnly() ? " (in memory only: read-only database)" : "") :
+                                       session_->databaseReadOnly() ? " (in memory only: read-only database)" : "") :
                                 concat("label set in memory, but ", error);
   return true;
 }
@@ -1113,7 +912,7 @@ bool TopoSlamRos::getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req,
   res.success = false;
   res.place = omni_topo_slam::kNoPlace;
   std::lock_guard<std::mutex> lock(map_mutex_);
-  const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+  const omni_topo_slam::MapSnapshot snapshot = session_->pipeline().snapshot();
   std::string error;
   const std::optional<omni_topo_slam::PlaceId> id = placeOf(snapshot, req.place, req.label, error);
   if (!id)
@@ -1126,19 +925,14 @@ bool TopoSlamRos::getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req,
   res.representative = place.representative;
   res.label = place.label;
   std::optional<std::vector<unsigned char>> jpeg;
-  if (const auto it = thumbnails_.find(place.representative); it != thumbnails_.end())
-    jpeg = it->second;
-  else if (store_)
+  try
   {
-    try
-    {
-      jpeg = store_->thumbnail(place.representative);
-    }
-    catch (const std::exception& e)
-    {
-      res.message = concat("cannot read the picture of place ", place.id, ": ", e.what());
-      return true;
-    }
+    jpeg = session_->thumbnail(place.representative);
+  }
+  catch (const std::exception& e)
+  {
+    res.message = concat("cannot read the picture of place ", place.id, ": ", e.what());
+    return true;
   }
   if (!jpeg)
   {
@@ -1161,7 +955,7 @@ bool TopoSlamRos::getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_sla
   res.success = false;
   res.length = std::numeric_limits<double>::quiet_NaN();
   std::lock_guard<std::mutex> lock(map_mutex_);
-  const omni_topo_slam::MapSnapshot snapshot = pipeline_->snapshot();
+  const omni_topo_slam::MapSnapshot snapshot = session_->pipeline().snapshot();
   std::string error;
   const auto from = placeOf(snapshot, req.from_place, req.from_label, error);
   if (!from)
@@ -1207,53 +1001,38 @@ bool TopoSlamRos::setMode(omni_topo_slam::SetMode::Request& req, omni_topo_slam:
   }
   if (req.mode == "localization")
   {
-    if (pipeline_->map().numPlaces() == 0)
+    if (session_->map().numPlaces() == 0)
     {
       res.message = "the map is empty: there is nothing to localise on (map first, or ~load_map)";
       return true;
     }
     localizing_ = true;
     localized_place_ = omni_topo_slam::kNoPlace;
-    res.message = concat("mode localization on ", pipeline_->map().numPlaces(),
+    res.message = concat("mode localization on ", session_->map().numPlaces(),
                          " places: frames are recognised, nothing is added to the map or the database");
   }
   else
   {
-    // Back to mapping: a database opened read-only for localisation is opened for writing.
-    if (store_ && store_->readOnly() && mode_read_only_)
+    // Back to mapping: a database opened read-only for localisation is opened for writing, and
+    // the robot may be anywhere now: no edge from the place mapped last.
+    std::string warning;
+    try
     {
-      try
-      {
-        auto writable = std::make_unique<omni_topo_slam::MapStore>(store_->path(), false, params_.matching);
-        store_ = std::move(writable);
-        mode_read_only_ = false;
-        limitDatabase();
-      }
-      catch (const std::exception& e)
-      {
-        res.message = concat("cannot open the database for mapping, staying in localization: ", e.what());
-        return true;
-      }
+      warning = session_->startMapping(ros::WallTime::now().toSec());
     }
-    // The robot may be anywhere now: no edge from the place mapped last.
-    pipeline_->startSession();
-    if (store_ && !store_->readOnly())
+    catch (const std::exception& e)
     {
-      try
-      {
-        store_->startSession(pipeline_->map().session(), ros::WallTime::now().toSec());
-      }
-      catch (const std::exception& e)
-      {
-        ROS_WARN("%s: cannot record the new session in '%s': %s", pnh_.getNamespace().c_str(), store_->path().c_str(),
-                 e.what());
-      }
+      res.message = concat("cannot open the database for mapping, staying in localization: ", e.what());
+      return true;
     }
+    if (!warning.empty())
+      ROS_WARN("%s: %s", pnh_.getNamespace().c_str(), warning.c_str());
     localizing_ = false;
     localized_place_ = omni_topo_slam::kNoPlace;
-    res.message = concat("mode mapping: frames extend the map (", pipeline_->map().numPlaces(), " places) in a new session",
-                         store_ && !store_->readOnly() ? concat(" stored in '", store_->path(), "'") :
-                                                         std::string(" in memory only"));
+    res.message = concat("mode mapping: frames extend the map (", session_->map().numPlaces(), " places) in a new session",
+                         session_->hasDatabase() && !session_->databaseReadOnly() ?
+                             concat(" stored in '", session_->databasePath(), "'") :
+                             std::string(" in memory only"));
   }
   ++map_version_;
   map_dirty_ = true;
@@ -1266,14 +1045,10 @@ bool TopoSlamRos::setMode(omni_topo_slam::SetMode::Request& req, omni_topo_slam:
 bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
 {
   std::lock_guard<std::mutex> lock(map_mutex_);
-  const std::size_t places = pipeline_->map().numPlaces();
-  pipeline_->reset();
-  thumbnails_.clear();
-  source_.clear();
-  source_read_only_ = false;
+  const std::size_t places = session_->map().numPlaces();
+  const std::string error = session_->reset();
   ++map_version_;
   map_dirty_ = true;
-  const std::string error = persistAll();
   res.success = error.empty();
   res.message = error.empty() ? concat("map cleared (", places, " places removed)") :
                                 concat("map cleared in memory, but ", error);
@@ -1310,7 +1085,7 @@ void TopoSlamRos::reconfigure(omni_topo_slam::TopoSlamConfig& config, std::uint3
     omni_topo_slam::validate(next);  // the ranges and cross-checks of the start-up
     // Between two frames, as ~reset and ~set_mode: the worker holds the lock for a whole frame.
     std::lock_guard<std::mutex> lock(map_mutex_);
-    pipeline_->setMapParams(next.map);
+    session_->setMapParams(next.map);
     params_.map = next.map;
   }
   catch (const std::invalid_argument& e)
@@ -1433,14 +1208,14 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   std::string database_path;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    places = pipeline_->map().numPlaces();
-    frames = pipeline_->map().numFrames();
-    store_error = store_error_;
-    unsaved_frames = unsaved_frames_;
-    if (store_)
+    places = session_->map().numPlaces();
+    frames = session_->map().numFrames();
+    store_error = session_->health().error;
+    unsaved_frames = session_->health().unsaved_frames;
+    if (session_->hasDatabase())
     {
-      database = store_->path() + (store_->readOnly() ? " (read-only)" : "");
-      database_path = store_->path();
+      database_path = session_->databasePath();
+      database = database_path + (session_->databaseReadOnly() ? " (read-only)" : "");
     }
   }
 

@@ -3,6 +3,11 @@
  * @brief The node's pipeline on a bag or a folder of images, without a ROS master, as fast as
  * the machine allows. Writes the map JSON, the SQLite database and a per-frame CSV; shows a
  * progress bar on stderr and prints a per-stage timing summary at the end.
+ *
+ * The map and its database are a MapSession, as in the node: an existing database is continued in
+ * a new session, database_max_mb bounds it, and a write that fails (a full disk) stops nothing:
+ * the run goes on in memory, later frames retry, and the map JSON holds every frame. The exit
+ * status is 1 if the database still lacks frames at the end.
  */
 #include <algorithm>
 #include <chrono>
@@ -28,12 +33,11 @@
 
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
-#include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/core/segmentation/draw.h"
 #include "omni_topo_slam/core/stats.h"
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_json.h"
-#include "omni_topo_slam/core/storage/map_store.h"
 #include "omni_topo_slam/core/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/visualization.h"
@@ -375,22 +379,16 @@ int run(const Options& o)
     loadParamsYaml(o.config, params);
   if (o.every > 0)
     params.runtime.process_every_n = o.every;
-  Pipeline pipeline(params);  // validates
-  pipeline.setKeepDetails(!o.debug_dir.empty());
-
-  std::unique_ptr<MapStore> store;
-  if (!o.db.empty())
-  {
-    const bool existed = fs::exists(o.db);
-    store = std::make_unique<MapStore>(o.db, false, params.matching);
-    if (existed && !store->empty())
-    {
-      store->loadInto(pipeline);
-      pipeline.startSession();
-      std::cerr << "continuing the map in '" << o.db << "' in session " << pipeline.map().session() << ": "
-                << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames\n";
-    }
-  }
+  SessionOptions session_options;
+  session_options.database = o.db;
+  session_options.database_max_mb = params.runtime.database_max_mb;
+  // session_stamp unset: a continued database records its new session at the first frame's stamp.
+  MapSession session(params, session_options);  // validates
+  session.setKeepDetails(!o.debug_dir.empty());
+  const Pipeline& pipeline = session.pipeline();
+  if (session.continued())
+    std::cerr << "continuing the map in '" << o.db << "' in session " << pipeline.map().session() << ": "
+              << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames\n";
   if (!o.debug_dir.empty())
     fs::create_directories(o.debug_dir);
 
@@ -427,7 +425,7 @@ int run(const Options& o)
   ProgressBar progress(o.max_frames > 0 ? std::min<std::size_t>(source->size(), o.max_frames) : source->size(),
                        !o.quiet);
   // Frame indices continue after the frames of a continued map.
-  const FrameIndex first = pipeline.map().frames().empty() ? 0 : pipeline.map().frames().back().frame + 1;
+  const FrameIndex first = session.nextFrameIndex();
   cv::Mat image;
   double stamp = 0.0;
   std::string error;
@@ -457,26 +455,33 @@ int run(const Options& o)
       if (!pose && ++without_pose == 1)
         log(LogLevel::Warn, concat("frame ", frame, " has no pose in the bag's tf: ", tf_error));
     }
-    const FrameResult r = pipeline.process(FrameInput{ image, stamp, frame, pose });
+    // The same pictures of kept members as the node stores (~get_place_image).
+    const auto thumbnail_start = std::chrono::steady_clock::now();
+    std::vector<unsigned char> thumbnail;
+    if (session.hasDatabase())
+      thumbnail = omni_topo_slam_ros::thumbnailJpeg(image, params.runtime.thumbnail_width);
+    const double thumbnail_ms = msSince(thumbnail_start);
+    const SessionFrame processed = session.process(FrameInput{ image, stamp, frame, pose }, std::move(thumbnail));
+    const FrameResult& r = processed.result;
     if (!r.accepted)
     {
       ++rejected;
       log(LogLevel::Warn, concat("frame ", frame, " rejected: ", r.error));
       continue;
     }
+    if (!processed.write_error.empty() && processed.unsaved_frames == 1)
+      log(LogLevel::Error, concat("frame ", frame, " is not stored: ", processed.write_error,
+                                  ". Mapping continues in memory; every frame retries the database"));
+    if (processed.recovered_frames > 0)
+      log(LogLevel::Info, concat("the database '", o.db, "' takes writes again: stored the ", processed.recovered_frames,
+                                 " frames since frame ", processed.recovered_since));
     StageTimes times;
     times.add("decode", decode_ms);
     times.stages.insert(times.stages.end(), r.times.stages.begin(), r.times.stages.end());
-    if (store)
+    if (session.hasDatabase())
     {
-      // The same pictures of kept members as the node stores (~get_place_image).
-      const auto thumbnail_start = std::chrono::steady_clock::now();
-      const std::vector<unsigned char> thumbnail =
-          omni_topo_slam_ros::thumbnailJpeg(image, params.runtime.thumbnail_width);
-      times.add("thumbnail", msSince(thumbnail_start));
-      const auto commit_start = std::chrono::steady_clock::now();
-      store->commitFrame(r, pipeline, &thumbnail);
-      times.add("storage", msSince(commit_start));
+      times.add("thumbnail", thumbnail_ms);
+      times.add("storage", processed.storage_ms);
     }
     const double wall_ms = decode_ms + msSince(start);
     timing.add(times, wall_ms);
@@ -503,6 +508,12 @@ int run(const Options& o)
 
   const MapSnapshot map = pipeline.snapshot();
   writeMapJson(map, o.out_map);
+  // One last try for whatever the database lacks, then it is one closed file.
+  const SessionClose closed = session.close();
+  if (closed.caught_up_frames > 0)
+    log(LogLevel::Info, concat("stored the ", closed.caught_up_frames, " frames the database '", o.db, "' lacked"));
+  if (!closed.close_error.empty())
+    log(LogLevel::Error, closed.close_error);
   int loops = 0;
   for (const auto& f : map.frames)
     loops += f.loop_closure ? 1 : 0;
@@ -511,7 +522,7 @@ int run(const Options& o)
             << "map: " << o.out_map << "\n";
   if (poses)
     std::cout << "poses: from the bag's tf; " << without_pose << " processed frames without one\n";
-  if (store)
+  if (closed.had_database)
     std::cout << "database: " << o.db << "\n";
   if (!o.frames_csv.empty())
     std::cout << "frames: " << o.frames_csv << "\n";
@@ -523,6 +534,12 @@ int run(const Options& o)
               << " grey frame, median of " << reference_ms.size() << ": " << std::fixed << std::setprecision(2)
               << mser_ms << " ms; median frame (wall) / MSER = " << std::setprecision(3)
               << timing.medianWall() / std::max(1e-9, mser_ms) << "\n";
+  }
+  if (!closed.catch_up_error.empty())
+  {
+    std::cerr << "topo_slam_offline: " << closed.catch_up_error << "; the map JSON '" << o.out_map
+              << "' holds every frame\n";
+    return 1;
   }
   return 0;
 }

@@ -21,88 +21,18 @@
 
 #include "omni_topo_slam/core/features/mser_sift.h"
 #include "omni_topo_slam/core/log.h"
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "../support/raw_sql.h"
+#include "../support/scene_frames.h"
 
 namespace omni_topo_slam
 {
 namespace
 {
 namespace fs = std::filesystem;
-
-// ---------------------------------------------------------------------------------------------
-// Synthetic panoramas: a few random "scenes" of coloured shapes; a frame is a scene turned by a
-// few pixels (circular shift) with sensor noise, so frames of one scene share a place.
-// ---------------------------------------------------------------------------------------------
-constexpr int kWidth = 512;
-constexpr int kHeight = 155;
-constexpr int kShapesPerScene = 70;
-constexpr int kNumScenes = 5;
-constexpr double kNoiseSigma = 4.0;
-/// Scene index of a dark, featureless frame (low confidence).
-constexpr int kDark = -1;
-
-cv::Mat makeScene(unsigned seed)
-{
-  cv::RNG rng(seed);
-  cv::Mat img(kHeight, kWidth, CV_8UC3);
-  rng.fill(img, cv::RNG::UNIFORM, cv::Scalar::all(70), cv::Scalar::all(110));
-  cv::GaussianBlur(img, img, cv::Size(7, 7), 0);
-  for (int i = 0; i < kShapesPerScene; ++i)
-  {
-    const int w = rng.uniform(6, 40);
-    const int h = rng.uniform(6, 40);
-    const cv::Rect r(rng.uniform(0, kWidth - w), rng.uniform(0, kHeight - h), w, h);
-    const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
-    if (rng.uniform(0, 2) == 0)
-      cv::rectangle(img, r, colour, cv::FILLED);
-    else
-      cv::ellipse(img, cv::RotatedRect(cv::Point2f(r.x + w / 2.f, r.y + h / 2.f), cv::Size2f(w, h), rng.uniform(0.f, 180.f)),
-                  colour, cv::FILLED);
-  }
-  return img;
-}
-
-const std::vector<cv::Mat>& scenes()
-{
-  static const std::vector<cv::Mat> all = [] {
-    std::vector<cv::Mat> v;
-    for (int k = 0; k < kNumScenes; ++k)
-      v.push_back(makeScene(100 + static_cast<unsigned>(k)));
-    return v;
-  }();
-  return all;
-}
-
-/// Scene `scene` turned by `dx` pixels, with noise seeded by `seed`.
-cv::Mat view(int scene, int dx, unsigned seed)
-{
-  if (scene == kDark)
-    return cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar::all(12));
-  const cv::Mat& src = scenes()[static_cast<std::size_t>(scene)];
-  const int s = ((dx % kWidth) + kWidth) % kWidth;
-  cv::Mat shifted;
-  if (s == 0)
-    shifted = src.clone();
-  else
-    cv::hconcat(src.colRange(kWidth - s, kWidth), src.colRange(0, kWidth - s), shifted);
-  cv::Mat noise(src.size(), CV_16SC3);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::NORMAL, 0, kNoiseSigma);
-  cv::Mat wide;
-  shifted.convertTo(wide, CV_16SC3);
-  wide += noise;
-  cv::Mat out;
-  wide.convertTo(out, CV_8UC3);
-  return out;
-}
-
-struct Step
-{
-  int scene;
-  int dx;
-};
+using namespace test_support;
 
 /// The frames of the stored map: four scenes, revisits (loop closures), a dark frame, and a
 /// second session (from kSessionStart) that opens a place of its own.
@@ -116,42 +46,6 @@ constexpr PlaceId kLabelledPlace = 1;
 const std::string kLabel = "corridor";
 /// Frames processed after the map was stored: a new scene, revisits, another dark frame.
 const std::vector<Step> kNextSteps = { { 4, 0 }, { 4, 5 }, { 0, 11 }, { 0, -9 }, { kDark, 0 }, { 3, 3 }, { 3, -6 } };
-
-constexpr double kFirstStamp = 100.0;
-constexpr double kFramePeriod = 0.2;
-
-FrameInput frameInput(const Step& step, FrameIndex frame)
-{
-  FrameInput in;
-  in.image = view(step.scene, step.dx, 1000u + static_cast<unsigned>(frame));
-  in.stamp = kFirstStamp + kFramePeriod * static_cast<double>(frame);
-  in.frame = frame;
-  // Every fifth frame has no pose (no tf): both cases must survive storage.
-  if (frame % 5 != 4)
-    in.pose = Pose2D{ 0.5 * static_cast<double>(frame), -0.25 * static_cast<double>(frame), 0.01 * static_cast<double>(frame) };
-  return in;
-}
-
-Params testParams()
-{
-  Params p;
-  p.features.width = 0;             // small images: features at full resolution
-  p.segmentation.enabled = false;   // one region per image (regions are tested on hand-made features)
-  p.features.max_features = 150;    // quick matching; still clear places (C of 0.2-0.35 within one)
-  p.features.mask_bottom = 0.0;     // the scenes are photos, not a robot's view with ground below
-  p.features.equalize_clip = 0.0;   // plain equalisation, as the scenes were designed with
-  p.map.max_member_features = 3;    // members are evicted (released) within a few frames
-  // Loops close on the first frame that sees them: the evidence streak of a pending jump is not
-  // stored, so only then does a restored pipeline decide every next frame as the original.
-  p.map.loop_consistency = 1;
-  // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
-  // so two indexes over the same descriptors answer approximate queries differently; only an
-  // exhaustive search (checks >= descriptors) makes the original and the restored pipeline
-  // comparable frame by frame. One tree: the exhaustive search walks it once.
-  p.matching.kdtree_trees = 1;
-  p.matching.kdtree_checks = 4096;
-  return p;
-}
 
 /** @brief A pipeline driven through kStoredSteps, and what it returned. */
 struct BuiltMap
@@ -177,7 +71,7 @@ BuiltMap buildMap(MapStore* store)
     FrameResult r = p.process(frameInput(kStoredSteps[i], static_cast<FrameIndex>(i)));
     EXPECT_TRUE(r.accepted) << r.error;
     if (store)
-      store->commitFrame(r, p);
+      store->commitFrame(p.changeOf(r));
     built.results.push_back(std::move(r));
     if (i == kSessionStart - 2)
     {
@@ -544,7 +438,7 @@ TEST_F(MapStoreTest, RoundTripRestoresTheMapAndContinuesWithTheSameDecisions)
     EXPECT_NEAR(a.decision.similarity, b.decision.similarity, 1e-6) << "frame " << frame;
     EXPECT_EQ(a.decision.base_frame, b.decision.base_frame) << "frame " << frame;
     EXPECT_EQ(a.decision.released, b.decision.released) << "frame " << frame;
-    continued->commitFrame(b, restored);
+    continued->commitFrame(restored.changeOf(b));
   }
   expectSameMapState(*original.pipeline, restored);
 
@@ -619,13 +513,13 @@ TEST(MapStore, HandMadeFeaturesRoundTripLosslessly)
   features[2] = std::make_shared<const IndexedFeatures>(makeSet(30, true), match);
   features[3] = std::make_shared<const IndexedFeatures>(makeSet(0, false), match);
   Pipeline original(testParams());
-  original.restore(snap, kept, sims, features);
+  original.restore(MapState{ snap, kept, sims, features, 0 });
 
   TempFolder folder;
   const std::string db = folder / "hand.db";
   {
     MapStore store(db, false, match);
-    store.writeAll(original);
+    store.writeAll(original.state());
   }
   Pipeline restored(testParams());
   loadMapFile(db, true, restored);
@@ -640,7 +534,7 @@ TEST_F(MapStoreTest, CommittedFramesSurviveAKilledWriter)
   const std::string db = folder / "killed.db";
   runAndKill([&] {
     MapStore store(db, false, testParams().matching);
-    store.writeAll(built());
+    store.writeAll(built().state());
     crash();
   });
   ASSERT_TRUE(fs::exists(db + "-wal")) << "the kill should have left the log unfolded";
@@ -662,14 +556,14 @@ TEST_F(MapStoreTest, AWriterHoldsTheDatabaseExclusively)
 {
   TempFolder folder;
   const std::string db = folder / "busy.db";
-  saveMapFile(built(), db);
+  saveMapFile(built().state(), db);
   auto writer = std::make_unique<MapStore>(db, false, testParams().matching);
   EXPECT_NE(errorOf([&] { MapStore second(db, false, testParams().matching); }).find("locked"), std::string::npos);
   EXPECT_NE(errorOf([&] { MapStore reader(db, true, testParams().matching); }).find("locked"), std::string::npos);
   Pipeline p(testParams());
   EXPECT_NE(errorOf([&] { loadMapFile(db, false, p); }).find("locked"), std::string::npos);
   EXPECT_EQ(p.map().numFrames(), 0u);
-  writer->commitFrame(FrameResult{}, built());  // a rejected frame writes nothing, still fine
+  EXPECT_THROW(built().changeOf(FrameResult{}), std::invalid_argument);  // a rejected frame changed nothing
   writer.reset();
   MapStore second(db, false, testParams().matching);
   EXPECT_FALSE(second.empty());
@@ -679,7 +573,7 @@ TEST_F(MapStoreTest, ReadOnlyOpenNeverWrites)
 {
   TempFolder folder;
   const std::string db = folder / "ro.db";
-  saveMapFile(built(), db);
+  saveMapFile(built().state(), db);
   ASSERT_FALSE(hasSideFiles(db));
   const FileState before = FileState::of(db);
   {
@@ -692,8 +586,8 @@ TEST_F(MapStoreTest, ReadOnlyOpenNeverWrites)
     const auto refusedAsReadOnly = [](const std::string& message) {
       return message.find("read-only") != std::string::npos;
     };
-    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.commitFrame(built_->results.back(), built()); })));
-    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.writeAll(built()); })));
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.commitFrame(built().changeOf(built_->results.back())); })));
+    EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.writeAll(built().state()); })));
     EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.setLabel(0, "x"); })));
     EXPECT_TRUE(refusedAsReadOnly(errorOf([&] { store.startSession(5, 1.0); })));
     EXPECT_FALSE(hasSideFiles(db));
@@ -749,7 +643,7 @@ TEST_F(MapStoreTest, RefusalsLeaveFileAndPipelineUntouched)
 
   TempFolder folder;
   const std::string good = folder / "good.db";
-  saveMapFile(built(), good);
+  saveMapFile(built().state(), good);
   // "Another application": a real SQLite file with tables of its own.
   {
     sqlite3* handle = nullptr;
@@ -794,7 +688,7 @@ TEST_F(MapStoreTest, RefusesFeaturesOfImagesLargerThanAPipelineTakes)
 {
   TempFolder folder;
   const std::string path = folder / "huge.db";
-  saveMapFile(built(), path);
+  saveMapFile(built().state(), path);
   ASSERT_GE(std::stoi(rawSql(path, "SELECT count(*) FROM features")[0][0]), 2);  // two rows are compared
   rawSql(path, "UPDATE features SET width = 70000, height = 70000");
   Pipeline pipeline(testParams());
@@ -824,7 +718,7 @@ TEST_F(MapStoreTest, RefusesStoredIntegersBeyondTheirTypesRange)
   {
     SCOPED_TRACE(damages[k].first);
     const std::string path = folder / concat("wide_", k, ".db");
-    saveMapFile(built(), path);
+    saveMapFile(built().state(), path);
     rawSql(path, damages[k].first);
     Pipeline pipeline(testParams());
     const std::string error = errorOf([&] { loadMapFile(path, true, pipeline); });
@@ -841,7 +735,7 @@ TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
 {
   TempFolder folder;
   const std::string full_size_db = folder / "whole.db";
-  saveMapFile(built(), full_size_db);
+  saveMapFile(built().state(), full_size_db);
   const auto whole_size = static_cast<std::int64_t>(fs::file_size(full_size_db));
 
   const std::string db = folder / "full.db";
@@ -861,9 +755,9 @@ TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
       try
       {
         if (behind)
-          store.catchUp(p);
+          store.catchUp(p.state());
         else
-          store.commitFrame(r, p);
+          store.commitFrame(p.changeOf(r));
       }
       catch (const std::runtime_error& e)
       {
@@ -883,20 +777,20 @@ TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
 
     // What the database holds: exactly the frames before the fault, consistent (it loads).
     Pipeline stored(testParams());
-    store.loadInto(stored);
+    restoreFrom(store, stored);
     ASSERT_EQ(stored.map().numFrames(), first_failure);
     for (std::size_t i = 0; i < first_failure; ++i)
       EXPECT_EQ(stored.map().frames()[i].frame, p.map().frames()[i].frame);
 
     // A save to another place holds the whole map.
-    saveMapFile(p, folder / "elsewhere.db");
+    saveMapFile(p.state(), folder / "elsewhere.db");
     Pipeline saved(testParams());
     loadMapFile(folder / "elsewhere.db", true, saved);
     expectSameMapState(p, saved);
 
     // Room again: one catch-up stores everything.
     store.setSizeLimit(0);
-    store.catchUp(p);
+    store.catchUp(p.state());
   }
   EXPECT_EQ(rawSql(db, "PRAGMA integrity_check"), (std::vector<std::vector<std::string>>{ { "ok" } }));
   Pipeline caught_up(testParams());
@@ -908,7 +802,7 @@ TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
     MapStore store(db, false, testParams().matching);
     p.reset();
     p.process(frameInput({ 2, 0 }, 100));
-    store.catchUp(p);
+    store.catchUp(p.state());
   }
   Pipeline after_reset(testParams());
   loadMapFile(db, true, after_reset);
@@ -918,20 +812,20 @@ TEST_F(MapStoreTest, AFullDiskKeepsWhatWasStoredAndCatchingUpStoresTheRest)
 TEST_F(MapStoreTest, SaveAndLoadThroughBothFormats)
 {
   TempFolder folder;
-  saveMapFile(built(), folder / "map.db");
+  saveMapFile(built().state(), folder / "map.db");
   EXPECT_FALSE(hasSideFiles(folder / "map.db"));
   Pipeline p(testParams());
   loadMapFile(folder / "map.db", true, p);
   expectSameMapState(built(), p);
 
-  saveMapFile(built(), folder / "map.json");
+  saveMapFile(built().state(), folder / "map.json");
   const MapSnapshot json = readMapJson(folder / "map.json");
   EXPECT_EQ(json.nodes.size(), built().snapshot().nodes.size());
   EXPECT_EQ(json.frames.size(), built().snapshot().frames.size());
 
   // Saving again replaces the file with the current map (here: an empty one).
   Pipeline empty(testParams());
-  saveMapFile(empty, folder / "map.db");
+  saveMapFile(empty.state(), folder / "map.db");
   Pipeline q(testParams());
   loadMapFile(folder / "map.db", true, q);
   EXPECT_EQ(q.map().numFrames(), 0u);
@@ -943,7 +837,7 @@ TEST_F(MapStoreTest, SaveRefusesUnknownExtensions)
   TempFolder folder;
   for (const std::string name : { "map.txt", "map", "map.sqlite" })
   {
-    const std::string message = errorOf([&] { saveMapFile(built(), folder / name); });
+    const std::string message = errorOf([&] { saveMapFile(built().state(), folder / name); });
     EXPECT_NE(message.find(".db"), std::string::npos) << message;
     EXPECT_NE(message.find(".json"), std::string::npos) << message;
   }
@@ -954,12 +848,12 @@ TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
 {
   TempFolder folder;
   const std::string target = folder / "map.db";
-  saveMapFile(built(), target);
+  saveMapFile(built().state(), target);
   const FileState before = FileState::of(target);
   Pipeline other(testParams());  // a different (empty) map
 
   // A missing folder.
-  EXPECT_NE(errorOf([&] { saveMapFile(other, folder / "missing/map.db"); }).find("does not exist"), std::string::npos);
+  EXPECT_NE(errorOf([&] { saveMapFile(other.state(), folder / "missing/map.db"); }).find("does not exist"), std::string::npos);
   EXPECT_FALSE(fs::exists(folder / "missing"));
 
   // The disk fills up while the new file is written (file size limit; works for root too).
@@ -970,7 +864,7 @@ TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
     struct rlimit small = old_limit;
     small.rlim_cur = 64 * 1024;
     ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
-    const std::string message = errorOf([&] { saveMapFile(built(), target); });
+    const std::string message = errorOf([&] { saveMapFile(built().state(), target); });
     ::setrlimit(RLIMIT_FSIZE, &old_limit);
     std::signal(SIGXFSZ, old_handler);
     EXPECT_FALSE(message.empty());
@@ -981,7 +875,7 @@ TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
   // A target that a store has open for writing (the live database) is not replaced.
   {
     MapStore live(target, false, testParams().matching);
-    const std::string message = errorOf([&] { saveMapFile(other, target); });
+    const std::string message = errorOf([&] { saveMapFile(other.state(), target); });
     EXPECT_NE(message.find("locked"), std::string::npos) << message;
   }
   Pipeline check(testParams());
@@ -993,7 +887,7 @@ TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
   {
     const FileState now = FileState::of(target);
     fs::permissions(folder.path(), fs::perms::owner_read | fs::perms::owner_exec);
-    const std::string message = errorOf([&] { saveMapFile(other, target); });
+    const std::string message = errorOf([&] { saveMapFile(other.state(), target); });
     fs::permissions(folder.path(), fs::perms::owner_all);
     EXPECT_NE(message.find("not writable"), std::string::npos) << message;
     EXPECT_TRUE(FileState::of(target) == now);
@@ -1006,12 +900,12 @@ TEST_F(MapStoreTest, SavingOverACrashedWritersDatabaseDropsItsLog)
   const std::string db = folder / "crashed.db";
   runAndKill([&] {
     MapStore store(db, false, testParams().matching);
-    store.writeAll(built());
+    store.writeAll(built().state());
     crash();
   });
   ASSERT_TRUE(fs::exists(db + "-wal"));
   Pipeline empty(testParams());
-  saveMapFile(empty, db);
+  saveMapFile(empty.state(), db);
   EXPECT_FALSE(hasSideFiles(db));
   // Had the old log survived beside the new file, SQLite would replay the old map into it.
   Pipeline p(testParams());
@@ -1024,14 +918,14 @@ TEST_F(MapStoreTest, CommitRejectsAResultThatIsNotThePipelinesLastFrame)
 {
   TempFolder folder;
   MapStore store(folder / "stale.db", false, testParams().matching);
-  EXPECT_THROW(store.commitFrame(built_->results.front(), built()), std::invalid_argument);
+  EXPECT_THROW(store.commitFrame(built().changeOf(built_->results.front())), std::invalid_argument);
   EXPECT_TRUE(store.empty());
   // A frame index that is already stored is refused with the reason, leaving the map as it was.
-  store.writeAll(built());
-  const std::string message = errorOf([&] { store.commitFrame(built_->results.back(), built()); });
+  store.writeAll(built().state());
+  const std::string message = errorOf([&] { store.commitFrame(built().changeOf(built_->results.back())); });
   EXPECT_NE(message.find("already stored"), std::string::npos) << message;
   Pipeline p(testParams());
-  store.loadInto(p);
+  restoreFrom(store, p);
   expectSameMapState(built(), p);
 }
 
@@ -1040,11 +934,11 @@ TEST_F(MapStoreTest, WriteAllOfAResetPipelineEmptiesTheDatabase)
   TempFolder folder;
   const std::string db = folder / "reset.db";
   MapStore store(db, false, testParams().matching);
-  store.writeAll(built());
+  store.writeAll(built().state());
   EXPECT_FALSE(store.empty());
   EXPECT_EQ(store.load().sessions.size(), 2u);
   Pipeline empty(testParams());
-  store.writeAll(empty);
+  store.writeAll(empty.state());
   EXPECT_TRUE(store.empty());
   const StoredMap stored = store.load();
   EXPECT_TRUE(stored.snapshot.nodes.empty());
@@ -1060,7 +954,7 @@ TEST_F(MapStoreTest, LoadIntoAPipelineWithAnotherMapReplacesIt)
   // A one-place map of another pipeline replaces the built map completely.
   Pipeline small(testParams());
   small.process(frameInput({ 2, 0 }, 0));
-  saveMapFile(small, db);
+  saveMapFile(small.state(), db);
   std::unique_ptr<Pipeline> p = copyOfBuilt();
   loadMapFile(db, true, *p);
   expectSameMapState(small, *p);
@@ -1095,7 +989,7 @@ TEST_F(MapStoreTest, APlaceAbsorbedIntoAnEstablishedOneLeavesNoRowsAndItsIdIsNot
     {
       last = pipeline.process(in);
       ASSERT_TRUE(last.accepted) << last.error;
-      store.commitFrame(last, pipeline);
+      store.commitFrame(pipeline.changeOf(last));
     }
     ASSERT_EQ(last.decision.absorbed.size(), 1u) << "similarity " << last.decision.similarity;
     EXPECT_EQ(last.decision.absorbed.front(), std::make_pair(PlaceId{ 1 }, PlaceId{ 0 }));

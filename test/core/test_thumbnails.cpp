@@ -15,6 +15,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 #include "../support/raw_sql.h"
 
@@ -121,7 +122,7 @@ TEST(Thumbnails, EveryKeptMemberKeepsItsPictureAndAReleasedOneLosesIt)
     const FrameResult r = pipeline.process(in);
     ASSERT_TRUE(r.accepted) << r.error;
     const auto picture = pictureOf(in.frame);
-    store.commitFrame(r, pipeline, &picture);
+    store.commitFrame(pipeline.changeOf(r), &picture);
     released.insert(r.decision.released.begin(), r.decision.released.end());
   }
   ASSERT_FALSE(released.empty()) << "no member was released: the test does not test release";
@@ -157,11 +158,11 @@ TEST(Thumbnails, AWholeRewriteKeepsStoredPicturesAndAddsGivenOnes)
       ASSERT_TRUE(r.accepted);
       // Pictures for the first scene only; the second scene's come with the rewrite.
       const auto picture = pictureOf(in.frame);
-      store.commitFrame(r, pipeline, in.frame < 8 ? &picture : nullptr);
+      store.commitFrame(pipeline.changeOf(r), in.frame < 8 ? &picture : nullptr);
       if (in.frame >= 8)
         given[in.frame] = picture;
     }
-    store.writeAll(pipeline, &given);
+    store.writeAll(pipeline.state(), &given);
     const std::set<FrameIndex> kept = keptFrames(pipeline);
     for (FrameIndex f : kept)
       EXPECT_EQ(store.thumbnail(f), std::optional<std::vector<unsigned char>>(pictureOf(f))) << "frame " << f;
@@ -171,7 +172,7 @@ TEST(Thumbnails, AWholeRewriteKeepsStoredPicturesAndAddsGivenOnes)
   for (FrameIndex f : keptFrames(pipeline))
     all[f] = pictureOf(f);
   all[999] = pictureOf(999);  // not a kept member: not stored
-  saveMapFile(pipeline, dir.file("copy.db"), &all);
+  saveMapFile(pipeline.state(), dir.file("copy.db"), &all);
   MapStore copy(dir.file("copy.db"), true, pipeline.params().matching);
   all.erase(999);
   EXPECT_EQ(copy.thumbnails(), all);
@@ -191,14 +192,14 @@ TEST(Thumbnails, ACatchUpStoresThePicturesItIsGiven)
     if (k < 4)
     {
       const auto picture = pictureOf(inputs[k].frame);
-      store.commitFrame(r, pipeline, &picture);
+      store.commitFrame(pipeline.changeOf(r), &picture);
     }
     else
     {
       missed[inputs[k].frame] = pictureOf(inputs[k].frame);  // as if the disk were full
     }
   }
-  store.catchUp(pipeline, &missed);
+  store.catchUp(pipeline.state(), &missed);
   for (FrameIndex f : keptFrames(pipeline))
     EXPECT_EQ(store.thumbnail(f), std::optional<std::vector<unsigned char>>(pictureOf(f))) << "frame " << f;
 }
@@ -214,7 +215,7 @@ TEST(Thumbnails, AFileWithoutTheTableLoadsWithNoPicturesAndGetsTheTableWhenWritt
     {
       const FrameResult r = pipeline.process(in);
       ASSERT_TRUE(r.accepted);
-      store.commitFrame(r, pipeline);
+      store.commitFrame(pipeline.changeOf(r));
     }
   }
   // As a file of a build before thumbnails.
@@ -224,13 +225,13 @@ TEST(Thumbnails, AFileWithoutTheTableLoadsWithNoPicturesAndGetsTheTableWhenWritt
     EXPECT_TRUE(old.thumbnails().empty());
     EXPECT_FALSE(old.thumbnail(0));
     Pipeline loaded(testParams());
-    old.loadInto(loaded);
+    restoreFrom(old, loaded);
     EXPECT_EQ(loaded.map().numFrames(), pipeline.map().numFrames());
   }
   {
     Pipeline continued(testParams());
     MapStore store(path, false, continued.params().matching);
-    store.loadInto(continued);
+    restoreFrom(store, continued);
     continued.startSession();
     // A scene of its own: a new place, whose representative is this frame.
     FrameInput in;
@@ -241,7 +242,7 @@ TEST(Thumbnails, AFileWithoutTheTableLoadsWithNoPicturesAndGetsTheTableWhenWritt
     ASSERT_TRUE(r.accepted);
     ASSERT_TRUE(r.decision.new_place);
     const auto picture = pictureOf(100);
-    store.commitFrame(r, continued, &picture);
+    store.commitFrame(continued.changeOf(r), &picture);
     EXPECT_EQ(store.thumbnail(100), std::optional<std::vector<unsigned char>>(picture));
   }
   EXPECT_EQ(rawSql(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'thumbnails'").at(0).at(0), "1");

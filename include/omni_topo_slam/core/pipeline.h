@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 
 #include "omni_topo_slam/core/features/mser_sift.h"
+#include "omni_topo_slam/core/map_state.h"
 #include "omni_topo_slam/core/mapping/topological_map.h"
 #include "omni_topo_slam/core/matching/place_index.h"
 #include "omni_topo_slam/core/matching/similarity.h"
@@ -111,12 +112,23 @@ public:
   void startSession() { map_.startSession(); }
 
   /// Features of every kept member (what persistence stores).
-  const std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>>& features() const { return features_; }
-  /// Replaces the map and features (loading). Features must cover every place's kept members.
-  /// @param session the last mapping session recorded with the map
-  void restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-               const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-               std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session = 0);
+  const FeatureMap& features() const { return features_; }
+  /// The map's whole persistent state (what a database holds); a copy, O(frames).
+  MapState state() const;
+  /**
+   * @brief What the last processed frame changed in the persistent state (what a database
+   * commits per frame); O(the places it changed), not O(frames).
+   * @param result what process() returned for the pipeline's last frame
+   * @throws std::invalid_argument if `result` is rejected or not the pipeline's last frame
+   */
+  FrameChange changeOf(const FrameResult& result) const;
+  /**
+   * @brief Replaces the map and features by `state` (loading). The features must cover every
+   * place's kept members.
+   * @throws std::invalid_argument if a representative has no features; the pipeline is
+   * unchanged then
+   */
+  void restore(MapState state);
 
   /// Keep the intermediate products of each frame for lastDetails() (costs a copy per frame).
   void setKeepDetails(bool keep) { keep_details_ = keep; }
@@ -163,7 +175,7 @@ private:
   PlaceIndex place_index_;
   /// The views of each place the index holds (what indexViews last gave it).
   std::map<PlaceId, std::vector<FrameIndex>> indexed_views_;
-  std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features_;
+  FeatureMap features_;
   cv::Size image_size_;
   bool keep_details_ = false;
   FrameDetails details_;

@@ -30,13 +30,11 @@
  * Repeated warnings are throttled per kind of problem (LogThrottle), so a stream of one bad
  * encoding does not hide a truncated image.
  *
- * A database that cannot be written (a full disk, ~database_max_mb reached, a file size limit, an
- * I/O error) stops nothing: the frame stays in the map in memory, a throttled error names the
- * database, the frame and the cause, PlaceEvent.unsaved_frames counts the frames the database
- * lacks, and /diagnostics turns ERROR. Every later frame retries with MapStore::catchUp, which
- * stores everything missed at once, and so does the shutdown. A transaction that fails leaves the
- * database as it was, so what it held before the fault stays intact; ~save_map to another path
- * writes the whole map in memory.
+ * The map, its database and what happens when a write fails belong to the MapSession
+ * (core/session.h), shared with topo_slam_offline. Here: a failed write stops nothing, a
+ * throttled error names the database, the frame and the cause, PlaceEvent.unsaved_frames counts
+ * the frames the database lacks, and /diagnostics turns ERROR; ~save_map to another path writes
+ * the whole map in memory.
  */
 #pragma once
 
@@ -64,8 +62,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include "omni_topo_slam/core/params.h"
-#include "omni_topo_slam/core/pipeline.h"
-#include "omni_topo_slam/core/storage/map_store.h"
+#include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/frame_queue.h"
 #include "omni_topo_slam/ros/log_throttle.h"
@@ -107,7 +104,8 @@ private:
   using Clock = std::chrono::steady_clock;
 
   // --- set-up
-  void openDatabase();
+  /// Opens the session on ~database (~new_map sets an old one aside first).
+  void openSession();
   void advertise();
 
   // --- input (spinner threads)
@@ -130,15 +128,6 @@ private:
   /// The place of the last frame: mapped, or recognised in localisation; caller holds map_mutex_.
   omni_topo_slam::PlaceId currentPlace() const;
   std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
-  /// commitFrame (catchUp after a failed write) with the frame's picture; caller holds map_mutex_.
-  void persistFrame(const omni_topo_slam::FrameResult& result, std::vector<unsigned char> thumbnail);
-  /// Keeps a picture in thumbnails_ if its frame is a kept member, and drops those of frames no
-  /// longer kept; caller holds map_mutex_.
-  void keepThumbnail(FrameIndex frame, std::vector<unsigned char> thumbnail);
-  /// Applies ~database_max_mb to store_; caller holds map_mutex_ (or is the constructor).
-  void limitDatabase();
-  /// writeAll after a change made by a service; caller holds map_mutex_. Returns an error text.
-  std::string persistAll();
   /// The next frame index must follow the map's last frame; caller holds map_mutex_.
   void continueFrameIndices();
 
@@ -183,27 +172,14 @@ private:
   std::string map_folder_;  ///< ~map_folder, expanded: where the map services may read and write
   std::string image_topic_;  ///< resolved input topic, for messages
 
-  // The map: pipeline and database, guarded by map_mutex_ (worker and services).
+  // The map: pipeline and database in one session, guarded by map_mutex_ (worker and services).
   mutable std::mutex map_mutex_;
-  std::unique_ptr<omni_topo_slam::Pipeline> pipeline_;
-  std::unique_ptr<omni_topo_slam::MapStore> store_;  ///< null: memory only
-  bool store_behind_ = false;                        ///< a write failed: the database lacks changes
-  std::int64_t unsaved_frames_ = 0;                  ///< frames processed since the last good write
-  FrameIndex first_unsaved_ = -1;                    ///< the first of them
-  std::string store_error_;                          ///< the last write error ("" if none)
-  /// Pictures of kept members that the open database does not hold: all of them without a
-  /// database or with a map loaded read-only, those not stored yet while writes fail.
-  omni_topo_slam::Thumbnails thumbnails_;
-  std::string source_;  ///< the file the map in memory was read from ("" if started here)
-  std::string database_path_;  ///< ~database, expanded ("" = none)
+  std::unique_ptr<omni_topo_slam::MapSession> session_;
   // Localisation mode (~mode, ~set_mode): frames are only recognised. The flag is read by the
   // worker without the lock; the fields below it are guarded by map_mutex_.
   std::atomic<bool> localizing_{ false };
   omni_topo_slam::PlaceId localized_place_ = omni_topo_slam::kNoPlace;  ///< the last frame's, kNoPlace: unknown
   double localized_similarity_ = 0.0;
-  bool mode_read_only_ = false;  ///< store_ is read-only because of localisation, not ~read_only
-  bool source_read_only_ = false;  ///< source_ was opened read-only
-  std::vector<std::string> read_only_files_;  ///< every file opened read-only: ~save_map never overwrites them
   std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
 
   // Input state.

@@ -60,38 +60,37 @@
 #include "omni_topo_slam/core/storage/map_store.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <set>
 #include <stdexcept>
-#include <unordered_map>
+#include <tuple>
 
-#include <fcntl.h>
-#include <sqlite3.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "omni_topo_slam/core/log.h"
-#include "omni_topo_slam/core/storage/map_json.h"
+#include "feature_blobs.h"
+#include "files.h"
+#include "sqlite.h"
 
 namespace omni_topo_slam
 {
+using storage::fail;
+using storage::failSqlite;
+using storage::inconsistent;
+using storage::narrowed;
+using storage::Query;
+using storage::SqliteError;
+using storage::Transaction;
+
 namespace
 {
 constexpr const char* kApplicationName = "omni_topo_slam/map";
 /// How long an open waits for a lock held by another connection before giving up (ms).
 constexpr int kBusyTimeoutMs = 250;
-/// SIFT descriptor length.
-constexpr int kDescriptorLength = 128;
-/// Bytes per stored descriptor value.
-constexpr int kDescriptorBytesUint8 = 1;
-constexpr int kDescriptorBytesFloat32 = 4;
-/// Values per stored keypoint (x, y, size).
-constexpr int kKeypointValues = 3;
 /// The largest image side a Pipeline accepts (Pipeline::checkImage): features stored for a larger
 /// image cannot come from this pipeline, and their size would overflow an int area.
 constexpr std::int64_t kMaxImageSide = 16384;
@@ -201,408 +200,11 @@ constexpr const char* kSelectSims = "SELECT place, a, b, c FROM sims";
 constexpr const char* kSelectFeatures =
     "SELECT frame, width, height, count, keypoints, regions, descriptor_bytes, descriptors FROM features";
 
-/** @brief An SQLite failure, with its extended result code. */
-class SqliteError : public std::runtime_error
-{
-public:
-  SqliteError(int code, const std::string& what) : std::runtime_error(what), code_(code) {}
-  int code() const { return code_; }
-
-private:
-  int code_;
-};
-
-/// A reader's words for an SQLite result code.
-std::string describe(int code, const char* message)
-{
-  switch (code & 0xff)
-  {
-    case SQLITE_BUSY:
-    case SQLITE_LOCKED:
-      return "it is locked: another store (in this or another process) has it open for writing";
-    case SQLITE_NOTADB:
-      return "it is not an SQLite database";
-    case SQLITE_CORRUPT:
-      return concat("it is corrupt (", message, ")");
-    case SQLITE_FULL:
-      return "the disk is full (or a size limit was reached)";
-    case SQLITE_CANTOPEN:
-      return concat("it cannot be opened (", message, "): check the permissions of the file and its folder");
-    default:
-      return message;
-  }
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& what)
-{
-  throw std::runtime_error(concat("map database '", path, "': ", what));
-}
-
-[[noreturn]] void failSqlite(const std::string& path, int code, const char* message, const std::string& doing)
-{
-  throw SqliteError(code, concat("map database '", path, "': ", doing, ": ", describe(code, message)));
-}
-
-[[noreturn]] void inconsistent(const std::string& path, const std::string& what)
-{
-  throw std::runtime_error(concat("map database '", path, "' is inconsistent: ", what));
-}
-
-/**
- * @brief A stored 64-bit integer as the narrower type the map holds it in (a place id, a
- * session, a count): a value outside that type's range comes from a foreign or damaged file and
- * is refused, naming what it is, instead of being wrapped round to some other, valid-looking id.
- */
-template <class T>
-T narrowed(const std::string& path, std::int64_t value, const char* what)
-{
-  if (value < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
-      value > static_cast<std::int64_t>(std::numeric_limits<T>::max()))
-    inconsistent(path, concat(what, " = ", value, " is out of range (", std::numeric_limits<T>::min(), " to ",
-                              std::numeric_limits<T>::max(), ")"));
-  return static_cast<T>(value);
-}
-
-void execSql(sqlite3* db, const std::string& path, const std::string& sql)
-{
-  char* message = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &message);
-  if (rc != SQLITE_OK)
-  {
-    const std::string text = message ? message : sqlite3_errmsg(db);
-    sqlite3_free(message);
-    failSqlite(path, sqlite3_extended_errcode(db), text.c_str(), concat("cannot run '", sql.substr(0, 40), "'"));
-  }
-}
-
-/**
- * @brief One use of a prepared (cached) statement: binds parameters in order, steps, reads
- * columns, and resets the statement when it goes out of scope (releasing its locks).
- */
-class Query
-{
-public:
-  Query(sqlite3_stmt* statement, const std::string& path) : statement_(statement), path_(path) {}
-  ~Query()
-  {
-    sqlite3_reset(statement_);
-    sqlite3_clear_bindings(statement_);
-  }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-
-  Query& bind(std::int64_t v) { return check(sqlite3_bind_int64(statement_, ++index_, v)); }
-  Query& bind(int v) { return bind(static_cast<std::int64_t>(v)); }
-  Query& bind(bool v) { return bind(static_cast<std::int64_t>(v ? 1 : 0)); }
-  Query& bind(double v) { return check(sqlite3_bind_double(statement_, ++index_, v)); }
-  Query& bind(const std::string& v)
-  {
-    return check(sqlite3_bind_text(statement_, ++index_, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-  }
-  /// The bytes must stay alive until the statement has been stepped.
-  Query& bind(const std::vector<unsigned char>& bytes)
-  {
-    if (bytes.empty())
-      return check(sqlite3_bind_zeroblob(statement_, ++index_, 0));
-    return check(sqlite3_bind_blob64(statement_, ++index_, bytes.data(), bytes.size(), SQLITE_STATIC));
-  }
-  Query& bindNull() { return check(sqlite3_bind_null(statement_, ++index_)); }
-  template <class T>
-  Query& bind(const std::optional<T>& v)
-  {
-    return v ? bind(*v) : bindNull();
-  }
-  /// has_pose, x, y, yaw
-  Query& bind(const std::optional<Pose2D>& pose)
-  {
-    bind(pose.has_value());
-    if (!pose)
-      return bindNull().bindNull().bindNull();
-    return bind(pose->x).bind(pose->y).bind(pose->yaw);
-  }
-
-  /// True while there is a row to read; false when done. @throws SqliteError
-  bool step()
-  {
-    const int rc = sqlite3_step(statement_);
-    if (rc == SQLITE_ROW)
-      return true;
-    if (rc == SQLITE_DONE)
-      return false;
-    sqlite3* db = sqlite3_db_handle(statement_);
-    failSqlite(path_, sqlite3_extended_errcode(db), sqlite3_errmsg(db),
-               concat("cannot run '", std::string(sqlite3_sql(statement_)).substr(0, 40), "'"));
-  }
-  /// Runs a statement that returns no row.
-  void run()
-  {
-    if (step())
-      fail(path_, concat("'", sqlite3_sql(statement_), "' returned a row"));
-  }
-
-  bool isNull(int column) const { return sqlite3_column_type(statement_, column) == SQLITE_NULL; }
-  std::int64_t integer(int column) const { return sqlite3_column_int64(statement_, column); }
-  double real(int column) const { return sqlite3_column_double(statement_, column); }
-  std::string text(int column) const
-  {
-    const auto* p = sqlite3_column_text(statement_, column);
-    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
-             : std::string();
-  }
-  /// The bytes of a BLOB column (valid until the next step); size 0 for an empty one.
-  std::pair<const unsigned char*, std::size_t> blob(int column) const
-  {
-    const void* p = sqlite3_column_blob(statement_, column);
-    const int n = sqlite3_column_bytes(statement_, column);
-    return { static_cast<const unsigned char*>(p), p ? static_cast<std::size_t>(n) : 0 };
-  }
-  /// Columns x, y, yaw at `first`..first+2, present if column first-1 (has_pose) is set.
-  std::optional<Pose2D> pose(int has_pose_column) const
-  {
-    if (integer(has_pose_column) == 0)
-      return std::nullopt;
-    for (int c = has_pose_column + 1; c <= has_pose_column + 3; ++c)
-    {
-      if (isNull(c))
-        inconsistent(path_, "a pose flagged present has a NULL coordinate");
-    }
-    return Pose2D{ real(has_pose_column + 1), real(has_pose_column + 2), real(has_pose_column + 3) };
-  }
-
-private:
-  Query& check(int rc)
-  {
-    if (rc != SQLITE_OK)
-    {
-      sqlite3* db = sqlite3_db_handle(statement_);
-      failSqlite(path_, rc, sqlite3_errmsg(db), "cannot bind a value");
-    }
-    return *this;
-  }
-
-  sqlite3_stmt* statement_;
-  const std::string& path_;
-  int index_ = 0;
-};
-
-/** @brief BEGIN (IMMEDIATE for writes) ... COMMIT; rolls back if destroyed uncommitted. */
-class Transaction
-{
-public:
-  Transaction(sqlite3* db, const std::string& path, bool write) : db_(db), path_(path)
-  {
-    execSql(db_, path_, write ? "BEGIN IMMEDIATE" : "BEGIN");
-  }
-  ~Transaction()
-  {
-    if (!done_)
-      sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);  // best effort: SQLite may have rolled back
-  }
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-
-  void commit()
-  {
-    execSql(db_, path_, "COMMIT");
-    done_ = true;
-  }
-
-private:
-  sqlite3* db_;
-  const std::string& path_;
-  bool done_ = false;
-};
-
-// ---------------------------------------------------------------------------------------------
-// Little-endian arrays (the BLOB format), independent of the host's byte order.
-// ---------------------------------------------------------------------------------------------
-bool hostIsLittleEndian()
-{
-  const std::uint16_t one = 1;
-  unsigned char first = 0;
-  std::memcpy(&first, &one, 1);
-  return first == 1;
-}
-
-template <class T>
-void putLittleEndian(const T* values, std::size_t n, unsigned char* out)
-{
-  if (n == 0)
-    return;
-  std::memcpy(out, values, n * sizeof(T));
-  if (!hostIsLittleEndian())
-  {
-    for (std::size_t i = 0; i < n; ++i)
-      std::reverse(out + i * sizeof(T), out + (i + 1) * sizeof(T));
-  }
-}
-
-template <class T>
-void getLittleEndian(const unsigned char* in, std::size_t n, T* values)
-{
-  if (n == 0)
-    return;
-  std::memcpy(values, in, n * sizeof(T));
-  if (!hostIsLittleEndian())
-  {
-    auto* bytes = reinterpret_cast<unsigned char*>(values);
-    for (std::size_t i = 0; i < n; ++i)
-      std::reverse(bytes + i * sizeof(T), bytes + (i + 1) * sizeof(T));
-  }
-}
-
 std::uint32_t bigEndian32(const unsigned char* p)
 {
   return (std::uint32_t{ p[0] } << 24) | (std::uint32_t{ p[1] } << 16) | (std::uint32_t{ p[2] } << 8) | p[3];
 }
-
-/** @brief The BLOB columns of one features row. */
-struct EncodedFeatures
-{
-  std::vector<unsigned char> keypoints;
-  std::vector<unsigned char> regions;
-  std::vector<unsigned char> descriptors;
-  int descriptor_bytes = kDescriptorBytesUint8;
-};
-
-EncodedFeatures encodeFeatures(const FeatureSet& set)
-{
-  const std::size_t n = set.size();
-  if (set.regions.size() != n || static_cast<std::size_t>(set.descriptors.rows) != n)
-    throw std::invalid_argument("MapStore: keypoints, regions and descriptors differ in size");
-  if (n > 0 && (set.descriptors.type() != CV_32F || set.descriptors.cols != kDescriptorLength))
-    throw std::invalid_argument(concat("MapStore: descriptors must be N x ", kDescriptorLength, " CV_32F"));
-  EncodedFeatures out;
-
-  std::vector<float> points(n * kKeypointValues);
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    points[kKeypointValues * i] = set.keypoints[i].pt.x;
-    points[kKeypointValues * i + 1] = set.keypoints[i].pt.y;
-    points[kKeypointValues * i + 2] = set.keypoints[i].size;
-  }
-  out.keypoints.resize(points.size() * sizeof(float));
-  putLittleEndian(points.data(), points.size(), out.keypoints.data());
-
-  std::vector<std::int32_t> regions(set.regions.begin(), set.regions.end());
-  out.regions.resize(regions.size() * sizeof(std::int32_t));
-  putLittleEndian(regions.data(), regions.size(), out.regions.data());
-
-  // uint8 when that is lossless: every value an integer in 0..255 (OpenCV's SIFT scales by 512
-  // and saturate_casts to uchar before storing floats). Otherwise float32, verbatim.
-  const std::size_t values = n * kDescriptorLength;
-  out.descriptor_bytes = kDescriptorBytesUint8;
-  out.descriptors.resize(values);
-  if (n == 0)
-    return out;
-  const cv::Mat descriptors = set.descriptors.isContinuous() ? set.descriptors : set.descriptors.clone();
-  cv::Mat bytes(static_cast<int>(n), kDescriptorLength, CV_8U, out.descriptors.data());
-  descriptors.convertTo(bytes, CV_8U);  // rounds and saturates, into out.descriptors
-  cv::Mat back;
-  bytes.convertTo(back, CV_32F);
-  if (cv::countNonZero(descriptors != back) == 0)  // NaN compares unequal: stays float
-    return out;
-  out.descriptor_bytes = kDescriptorBytesFloat32;
-  out.descriptors.resize(values * sizeof(float));
-  putLittleEndian(descriptors.ptr<float>(), values, out.descriptors.data());
-  return out;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Files
-// ---------------------------------------------------------------------------------------------
-std::string parentFolder(const std::string& path)
-{
-  const auto slash = path.find_last_of('/');
-  if (slash == std::string::npos)
-    return ".";
-  return slash == 0 ? "/" : path.substr(0, slash);
-}
-
-bool pathExists(const std::string& path)
-{
-  struct stat st{};
-  return ::stat(path.c_str(), &st) == 0;
-}
-
-/// The lower-case extension (".db"), or "" if none.
-std::string lowerExtension(const std::string& path)
-{
-  const auto slash = path.find_last_of('/');
-  const auto dot = path.find_last_of('.');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return "";
-  std::string ext = path.substr(dot);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
-
-/// The folder a new file at `path` would go in must exist (and be a folder).
-void requireFolder(const std::string& path, const char* who)
-{
-  const std::string folder = parentFolder(path);
-  struct stat st{};
-  if (::stat(folder.c_str(), &st) != 0)
-    throw std::runtime_error(concat(who, " '", path, "': the folder '", folder, "' does not exist"));
-  if (!S_ISDIR(st.st_mode))
-    throw std::runtime_error(concat(who, " '", path, "': '", folder, "' is not a folder"));
-}
-
-/// Removes a database and its side files (ignoring those that do not exist).
-void removeDatabaseFiles(const std::string& path)
-{
-  for (const char* suffix : { "", "-wal", "-shm", "-journal" })
-    ::unlink((path + suffix).c_str());
-}
-
-/// Flushes a file or folder to disk. @throws std::runtime_error for a file.
-void syncToDisk(const std::string& path, bool folder)
-{
-  const int fd = ::open(path.c_str(), (folder ? O_RDONLY | O_DIRECTORY : O_RDONLY) | O_CLOEXEC);
-  const bool ok = fd >= 0 && ::fsync(fd) == 0;
-  const int error = errno;
-  if (fd >= 0)
-    ::close(fd);
-  // Some file systems cannot sync a folder; the rename is still atomic there.
-  if (!ok && !folder)
-    throw std::runtime_error(concat("cannot flush '", path, "' to disk: ", std::strerror(error)));
-}
 }  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// Prepared statements, compiled once per store.
-// ---------------------------------------------------------------------------------------------
-struct MapStore::Statements
-{
-  sqlite3* db;
-  const std::string& path;
-  std::unordered_map<std::string, sqlite3_stmt*> by_sql;
-
-  Statements(sqlite3* d, const std::string& p) : db(d), path(p) {}
-  ~Statements()
-  {
-    for (auto& entry : by_sql)
-      sqlite3_finalize(entry.second);
-  }
-
-  Query use(const char* sql)
-  {
-    auto it = by_sql.find(sql);
-    if (it == by_sql.end())
-    {
-      sqlite3_stmt* statement = nullptr;
-      const int rc = sqlite3_prepare_v3(db, sql, -1, SQLITE_PREPARE_PERSISTENT, &statement, nullptr);
-      if (rc != SQLITE_OK)
-      {
-        sqlite3_finalize(statement);
-        failSqlite(path, sqlite3_extended_errcode(db), sqlite3_errmsg(db),
-                   concat("cannot prepare '", std::string(sql).substr(0, 40), "'"));
-      }
-      it = by_sql.emplace(sql, statement).first;
-    }
-    return Query(it->second, path);
-  }
-};
 
 MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& match_params)
   : path_(path), read_only_(read_only), match_params_(match_params)
@@ -621,9 +223,9 @@ MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& m
       fail(path_, concat("cannot access it: ", std::strerror(errno)));
     if (read_only_)
       fail(path_, "it does not exist");
-    requireFolder(path_, "map database");
-    if (::access(parentFolder(path_).c_str(), W_OK) != 0)
-      fail(path_, concat("it cannot be created: the folder '", parentFolder(path_), "' is not writable"));
+    storage::requireFolder(path_, "map database");
+    if (::access(storage::parentFolder(path_).c_str(), W_OK) != 0)
+      fail(path_, concat("it cannot be created: the folder '", storage::parentFolder(path_), "' is not writable"));
   }
   bool fresh = false;
   try
@@ -636,7 +238,7 @@ MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& m
     sqlite3_close(db_);  // nothing was written to a refused file: no checkpoint, no journal switch
     db_ = nullptr;
     if (!existed && fresh)
-      removeDatabaseFiles(path_);  // a half-made file of our own
+      storage::removeDatabaseFiles(path_);  // a half-made file of our own
     throw;
   }
 }
@@ -661,7 +263,7 @@ void MapStore::open(bool& fresh)
     failSqlite(path_, rc, db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc), "cannot open");
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, kBusyTimeoutMs);
-  statements_ = std::make_unique<Statements>(db_, path_);
+  statements_ = std::make_unique<storage::Statements>(db_, path_);
 
   checkHeader(fresh);
   if (read_only_)
@@ -851,7 +453,7 @@ void MapStore::exec(const std::string& sql) const
 {
   if (!db_)
     fail(path_, "the store is closed");
-  execSql(db_, path_, sql);
+  storage::execSql(db_, path_, sql);
 }
 
 bool MapStore::empty() const
@@ -865,7 +467,7 @@ bool MapStore::empty() const
 // ---------------------------------------------------------------------------------------------
 // Writing
 // ---------------------------------------------------------------------------------------------
-void MapStore::writeFrame(const FrameRecord& record, std::int64_t position, const FrameResult* result)
+void MapStore::writeFrame(const FrameRecord& record, std::int64_t position, const FrameCounts* counts)
 {
   Query q = statements_->use(kInsertFrame);
   q.bind(record.frame)
@@ -877,15 +479,14 @@ void MapStore::writeFrame(const FrameRecord& record, std::int64_t position, cons
       .bind(record.new_place)
       .bind(record.loop_closure)
       .bind(record.low_confidence);
-  if (result)
+  if (counts)
   {
-    const MapDecision& d = result->decision;
-    q.bind(d.base_frame >= 0 ? std::optional<std::int64_t>(d.base_frame) : std::nullopt)
-        .bind(d.num_compared)
-        .bind(result->num_regions)
-        .bind(result->num_features)
-        .bind(result->num_tentative)
-        .bind(result->num_inliers);
+    q.bind(counts->base_frame >= 0 ? std::optional<std::int64_t>(counts->base_frame) : std::nullopt)
+        .bind(counts->num_compared)
+        .bind(counts->num_regions)
+        .bind(counts->num_features)
+        .bind(counts->num_tentative)
+        .bind(counts->num_inliers);
   }
   else
   {
@@ -906,7 +507,7 @@ void MapStore::writeFrame(const FrameRecord& record, std::int64_t position, cons
 
 void MapStore::writeFeatures(FrameIndex frame, const FeatureSet& features)
 {
-  const EncodedFeatures encoded = encodeFeatures(features);
+  const storage::EncodedFeatures encoded = storage::encodeFeatures(features);
   Query q = statements_->use(kInsertFeatures);
   q.bind(frame)
       .bind(features.image_width)
@@ -935,12 +536,10 @@ void MapStore::releaseFrame(FrameIndex frame)
   q.bind(frame).run();
 }
 
-void MapStore::writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails* thumbnails)
+void MapStore::writePlace(const PlaceRecord& r, const std::vector<FrameIndex>& kept, const MemberSimilarities& sims,
+                          const FeatureMap& features, const Thumbnails* thumbnails)
 {
-  const Place* place = pipeline.map().place(id);
-  if (!place)
-    throw std::invalid_argument(concat("MapStore: the pipeline has no place ", id));
-  const PlaceRecord& r = place->record;
+  const PlaceId id = r.id;
   {
     Query q = statements_->use(kUpsertPlace);
     q.bind(r.id).bind(r.representative).bind(r.min_similarity).bind(r.label).bind(r.session).bind(r.pose).run();
@@ -949,23 +548,23 @@ void MapStore::writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails
     Query q = statements_->use(kDeleteKept);
     q.bind(id).run();
   }
-  for (std::size_t i = 0; i < place->kept.size(); ++i)
+  for (std::size_t i = 0; i < kept.size(); ++i)
   {
     Query q = statements_->use(kInsertKept);
-    q.bind(id).bind(static_cast<std::int64_t>(i)).bind(place->kept[i]).run();
+    q.bind(id).bind(static_cast<std::int64_t>(i)).bind(kept[i]).run();
   }
   {
     Query q = statements_->use(kDeleteSims);
     q.bind(id).run();
   }
-  for (const auto& [pair, c] : place->sim)
+  for (const auto& [pair, c] : sims)
   {
     Query q = statements_->use(kInsertSim);
     q.bind(id).bind(pair.first).bind(pair.second).bind(c).run();
   }
   // Features of kept members that are not stored yet (normally just the new frame's), and their
   // thumbnails when given.
-  for (FrameIndex f : place->kept)
+  for (FrameIndex f : kept)
   {
     if (thumbnails)
       if (const auto t = thumbnails->find(f); t != thumbnails->end())
@@ -987,9 +586,9 @@ void MapStore::writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails
     }
     if (stored)
       continue;
-    const auto it = pipeline.features().find(f);
-    if (it == pipeline.features().end())
-      throw std::invalid_argument(concat("MapStore: the pipeline has no features of frame ", f, ", a kept member of place ",
+    const auto it = features.find(f);
+    if (it == features.end())
+      throw std::invalid_argument(concat("MapStore: the map state has no features of frame ", f, ", a kept member of place ",
                                          id));
     writeFeatures(f, it->second->features());
   }
@@ -1007,60 +606,44 @@ void MapStore::ensureSession(int session, std::optional<double> stamp)
   q.bind(session).bind(stamp).run();
 }
 
-void MapStore::commitFrame(const FrameResult& result, const Pipeline& pipeline,
-                           const std::vector<unsigned char>* thumbnail)
+void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail)
 {
   requireWritable("commitFrame");
-  if (!result.accepted)
-    return;
-  const TopologicalMap& map = pipeline.map();
-  if (map.frames().empty() || map.frames().back().frame != result.record.frame)
-    throw std::invalid_argument(concat("MapStore::commitFrame: frame ", result.record.frame,
-                                       " is not the pipeline's last frame"));
-  const MapDecision& d = result.decision;
-  const FrameRecord& record = map.frames().back();
+  const FrameRecord& record = change.record;
 
   Transaction tx(db_, path_, true);
   // A place absorbed into another: its frames move, its rows and edges go (the edges it had
   // are the keeper's now, written below with the frame's place).
-  for (const auto& [from, into] : d.absorbed)
+  for (const auto& [from, into] : change.absorbed)
   {
-    statements_->use(kMovePlaceFrames).bind(into).bind(d.similarity).bind(from).run();
+    statements_->use(kMovePlaceFrames).bind(into).bind(change.similarity).bind(from).run();
     statements_->use(kDeletePlaceRow).bind(from).run();
     statements_->use(kDeleteKept).bind(from).run();
     statements_->use(kDeleteSims).bind(from).run();
     statements_->use(kDeletePlaceEdges).bind(from).bind(from).run();
   }
-  if (d.new_place || !d.absorbed.empty())
-    writeNextPlaceId(map.nextPlaceId());
-  writeFrame(record, static_cast<std::int64_t>(map.frames().size()) - 1, &result);
-  ensureSession(map.session(), record.stamp);
-  std::set<PlaceId> places{ d.place };
-  for (const auto& change : d.representative_changes)
-    places.insert(change.first);
-  for (PlaceId id : places)
-    writePlace(pipeline, id, nullptr);
-  // The frame's picture, if it is kept (every representative is).
-  if (thumbnail && !thumbnail->empty() && pipeline.features().count(record.frame))
+  if (record.new_place || !change.absorbed.empty())
+    writeNextPlaceId(change.next_place_id);
+  writeFrame(record, change.position, &change.counts);
+  ensureSession(change.session, record.stamp);
+  for (const Place& place : change.places)
+    writePlace(place.record, place.kept, place.sim, change.features, nullptr);
+  // The frame's picture, if it is kept (every representative is): its place, among the changed
+  // ones, then holds its features.
+  if (thumbnail && !thumbnail->empty() && change.features.count(record.frame))
     writeThumbnail(record.frame, *thumbnail);
   // Only edges at the frame's place can have changed (a new edge or one more traversal).
-  for (const auto& [edge, traversals] : map.edges())
-  {
-    if (edge.first == d.place || edge.second == d.place)
-      writeEdge(edge.first, edge.second, traversals);
-  }
-  for (FrameIndex f : d.released)
-  {
-    if (pipeline.features().count(f) == 0)
-      releaseFrame(f);
-  }
+  for (const EdgeRecord& edge : change.edges)
+    writeEdge(edge.a, edge.b, edge.traversals);
+  for (FrameIndex f : change.released)
+    releaseFrame(f);
   tx.commit();
 }
 
-void MapStore::catchUp(const Pipeline& pipeline, const Thumbnails* thumbnails)
+void MapStore::catchUp(const MapState& state, const Thumbnails* thumbnails)
 {
   requireWritable("catchUp");
-  const TopologicalMap& map = pipeline.map();
+  const MapSnapshot& map = state.snapshot;
   Transaction tx(db_, path_, true);
   std::int64_t stored = 0;
   FrameIndex last_stored = -1;
@@ -1074,42 +657,41 @@ void MapStore::catchUp(const Pipeline& pipeline, const Thumbnails* thumbnails)
   }
   // Frames are only ever appended between two whole writes: the stored ones must be the map's
   // first ones. Otherwise (a reset or a load whose rewrite failed) nothing stored is reusable.
-  const bool prefix = stored <= static_cast<std::int64_t>(map.frames().size()) &&
-                      (stored == 0 || map.frames()[static_cast<std::size_t>(stored - 1)].frame == last_stored);
+  const bool prefix = stored <= static_cast<std::int64_t>(map.frames.size()) &&
+                      (stored == 0 || map.frames[static_cast<std::size_t>(stored - 1)].frame == last_stored);
   // A stored place the map no longer has was absorbed into another meanwhile: its stored frames
   // belong elsewhere now, so the stored rows are rewritten too.
   bool absorbed = false;
   {
     Query q = statements_->use("SELECT id FROM places");
     while (q.step() && !absorbed)
-      absorbed = map.place(narrowed<PlaceId>(path_, q.integer(0), "places.id")) == nullptr;
+      absorbed = map.findPlace(narrowed<PlaceId>(path_, q.integer(0), "places.id")) == nullptr;
   }
   if (!prefix || absorbed)
   {
-    replaceContent(pipeline, thumbnails);
+    replaceContent(state, thumbnails);
     tx.commit();
     return;
   }
-  for (std::size_t i = static_cast<std::size_t>(stored); i < map.frames().size(); ++i)
-    writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
-  for (int s = 0; s <= map.session(); ++s)
+  for (std::size_t i = static_cast<std::size_t>(stored); i < map.frames.size(); ++i)
+    writeFrame(map.frames[i], static_cast<std::int64_t>(i), nullptr);
+  for (int s = 0; s <= state.session; ++s)
     ensureSession(s, std::nullopt);
   std::vector<FrameIndex> released;
   {
     Query q = statements_->use(kSelectFeatureFrames);
     while (q.step())
     {
-      if (pipeline.features().count(q.integer(0)) == 0)
+      if (state.features.count(q.integer(0)) == 0)
         released.push_back(q.integer(0));
     }
   }
   for (FrameIndex f : released)
     releaseFrame(f);
-  for (const auto& entry : map.places())
-    writePlace(pipeline, entry.first, thumbnails);
-  for (const auto& [edge, traversals] : map.edges())
-    writeEdge(edge.first, edge.second, traversals);
-  writeNextPlaceId(map.nextPlaceId());
+  writePlaces(state, thumbnails);
+  for (const EdgeRecord& edge : map.edges)
+    writeEdge(edge.a, edge.b, edge.traversals);
+  writeNextPlaceId(map.next_place_id);
   tx.commit();
 }
 
@@ -1131,20 +713,20 @@ void MapStore::setSizeLimit(std::int64_t bytes)
   exec(concat("PRAGMA max_page_count = ", pages));
 }
 
-void MapStore::writeAll(const Pipeline& pipeline, const Thumbnails* thumbnails)
+void MapStore::writeAll(const MapState& state, const Thumbnails* thumbnails)
 {
   requireWritable("writeAll");
   Transaction tx(db_, path_, true);
-  replaceContent(pipeline, thumbnails);
+  replaceContent(state, thumbnails);
   tx.commit();
 }
 
-void MapStore::replaceContent(const Pipeline& pipeline, const Thumbnails* thumbnails)
+void MapStore::replaceContent(const MapState& state, const Thumbnails* thumbnails)
 {
-  const TopologicalMap& map = pipeline.map();
+  const MapSnapshot& map = state.snapshot;
   exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
        "DELETE FROM features");
-  if (map.numFrames() == 0 && map.numPlaces() == 0)
+  if (map.frames.empty() && map.nodes.empty())
   {
     exec("DELETE FROM sessions");
   }
@@ -1152,20 +734,32 @@ void MapStore::replaceContent(const Pipeline& pipeline, const Thumbnails* thumbn
   {
     {
       Query q = statements_->use(kDeleteLaterSessions);
-      q.bind(map.session()).run();
+      q.bind(state.session).run();
     }
-    for (int s = 0; s <= map.session(); ++s)
+    for (int s = 0; s <= state.session; ++s)
       ensureSession(s, std::nullopt);
   }
-  for (std::size_t i = 0; i < map.frames().size(); ++i)
-    writeFrame(map.frames()[i], static_cast<std::int64_t>(i), nullptr);
-  for (const auto& entry : map.places())
-    writePlace(pipeline, entry.first, thumbnails);
-  for (const auto& [edge, traversals] : map.edges())
-    writeEdge(edge.first, edge.second, traversals);
+  for (std::size_t i = 0; i < map.frames.size(); ++i)
+    writeFrame(map.frames[i], static_cast<std::int64_t>(i), nullptr);
+  writePlaces(state, thumbnails);
+  for (const EdgeRecord& edge : map.edges)
+    writeEdge(edge.a, edge.b, edge.traversals);
   // Thumbnails already stored stay with the frames still kept.
   exec(kDeleteUnkeptThumbnails);
-  writeNextPlaceId(map.nextPlaceId());
+  writeNextPlaceId(map.next_place_id);
+}
+
+void MapStore::writePlaces(const MapState& state, const Thumbnails* thumbnails)
+{
+  static const std::vector<FrameIndex> kNoKept;
+  static const MemberSimilarities kNoSims;
+  for (const PlaceRecord& place : state.snapshot.nodes)
+  {
+    const auto kept = state.kept.find(place.id);
+    const auto sims = state.sims.find(place.id);
+    writePlace(place, kept != state.kept.end() ? kept->second : kNoKept,
+               sims != state.sims.end() ? sims->second : kNoSims, state.features, thumbnails);
+  }
 }
 
 void MapStore::writeNextPlaceId(PlaceId id)
@@ -1195,26 +789,6 @@ void MapStore::setLabel(PlaceId place, const std::string& label)
 // Reading
 // ---------------------------------------------------------------------------------------------
 StoredMap MapStore::load() const
-{
-  return read(match_params_);
-}
-
-void MapStore::loadInto(Pipeline& pipeline) const
-{
-  StoredMap stored = read(pipeline.params().matching);
-  // Everything is read and checked: only now is the pipeline touched.
-  try
-  {
-    const int session = stored.sessions.empty() ? 0 : stored.sessions.back().id;
-    pipeline.restore(stored.snapshot, stored.kept, stored.sims, std::move(stored.features), session);
-  }
-  catch (const std::invalid_argument& e)
-  {
-    inconsistent(path_, e.what());
-  }
-}
-
-StoredMap MapStore::read(const MatchParams& match_params) const
 {
   if (!db_)
     fail(path_, "load: the store is closed");
@@ -1347,48 +921,23 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       FeatureSet set;
       set.image_width = static_cast<int>(width);
       set.image_height = static_cast<int>(height);
-      const std::int64_t count = q.integer(3);
-      const std::int64_t descriptor_bytes = q.integer(6);
-      const auto [kp, kp_size] = q.blob(4);
-      const auto [rg, rg_size] = q.blob(5);
-      const auto [ds, ds_size] = q.blob(7);
-      const auto n = static_cast<std::size_t>(std::max<std::int64_t>(count, 0));
-      if (count < 0 ||
-          (descriptor_bytes != kDescriptorBytesUint8 && descriptor_bytes != kDescriptorBytesFloat32) ||
-          kp_size != n * kKeypointValues * sizeof(float) || rg_size != n * sizeof(std::int32_t) ||
-          ds_size != n * kDescriptorLength * static_cast<std::size_t>(descriptor_bytes) ||
-          n > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+      storage::FeatureBlobs blobs;
+      blobs.count = q.integer(3);
+      blobs.descriptor_bytes = q.integer(6);
+      std::tie(blobs.keypoints, blobs.keypoints_size) = q.blob(4);
+      std::tie(blobs.regions, blobs.regions_size) = q.blob(5);
+      std::tie(blobs.descriptors, blobs.descriptors_size) = q.blob(7);
+      if (!storage::consistent(blobs))
         inconsistent(path_, concat("the features of frame ", frame, " have the wrong size"));
       const cv::Size size(set.image_width, set.image_height);
       if (!image_size.empty() && size != image_size)
         inconsistent(path_, concat("the features of frame ", frame, " come from a ", size.width, "x", size.height,
                                    " image, others from ", image_size.width, "x", image_size.height));
       image_size = size;
-
-      std::vector<float> points(n * kKeypointValues);
-      getLittleEndian(kp, points.size(), points.data());
-      set.keypoints.reserve(n);
-      for (std::size_t i = 0; i < n; ++i)
-        set.keypoints.emplace_back(points[kKeypointValues * i], points[kKeypointValues * i + 1],
-                                   points[kKeypointValues * i + 2]);
-      std::vector<std::int32_t> regions(n);
-      getLittleEndian(rg, n, regions.data());
-      set.regions.assign(regions.begin(), regions.end());
-      if (descriptor_bytes == kDescriptorBytesUint8)
-      {
-        set.descriptors = cv::Mat(static_cast<int>(n), kDescriptorLength, CV_32F);
-        if (n > 0)
-          cv::Mat(static_cast<int>(n), kDescriptorLength, CV_8U, const_cast<unsigned char*>(ds))
-              .convertTo(set.descriptors, CV_32F);
-      }
-      else
-      {
-        set.descriptors = cv::Mat(static_cast<int>(n), kDescriptorLength, CV_32F);
-        getLittleEndian(ds, n * kDescriptorLength, set.descriptors.ptr<float>());
-      }
+      storage::decodeFeatures(blobs, set);
       try
       {
-        out.features.emplace(frame, std::make_shared<const IndexedFeatures>(std::move(set), match_params));
+        out.features.emplace(frame, std::make_shared<const IndexedFeatures>(std::move(set), match_params_));
       }
       catch (const std::invalid_argument& e)
       {
@@ -1419,12 +968,10 @@ StoredMap MapStore::read(const MatchParams& match_params) const
       out.snapshot.next_place_id = static_cast<PlaceId>(id);
     }
   }
+  out.session = out.sessions.empty() ? 0 : out.sessions.back().id;
   return out;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Map files
-// ---------------------------------------------------------------------------------------------
 std::optional<std::vector<unsigned char>> MapStore::thumbnail(FrameIndex frame) const
 {
   if (!db_)
@@ -1455,78 +1002,5 @@ Thumbnails MapStore::thumbnails() const
   return out;
 }
 
-std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, Pipeline& pipeline)
-{
-  if (lowerExtension(path) == ".json")
-    throw std::runtime_error(concat("loadMapFile: '", path, "' is a JSON map: it holds no features to match new "
-                                    "frames against; load the map's .db database instead"));
-  auto store = std::make_unique<MapStore>(path, read_only, pipeline.params().matching);
-  store->loadInto(pipeline);
-  if (read_only)
-  {
-    store->close();
-    return nullptr;
-  }
-  return store;
-}
-
-void saveMapFile(const Pipeline& pipeline, const std::string& path, const Thumbnails* thumbnails)
-{
-  if (path.empty())
-    throw std::runtime_error("saveMapFile: the path is empty");
-  const std::string ext = lowerExtension(path);
-  if (ext == ".json")
-  {
-    writeMapJson(pipeline.snapshot(), path);
-    return;
-  }
-  if (ext != ".db")
-    throw std::runtime_error(concat("saveMapFile: '", path, "' has ", ext.empty() ? "no extension" : "the extension '" + ext + "'",
-                                    ": use .db (the complete map, with features) or .json (interchange, no features)"));
-  requireFolder(path, "saveMapFile");
-  const std::string folder = parentFolder(path);
-  if (::access(folder.c_str(), W_OK) != 0)
-    throw std::runtime_error(concat("saveMapFile: '", path, "': the folder '", folder, "' is not writable"));
-  struct stat st{};
-  const bool target_exists = ::stat(path.c_str(), &st) == 0;
-  if (target_exists && S_ISDIR(st.st_mode))
-    throw std::runtime_error(concat("saveMapFile: '", path, "' is a directory"));
-
-  // A target with a write-ahead log is either open for writing (refused) or was left by a
-  // killed writer: its log must not survive next to the new file, where SQLite would replay it.
-  if (pathExists(path + "-wal"))
-  {
-    try
-    {
-      MapStore old(path, false, pipeline.params().matching);
-      old.close();  // replays and removes the log
-    }
-    catch (const std::exception& e)
-    {
-      throw std::runtime_error(concat("saveMapFile: cannot replace '", path, "': ", e.what()));
-    }
-  }
-
-  static std::atomic<unsigned> counter{ 0 };
-  const std::string temp = concat(path, ".tmp-", ::getpid(), "-", counter++);
-  removeDatabaseFiles(temp);  // a leftover of a killed process that had the same pid
-  try
-  {
-    MapStore out(temp, false, pipeline.params().matching);
-    out.writeAll(pipeline, thumbnails);
-    out.close();
-    if (target_exists)
-      ::chmod(temp.c_str(), st.st_mode & 07777);  // the replacement keeps the file's permissions
-    syncToDisk(temp, false);
-    if (std::rename(temp.c_str(), path.c_str()) != 0)
-      throw std::runtime_error(concat("saveMapFile: cannot rename '", temp, "' to '", path, "': ", std::strerror(errno)));
-  }
-  catch (...)
-  {
-    removeDatabaseFiles(temp);
-    throw;
-  }
-  syncToDisk(folder, true);
-}
 
 }  // namespace omni_topo_slam

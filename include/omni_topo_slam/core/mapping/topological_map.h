@@ -55,6 +55,7 @@
 #include <vector>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
+#include "omni_topo_slam/core/mapping/place.h"
 #include "omni_topo_slam/core/params.h"
 
 namespace omni_topo_slam
@@ -85,15 +86,6 @@ struct Candidate
 {
   PlaceId place = kNoPlace;
   FrameIndex view = -1;  ///< a kept member of the place to compare with; -1 (or not kept): its representative
-};
-
-/** @brief One place with the state Valgren's update needs. */
-struct Place
-{
-  PlaceRecord record;                ///< id, members, representative, N_R, label, pose, session
-  std::vector<FrameIndex> kept;      ///< members whose features are kept (includes R)
-  /// C among kept members: sim[{a,b}] with a < b.
-  std::map<std::pair<FrameIndex, FrameIndex>, double> sim;
 };
 
 /** @brief C of a frame with a frame of the map, and how much of the panorama its matches span. */

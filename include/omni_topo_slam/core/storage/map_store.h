@@ -21,12 +21,18 @@
 #include <string>
 #include <vector>
 
-#include "omni_topo_slam/core/pipeline.h"
+#include "omni_topo_slam/core/map_state.h"
+#include "omni_topo_slam/core/params.h"
 
 struct sqlite3;
 
 namespace omni_topo_slam
 {
+namespace storage
+{
+class Statements;
+}  // namespace storage
+
 /** @brief One mapping session as recorded in the database. */
 struct SessionRecord
 {
@@ -34,13 +40,12 @@ struct SessionRecord
   std::optional<double> started_stamp;  ///< s; absent when unknown (a map saved from memory)
 };
 
-/** @brief Everything needed to restore a Pipeline (see Pipeline::restore). */
-struct StoredMap
+/**
+ * @brief What a database holds: the map's state (Pipeline::restore takes it; its `session` is
+ * the last recorded session) and the sessions with their start stamps.
+ */
+struct StoredMap : MapState
 {
-  MapSnapshot snapshot;
-  std::map<PlaceId, std::vector<FrameIndex>> kept;
-  std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>> sims;
-  std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features;
   std::vector<SessionRecord> sessions;  ///< by id
 };
 
@@ -79,44 +84,38 @@ public:
   bool empty() const;
 
   /**
-   * @brief Reads the whole map in one read transaction.
+   * @brief Reads the whole map in one read transaction; its features are indexed with the
+   * store's match parameters.
    * @throws std::runtime_error on unreadable or inconsistent content (naming what is wrong).
    */
   StoredMap load() const;
 
   /**
-   * @brief Loads the whole map, then restores `pipeline` from it. On any failure it throws and
-   * the pipeline is left as it was.
-   */
-  void loadInto(Pipeline& pipeline) const;
-
-  /**
    * @brief Records one processed frame and every change it made to the map, in one transaction:
-   * the frame row, the place it was assigned to (representative, N_R, pose, label, kept members
-   * and their similarities), the edges of that place, the features of kept members not stored
-   * yet, and the removal of the features the frame released. A rejected frame (`!accepted`)
-   * changed nothing and writes nothing.
-   * @param result what pipeline.process() returned for the pipeline's last frame
+   * the frame row, the places it changed (representative, N_R, pose, label, kept members and
+   * their similarities), the edges of its place, the features of kept members not stored yet,
+   * and the removal of the features the frame released.
+   * @param change what the frame changed (Pipeline::changeOf right after the frame)
    * @param thumbnail a JPEG picture of the frame, stored if the frame is a kept member (every
    * representative is); a released member's thumbnail goes with its features
-   * @throws std::invalid_argument if `result` is not the pipeline's last frame
-   * @throws std::runtime_error if the database cannot be written (nothing of the frame is kept)
+   * @throws std::invalid_argument if `change` lacks the features of a kept member not stored yet
+   * @throws std::runtime_error if the database cannot be written (nothing of the frame is kept),
+   * or holds the frame already
    */
-  void commitFrame(const FrameResult& result, const Pipeline& pipeline,
-                   const std::vector<unsigned char>* thumbnail = nullptr);
+  void commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail = nullptr);
 
   /**
-   * @brief Brings the database up to the pipeline's map after writes failed (a full disk, a
+   * @brief Brings the database up to the map's state after writes failed (a full disk, a
    * file size limit, an I/O error), in one transaction: the frames missing at the end, every
    * place (with its kept members, similarities and any features not stored yet), every edge and
    * the sessions; features no place keeps any more are removed. Frames written here have NULL
    * per-frame counts, like those of writeAll. If the stored frames are not the first frames of the
-   * pipeline's map (the map was reset or replaced since), the content is replaced (writeAll).
-   * Costs O(places + kept members), not O(frames): meant for the first write after a failure.
+   * state's map (the map was reset or replaced since), the content is replaced (writeAll).
+   * Writes O(places + kept members), not O(frames): meant for the first write after a failure.
    * @param thumbnails pictures of frames the database lacks (those of kept members are stored)
    * @throws std::runtime_error if the database cannot be written (it keeps its previous content)
    */
-  void catchUp(const Pipeline& pipeline, const Thumbnails* thumbnails = nullptr);
+  void catchUp(const MapState& state, const Thumbnails* thumbnails = nullptr);
 
   /**
    * @brief Bounds the database file to about `bytes` (SQLite max_page_count; 0 = no bound
@@ -126,13 +125,13 @@ public:
   void setSizeLimit(std::int64_t bytes);
 
   /**
-   * @brief Replaces the whole content by the pipeline's map (one transaction). Per-frame counts
-   * (regions, features, matches) are not known to the pipeline and are stored as NULL. Session
-   * rows up to the map's current session are kept (missing ones added without a stamp); an
+   * @brief Replaces the whole content by the map's state (one transaction). Per-frame counts
+   * (regions, features, matches) are not part of the state and are stored as NULL. Session
+   * rows up to the state's session are kept (missing ones added without a stamp); an
    * empty map clears them. Stored thumbnails of frames still kept stay; `thumbnails` adds those
    * of kept members the database lacks.
    */
-  void writeAll(const Pipeline& pipeline, const Thumbnails* thumbnails = nullptr);
+  void writeAll(const MapState& state, const Thumbnails* thumbnails = nullptr);
 
   /**
    * @brief The stored thumbnail of `frame` (JPEG bytes), or nullopt: not a kept member, no picture
@@ -144,8 +143,8 @@ public:
   Thumbnails thumbnails() const;
 
   /**
-   * @brief Records that mapping session `session` (pipeline.map().session() after
-   * pipeline.startSession()) started at `stamp` (s). commitFrame records a session it has not
+   * @brief Records that mapping session `session` (the map's session after
+   * Pipeline::startSession()) started at `stamp` (s). commitFrame records a session it has not
    * seen with the stamp of its first frame, so calling this is needed only for a better stamp.
    */
   void startSession(int session, double stamp);
@@ -164,7 +163,6 @@ public:
   void close();
 
 private:
-  struct Statements;
 
   void open(bool& fresh);
   void checkHeader(bool& fresh);
@@ -172,8 +170,14 @@ private:
   void createSchema();
   void requireWritable(const char* operation) const;
   void exec(const std::string& sql) const;
-  void writeFrame(const FrameRecord& record, std::int64_t position, const FrameResult* result);
-  void writePlace(const Pipeline& pipeline, PlaceId id, const Thumbnails* thumbnails);
+  /// A frame row; `counts` null: the per-frame counts are NULL.
+  void writeFrame(const FrameRecord& record, std::int64_t position, const FrameCounts* counts);
+  /// A place row with its kept members and similarities, and the features (and given thumbnails)
+  /// of its kept members the database lacks.
+  void writePlace(const PlaceRecord& record, const std::vector<FrameIndex>& kept, const MemberSimilarities& sims,
+                  const FeatureMap& features, const Thumbnails* thumbnails);
+  /// writePlace for every place of `state`.
+  void writePlaces(const MapState& state, const Thumbnails* thumbnails);
   void writeThumbnail(FrameIndex frame, const std::vector<unsigned char>& jpeg);
   /// Removes the features and the thumbnail of a frame no place keeps any more.
   void releaseFrame(FrameIndex frame);
@@ -183,37 +187,29 @@ private:
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
   /// writeAll's content, inside the caller's transaction.
-  void replaceContent(const Pipeline& pipeline, const Thumbnails* thumbnails);
-  StoredMap read(const MatchParams& match_params) const;
+  void replaceContent(const MapState& state, const Thumbnails* thumbnails);
 
   std::string path_;
   bool read_only_;
   MatchParams match_params_;
   sqlite3* db_ = nullptr;
-  std::unique_ptr<Statements> statements_;
+  std::unique_ptr<storage::Statements> statements_;
   std::int64_t default_max_pages_ = 0;  ///< SQLite's max_page_count before setSizeLimit (0: not read yet)
   bool has_thumbnails_ = false;  ///< the file has the thumbnails table (always, once opened for writing)
 };
 
 /**
- * @brief Restores `pipeline` from a map database (".db"). On any failure it throws and the
- * pipeline is left as it was. A ".json" map holds no features and is refused for loading with
- * that reason.
- * @param read_only open with SQLITE_OPEN_READONLY; the file is closed before returning
- * @return the open store, to commit the next frames to (continuing the map), or nullptr when
- * `read_only`
- * @throws std::runtime_error naming the file and the problem (see MapStore::MapStore)
- */
-std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, Pipeline& pipeline);
-
-/**
- * @brief Saves the pipeline's map to ".db" (a complete database) or ".json" (interchange, no
- * features) by extension, writing a temporary file beside `path` and renaming it over `path`:
- * an existing file is never truncated or damaged by a failed save.
+ * @brief Saves a map to ".db" (a complete database) or ".json" (interchange, no features) by
+ * extension, writing a temporary file beside `path` and renaming it over `path`: an existing
+ * file is never truncated or damaged by a failed save.
+ * @param state the map (Pipeline::state())
  * @param thumbnails the pictures of kept members to store in a ".db" (a JSON has none)
  * @throws std::runtime_error naming the problem (another extension, a missing or unwritable
  * folder, a target database that is open for writing, a failed write).
  */
-void saveMapFile(const Pipeline& pipeline, const std::string& path, const Thumbnails* thumbnails = nullptr);
+void saveMapFile(const MapState& state, const std::string& path, const Thumbnails* thumbnails = nullptr);
+
+/** @brief Whether `path` names a map JSON (extension ".json", any case): it holds no features. */
+bool isMapJson(const std::string& path);
 
 }  // namespace omni_topo_slam
