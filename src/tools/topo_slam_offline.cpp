@@ -555,7 +555,8 @@ int main(int argc, char** argv)
       "map JSON, optionally the SQLite database and a per-frame CSV; shows a progress bar on a terminal and\n"
       "prints a timing summary per stage at the end.");
   declareOptions(cli, options);
-  cli.setEpilogue("Exit status: 0 on success, 1 on runtime errors (unreadable files ...), 2 on usage errors.");
+  cli.setEpilogue("Exit status: 0 on success, 1 on runtime errors (unreadable files ..., or a --db that still lacks\n"
+                  "frames at the end because writes failed: the map JSON holds them), 2 on usage errors.");
   return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
     if (vm.count("dump-config"))
     {
