@@ -4,6 +4,7 @@
 #include <cmath>
 #include <future>
 #include <limits>
+#include <set>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -155,19 +156,12 @@ FrameResult Pipeline::process(const FrameInput& input)
   result.num_features = current->size();
   const bool low_confidence = current->size() < params_.map.min_features;
 
-  // Matching: C against the representatives and members the map asks for. Every C the map
-  // announces (PrefetchFn) is computed ahead, the batch spread over the cores, so the map's own
-  // sequential requests find it in `compared`: the same values, the same decisions.
+  // Matching: C against the representatives and members the map asks for, one batch per step,
+  // spread over the cores. `compared` keeps every C of this frame: a frame asked for again (a
+  // member of the current place compared in step 1 and again for its representative update) is
+  // not recomputed, and the result reports the matches with the frame that decided.
   std::map<FrameIndex, Similarity> compared;
-  const auto baseFeatures = [this](FrameIndex base) -> const IndexedFeatures& {
-    const auto it = features_.find(base);
-    if (it == features_.end())
-      throw std::logic_error(concat("Pipeline: no features stored for frame ", base));
-    return *it->second;
-  };
-  const auto prefetch = [&](FrameIndex query, const std::vector<FrameIndex>& bases) {
-    if (query != input.frame)
-      throw std::logic_error("Pipeline: the map asked for a similarity of another frame");
+  const auto compareWith = [&](const std::vector<FrameIndex>& bases) {
     std::vector<FrameIndex> missing;
     for (FrameIndex b : bases)
     {
@@ -179,7 +173,10 @@ FrameResult Pipeline::process(const FrameInput& input)
     std::vector<const IndexedFeatures*> base_features;
     for (FrameIndex b : missing)
     {
-      base_features.push_back(&baseFeatures(b));
+      const auto it = features_.find(b);
+      if (it == features_.end())
+        throw std::logic_error(concat("Pipeline: no features stored for frame ", b));
+      base_features.push_back(it->second.get());
       base_features.back()->index();
     }
     std::vector<Similarity> results(missing.size());
@@ -190,10 +187,17 @@ FrameResult Pipeline::process(const FrameInput& input)
     for (std::size_t k = 0; k < missing.size(); ++k)
       compared[missing[k]] = std::move(results[k]);
   };
-  const auto similarity = [&](FrameIndex query, FrameIndex base) -> PairSimilarity {
-    prefetch(query, { base });
-    const Similarity& s = compared.at(base);
-    return PairSimilarity(s.value, std::isfinite(s.coverage) ? s.coverage : 1.0);
+  // The map asks only about the frame it is adding: `query` is input.frame.
+  const auto similarity = [&](FrameIndex /*query*/, const std::vector<FrameIndex>& bases) {
+    compareWith(bases);
+    std::vector<PairSimilarity> out;
+    out.reserve(bases.size());
+    for (FrameIndex b : bases)
+    {
+      const Similarity& s = compared.at(b);
+      out.emplace_back(s.value, std::isfinite(s.coverage) ? s.coverage : 1.0);
+    }
+    return out;
   };
 
   const auto map_start = std::chrono::steady_clock::now();
@@ -214,7 +218,7 @@ FrameResult Pipeline::process(const FrameInput& input)
       return ranked;
     });
     if (here)
-      prefetch(input.frame, { here->record.representative });
+      compareWith({ here->record.representative });
   }
   const auto candidates = [&]() {
     const auto start = std::chrono::steady_clock::now();
@@ -225,7 +229,7 @@ FrameResult Pipeline::process(const FrameInput& input)
 
   // A frame's own features must be visible to the map's representative update.
   features_[input.frame] = current;
-  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity, prefetch);
+  result.decision = map_.addFrame(result.record, low_confidence, candidates, similarity);
   if (ranking.valid())
     ranking.wait();  // not asked for (e.g. max_candidates 0: every place)
   const double decision_ms = msSince(map_start);
@@ -342,21 +346,77 @@ void Pipeline::setMapParams(const MapParams& map)
   params_ = next;
 }
 
-void Pipeline::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-                       const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-                       std::map<FrameIndex, std::shared_ptr<const IndexedFeatures>> features, int session)
+MapState Pipeline::state() const
 {
-  for (const auto& node : snapshot.nodes)
+  MapState out;
+  out.snapshot = map_.snapshot();
+  for (const auto& [id, place] : map_.places())
   {
-    if (features.find(node.representative) == features.end())
+    out.kept[id] = place.kept;
+    out.sims[id] = place.sim;
+  }
+  out.features = features_;
+  out.session = map_.session();
+  return out;
+}
+
+FrameChange Pipeline::changeOf(const FrameResult& result) const
+{
+  const std::vector<FrameRecord>& frames = map_.frames();
+  if (!result.accepted || frames.empty() || frames.back().frame != result.record.frame)
+    throw std::invalid_argument(concat("Pipeline::changeOf: frame ", result.record.frame,
+                                       result.accepted ? " is not the pipeline's last frame" : " was rejected"));
+  const MapDecision& d = result.decision;
+  FrameChange change;
+  change.record = frames.back();
+  change.position = static_cast<std::int64_t>(frames.size()) - 1;
+  change.counts = FrameCounts{ d.base_frame,         d.num_compared,         result.num_regions,
+                               result.num_features, result.num_tentative, result.num_inliers };
+  std::set<PlaceId> places{ d.place };
+  for (const auto& representative : d.representative_changes)
+    places.insert(representative.first);
+  for (PlaceId id : places)
+  {
+    const Place* place = map_.place(id);
+    if (!place)
+      throw std::invalid_argument(concat("Pipeline::changeOf: the map has no place ", id));
+    change.places.push_back(*place);
+    for (FrameIndex f : place->kept)
+    {
+      if (const auto it = features_.find(f); it != features_.end())
+        change.features.emplace(f, it->second);
+    }
+  }
+  for (const auto& [edge, traversals] : map_.edges())
+  {
+    if (edge.first == d.place || edge.second == d.place)
+      change.edges.push_back(EdgeRecord{ edge.first, edge.second, traversals });
+  }
+  change.absorbed = d.absorbed;
+  change.similarity = d.similarity;
+  for (FrameIndex f : d.released)
+  {
+    if (features_.count(f) == 0)
+      change.released.push_back(f);
+  }
+  change.next_place_id = map_.nextPlaceId();
+  change.session = map_.session();
+  return change;
+}
+
+void Pipeline::restore(MapState state)
+{
+  for (const auto& node : state.snapshot.nodes)
+  {
+    if (state.features.find(node.representative) == state.features.end())
       throw std::invalid_argument(concat("restore: no features for the representative ", node.representative,
                                          " of place ", node.id));
   }
-  map_.restore(snapshot, kept, sims, session);
-  features_ = std::move(features);
+  map_.restore(state.snapshot, state.kept, state.sims, state.session);
+  features_ = std::move(state.features);
   std::map<PlaceId, std::vector<PlaceIndex::View>> views;
   indexed_views_.clear();
-  for (const auto& node : snapshot.nodes)
+  for (const auto& node : state.snapshot.nodes)
   {
     std::vector<FrameIndex>& frames = indexed_views_[node.id];
     frames = map_.views(node.id, static_cast<std::size_t>(params_.matching.rank_views));
