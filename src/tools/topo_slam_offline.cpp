@@ -34,7 +34,7 @@
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/progress.h"
-#include "omni_topo_slam/core/segmentation/draw.h"
+#include "omni_topo_slam/core/debug_image.h"
 #include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_json.h"
@@ -358,20 +358,6 @@ void writeCsvRow(std::ostream& os, const FrameResult& r, const StageTimes& times
   os << ',' << times.total() << ',' << wall_ms << '\n';
 }
 
-/// Features (circles) and region boundaries over the frame, for people to look at.
-cv::Mat debugPicture(const FrameDetails& d)
-{
-  cv::Mat picture = d.labels.empty() ? d.image.clone() : drawSegmentation(d.image, d.labels);
-  if (picture.channels() == 1)
-    cv::cvtColor(picture, picture, cv::COLOR_GRAY2BGR);
-  for (const auto& kp : d.features.keypoints)
-    cv::circle(picture, kp.pt, std::max(2, static_cast<int>(kp.size / 2)), cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
-  for (const auto& m : d.match.matches)
-    cv::circle(picture, d.features.keypoints[static_cast<std::size_t>(m.query)].pt, 4, cv::Scalar(0, 255, 0), -1,
-               cv::LINE_AA);
-  return picture;
-}
-
 int run(const Options& o)
 {
   Params params;
@@ -383,12 +369,15 @@ int run(const Options& o)
   session_options.database = o.db;
   session_options.database_max_mb = params.runtime.database_max_mb;
   // session_stamp unset: a continued database records its new session at the first frame's stamp.
+  const auto open_start = std::chrono::steady_clock::now();
   MapSession session(params, session_options);  // validates
+  const double open_ms = msSince(open_start);
   session.setKeepDetails(!o.debug_dir.empty());
   const Pipeline& pipeline = session.pipeline();
   if (session.continued())
     std::cerr << "continuing the map in '" << o.db << "' in session " << pipeline.map().session() << ": "
-              << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames\n";
+              << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames (opened and loaded in "
+              << std::fixed << std::setprecision(0) << open_ms << " ms)\n" << std::defaultfloat;
   if (!o.debug_dir.empty())
     fs::create_directories(o.debug_dir);
 
@@ -502,7 +491,7 @@ int run(const Options& o)
     }
     if (!o.debug_dir.empty() && (timing.frames() - 1) % static_cast<std::size_t>(o.debug_every) == 0)
       cv::imwrite((fs::path(o.debug_dir) / concat("frame_", std::setw(6), std::setfill('0'), frame, ".png")).string(),
-                  debugPicture(pipeline.lastDetails()));
+                  drawFrameDetails(pipeline.lastDetails()));
   }
   progress.finish();
 
