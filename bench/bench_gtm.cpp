@@ -104,8 +104,7 @@ void BM_GtmFilter(benchmark::State& state)
   std::size_t survivors = 0;
   for (auto _ : state)
   {
-    const std::vector<int> kept =
-        omni_topo_slam::gtmFilter(scene.p, scene.q, params, kWidth, kWidth);
+    const std::vector<int> kept = omni_topo_slam::gtmFilter(scene.p, scene.q, params, kWidth, kWidth);
     survivors = kept.size();
     benchmark::DoNotOptimize(kept.data());
   }
@@ -133,12 +132,10 @@ void BM_GtmMeanThreshold(benchmark::State& state)
 /// over repetitions is the least disturbed figure.
 void gtmSizes(benchmark::internal::Benchmark* bench)
 {
-  for (int n : {100, 500, 1000, 2000})
+  for (int n : { 100, 500, 1000, 2000 })
     bench->Arg(n);
   bench->Unit(benchmark::kMillisecond);
-  bench->ComputeStatistics("min", [](const std::vector<double>& v) {
-    return *std::min_element(v.begin(), v.end());
-  });
+  bench->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
 }
 
 BENCHMARK(BM_GtmFilter)->Apply(gtmSizes);

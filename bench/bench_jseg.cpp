@@ -44,12 +44,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../test/support/photo_mosaics.h"
 #include "omni_topo_slam/core/segmentation/color_quantizer.h"
 #include "omni_topo_slam/core/segmentation/jimage.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
 #include "omni_topo_slam/core/segmentation/region_growing.h"
 #include "omni_topo_slam/core/segmentation/region_merge.h"
-#include "../test/support/photo_mosaics.h"
 
 namespace omni_topo_slam
 {
@@ -86,7 +86,10 @@ const cv::Mat& panoramaAt(const cv::Size& size)
   return m;
 }
 
-std::string sizeName(const cv::Size& s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string sizeName(const cv::Size& s)
+{
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 /// Working image, its class map and J-images with the default parameters, cached per size.
 struct Stages
@@ -286,8 +289,8 @@ void registerAll()
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
     for (int s = 1; s <= 4; ++s)
-      benchmark::RegisterBenchmark(("BM_JImage/" + sizeName(w) + "/scale:" + std::to_string(s)).c_str(),
-                                   jimageBench, w, s, 0)
+      benchmark::RegisterBenchmark(("BM_JImage/" + sizeName(w) + "/scale:" + std::to_string(s)).c_str(), jimageBench, w,
+                                   s, 0)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
     benchmark::RegisterBenchmark(("BM_JImage/" + sizeName(w) + "/scale:1/threads:1").c_str(), jimageBench, w, 1, 1)

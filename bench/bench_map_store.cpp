@@ -35,7 +35,7 @@ namespace fs = std::filesystem;
 
 constexpr int kFrameWidth = 2048;
 constexpr int kFrameHeight = 618;
-constexpr int kStepPx = 48;          ///< strip pixels the robot moves per frame
+constexpr int kStepPx = 48;  ///< strip pixels the robot moves per frame
 constexpr int kMaxPhotos = 8;
 constexpr int kDefaultFrames = 300;
 constexpr double kNoiseSigma = 3.0;
@@ -80,8 +80,8 @@ cv::Mat makeStrip()
     for (int i = 0; i < 3000; ++i)
     {
       const cv::Point c(rng.uniform(0, strip.cols), rng.uniform(0, strip.rows));
-      cv::circle(strip, c, rng.uniform(3, 40), cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)),
-                 cv::FILLED);
+      cv::circle(strip, c, rng.uniform(3, 40),
+                 cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256)), cv::FILLED);
     }
     parts.push_back(strip);
   }

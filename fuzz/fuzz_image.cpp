@@ -66,7 +66,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const FrameResult first = fuzz::processFirst(pipeline, in.image, problem);
   if (problem)
   {
-    require(pipeline.map().numPlaces() == 0 && pipeline.map().numFrames() == 0, "a rejected frame leaves the map empty");
+    require(pipeline.map().numPlaces() == 0 && pipeline.map().numFrames() == 0,
+            "a rejected frame leaves the map empty");
     return 0;
   }
   require(first.record.new_place && pipeline.map().numPlaces() == 1, "the first frame opens a place");

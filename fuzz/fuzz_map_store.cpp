@@ -68,8 +68,7 @@ cv::Mat frameOfSize(const cv::Size& size)
 void useLoadedMap(Pipeline& pipeline, MapStore& store)
 {
   const cv::Size size = pipeline.imageSize();
-  if (size.width <= 0 || size.height <= 0 ||
-      static_cast<std::int64_t>(size.width) * size.height > kMaxProcessedArea)
+  if (size.width <= 0 || size.height <= 0 || static_cast<std::int64_t>(size.width) * size.height > kMaxProcessedArea)
     return;
   FrameIndex last = -1;
   for (const FrameRecord& f : pipeline.snapshot().frames)

@@ -41,9 +41,9 @@ constexpr std::size_t kMaxProcessPixels = 256 * 128;
 
 struct EncodingLayout
 {
-  int channels;           ///< stored channels
+  int channels;  ///< stored channels
   int bytes_per_channel;
-  bool colour;            ///< comes out BGR (else grey)
+  bool colour;  ///< comes out BGR (else grey)
 };
 
 std::optional<EncodingLayout> layoutOf(const std::string& encoding)
@@ -89,8 +89,8 @@ void checkRaw(const sensor_msgs::Image& msg, const ImageConversion& out)
           "an accepted image keeps its size");
   require(out.image.type() == (layout->colour ? CV_8UC3 : CV_8UC1), "mono comes out grey, colour BGR");
   const auto at = [&](std::uint32_t x, std::uint32_t y) {
-    return layout->colour ? out.image.at<cv::Vec3b>(static_cast<int>(y), static_cast<int>(x)) :
-                            cv::Vec3b(out.image.at<std::uint8_t>(static_cast<int>(y), static_cast<int>(x)), 0, 0);
+    return layout->colour ? out.image.at<cv::Vec3b>(static_cast<int>(y), static_cast<int>(x))
+                          : cv::Vec3b(out.image.at<std::uint8_t>(static_cast<int>(y), static_cast<int>(x)), 0, 0);
   };
   require(at(0, 0) == expectedPixel(msg, *layout, 0, 0), "the first pixel is the message's");
   require(at(msg.width - 1, msg.height - 1) == expectedPixel(msg, *layout, msg.width - 1, msg.height - 1),

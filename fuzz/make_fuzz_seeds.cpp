@@ -78,7 +78,8 @@ void shrinkPages(const fs::path& path)
   if (sqlite3_open(path.c_str(), &db) != SQLITE_OK)
     throw std::runtime_error("cannot open " + path.string());
   char* message = nullptr;
-  const int rc = sqlite3_exec(db, "PRAGMA journal_mode=DELETE; PRAGMA page_size=512; VACUUM;", nullptr, nullptr, &message);
+  const int rc =
+      sqlite3_exec(db, "PRAGMA journal_mode=DELETE; PRAGMA page_size=512; VACUUM;", nullptr, nullptr, &message);
   const std::string error = message ? message : "";
   sqlite3_free(message);
   sqlite3_close(db);

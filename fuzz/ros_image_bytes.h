@@ -32,7 +32,8 @@ namespace omni_topo_slam::fuzz
 {
 /// Raw encodings by code: the six the node takes first, then some it refuses.
 inline const std::vector<std::string> kRawEncodings = {
-  "mono8", "mono16", "bgr8", "rgb8", "bgra8", "rgba8", "32FC1", "16UC1", "8UC3", "bayer_rggb8", "yuv422", "rgb16", "MONO8", "",
+  "mono8", "mono16", "bgr8",        "rgb8",   "bgra8", "rgba8", "32FC1",
+  "16UC1", "8UC3",   "bayer_rggb8", "yuv422", "rgb16", "MONO8", "",
 };
 /// Compressed formats by code (the node decodes any data whatever the format says).
 inline const std::vector<std::string> kCompressedFormats = {

@@ -74,8 +74,7 @@ void paramFromString(const std::string& key, const std::string& text, int& v)
   try
   {
     const long value = std::stol(text, &used);
-    if (used == text.size() && value >= std::numeric_limits<int>::min() &&
-        value <= std::numeric_limits<int>::max())
+    if (used == text.size() && value >= std::numeric_limits<int>::min() && value <= std::numeric_limits<int>::max())
     {
       v = static_cast<int>(value);
       return;
@@ -142,13 +141,34 @@ void paramFromString(const std::string& key, const std::string& text, GtmGroupin
 
 namespace
 {
-double asNumber(bool) { return NAN; }
-double asNumber(int v) { return v; }
-double asNumber(double v) { return v; }
-double asNumber(const std::string&) { return NAN; }
-double asNumber(GtmThreshold) { return NAN; }
-double asNumber(GtmAdjacency) { return NAN; }
-double asNumber(GtmGrouping) { return NAN; }
+double asNumber(bool)
+{
+  return NAN;
+}
+double asNumber(int v)
+{
+  return v;
+}
+double asNumber(double v)
+{
+  return v;
+}
+double asNumber(const std::string&)
+{
+  return NAN;
+}
+double asNumber(GtmThreshold)
+{
+  return NAN;
+}
+double asNumber(GtmAdjacency)
+{
+  return NAN;
+}
+double asNumber(GtmGrouping)
+{
+  return NAN;
+}
 
 std::string joined(const std::vector<std::string>& items)
 {
@@ -166,8 +186,8 @@ void validate(const Params& params)
     if (!std::isnan(number) && (number < info.min || number > info.max))
     {
       throw std::invalid_argument(std::string("parameter '") + info.key + "' = " + paramToString(value) +
-                                  " is out of range [" + paramToString(info.min) + ", " +
-                                  paramToString(info.max) + "] (" + info.doc + ")");
+                                  " is out of range [" + paramToString(info.min) + ", " + paramToString(info.max) +
+                                  "] (" + info.doc + ")");
     }
     if (!info.choices.empty())
     {
@@ -181,10 +201,9 @@ void validate(const Params& params)
     }
   });
   if (params.map.recompute_threshold > params.map.join_threshold)
-    throw std::invalid_argument("parameter 'recompute_threshold' (" +
-                                paramToString(params.map.recompute_threshold) +
-                                ") must not exceed 'join_threshold' (" +
-                                paramToString(params.map.join_threshold) + ")");
+    throw std::invalid_argument("parameter 'recompute_threshold' (" + paramToString(params.map.recompute_threshold) +
+                                ") must not exceed 'join_threshold' (" + paramToString(params.map.join_threshold) +
+                                ")");
   if (params.runtime.diagnostics_max_rate_hz > 0.0 &&
       params.runtime.diagnostics_max_rate_hz < params.runtime.diagnostics_min_rate_hz)
     throw std::invalid_argument("parameter 'diagnostics_max_rate_hz' (" +
@@ -192,11 +211,13 @@ void validate(const Params& params)
                                 ") must not be below 'diagnostics_min_rate_hz' (" +
                                 paramToString(params.runtime.diagnostics_min_rate_hz) + ") unless it is 0");
   if (params.runtime.mode == "localization" && params.runtime.database.empty())
-    throw std::invalid_argument("parameter 'mode' is localization but 'database' is empty: localisation needs the "
-                                "map of a database");
+    throw std::invalid_argument(
+        "parameter 'mode' is localization but 'database' is empty: localisation needs the "
+        "map of a database");
   if (params.runtime.mode == "localization" && params.runtime.new_map)
-    throw std::invalid_argument("parameters 'mode' localization and 'new_map' exclude each other: a new map is "
-                                "empty, there is nothing to localise on");
+    throw std::invalid_argument(
+        "parameters 'mode' localization and 'new_map' exclude each other: a new map is "
+        "empty, there is nothing to localise on");
   if (params.runtime.map_frame.empty() != params.runtime.base_frame.empty())
     throw std::invalid_argument("parameters 'map_frame' and 'base_frame' must be set together");
 }
@@ -281,8 +302,7 @@ void loadParamsYaml(const std::string& path, Params& params)
     const YAML::Node new_node = root[r.new_key];
     if (new_node && !(new_node.IsScalar() && old_node.IsScalar() && new_node.Scalar() == old_node.Scalar()))
       throw std::invalid_argument(std::string("parameters '") + r.old_key + "' and '" + r.new_key + "' in '" + path +
-                                  "' disagree: '" + r.old_key + "' is the old name of '" + r.new_key +
-                                  "', remove it");
+                                  "' disagree: '" + r.old_key + "' is the old name of '" + r.new_key + "', remove it");
     log(LogLevel::Warn, std::string("parameter '") + r.old_key + "' in '" + path + "' is deprecated: it is read as '" +
                             r.new_key + "', rename it");
     if (!new_node)
@@ -297,8 +317,7 @@ void loadParamsYaml(const std::string& path, Params& params)
       return;
     ++known;
     if (!node.IsScalar())
-      throw std::invalid_argument(std::string("parameter '") + info.key + "' in '" + path +
-                                  "' is not a single value");
+      throw std::invalid_argument(std::string("parameter '") + info.key + "' in '" + path + "' is not a single value");
     paramFromString(info.key, node.Scalar(), value);
   });
   if (known != root.size())

@@ -68,8 +68,8 @@ std::optional<std::string> Pipeline::checkImage(const cv::Mat& image) const
   if (image.cols > kMaxImageSide || image.rows > kMaxImageSide)
     return concat("image ", image.cols, "x", image.rows, " exceeds ", kMaxImageSide, " px per side");
   if (image_size_.area() > 0 && image.size() != image_size_)
-    return concat("image size changed to ", image.cols, "x", image.rows, " (the map was built from ",
-                  image_size_.width, "x", image_size_.height, " images)");
+    return concat("image size changed to ", image.cols, "x", image.rows, " (the map was built from ", image_size_.width,
+                  "x", image_size_.height, " images)");
   return std::nullopt;
 }
 
@@ -182,7 +182,8 @@ FrameResult Pipeline::process(const FrameInput& input)
     std::vector<Similarity> results(missing.size());
     cv::parallel_for_(cv::Range(0, static_cast<int>(missing.size())), [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k)
-        results[static_cast<std::size_t>(k)] = similarity_.compare(*current, *base_features[static_cast<std::size_t>(k)]);
+        results[static_cast<std::size_t>(k)] =
+            similarity_.compare(*current, *base_features[static_cast<std::size_t>(k)]);
     });
     for (std::size_t k = 0; k < missing.size(); ++k)
       compared[missing[k]] = std::move(results[k]);
@@ -222,7 +223,8 @@ FrameResult Pipeline::process(const FrameInput& input)
   }
   const auto candidates = [&]() {
     const auto start = std::chrono::steady_clock::now();
-    std::vector<Candidate> ranked = ranking.valid() ? ranking.get() : candidatePlaces(current->features(), previous_place);
+    std::vector<Candidate> ranked =
+        ranking.valid() ? ranking.get() : candidatePlaces(current->features(), previous_place);
     candidates_wait_ms += msSince(start);
     return ranked;
   };
@@ -337,8 +339,9 @@ void Pipeline::reset()
 void Pipeline::setMapParams(const MapParams& map)
 {
   if (map.wrap != params_.map.wrap)
-    throw std::invalid_argument("parameter 'panorama_wrap' cannot change on a running pipeline: the features "
-                                "and similarities of the map were computed with it");
+    throw std::invalid_argument(
+        "parameter 'panorama_wrap' cannot change on a running pipeline: the features "
+        "and similarities of the map were computed with it");
   Params next = params_;
   next.map = map;
   validate(next);
@@ -370,7 +373,7 @@ FrameChange Pipeline::changeOf(const FrameResult& result) const
   FrameChange change;
   change.record = frames.back();
   change.position = static_cast<std::int64_t>(frames.size()) - 1;
-  change.counts = FrameCounts{ d.base_frame,         d.num_compared,         result.num_regions,
+  change.counts = FrameCounts{ d.base_frame,        d.num_compared,       result.num_regions,
                                result.num_features, result.num_tentative, result.num_inliers };
   std::set<PlaceId> places{ d.place };
   for (const auto& representative : d.representative_changes)
@@ -409,8 +412,8 @@ void Pipeline::restore(MapState state)
   for (const auto& node : state.snapshot.nodes)
   {
     if (state.features.find(node.representative) == state.features.end())
-      throw std::invalid_argument(concat("restore: no features for the representative ", node.representative,
-                                         " of place ", node.id));
+      throw std::invalid_argument(
+          concat("restore: no features for the representative ", node.representative, " of place ", node.id));
   }
   map_.restore(state.snapshot, state.kept, state.sims, state.session);
   features_ = std::move(state.features);

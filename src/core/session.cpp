@@ -44,7 +44,8 @@ void restoreFrom(const MapStore& store, Pipeline& pipeline)
 std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, Pipeline& pipeline)
 {
   if (isMapJson(path))
-    throw std::runtime_error(concat("loadMapFile: '", path, "' is a JSON map: it holds no features to match new "
+    throw std::runtime_error(concat("loadMapFile: '", path,
+                                    "' is a JSON map: it holds no features to match new "
                                     "frames against; load the map's .db database instead"));
   auto store = std::make_unique<MapStore>(path, read_only, pipeline.params().matching);
   restoreFrom(*store, pipeline);
@@ -56,8 +57,7 @@ std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, P
   return store;
 }
 
-MapSession::MapSession(const Params& params, const SessionOptions& options)
-  : options_(options), pipeline_(params)
+MapSession::MapSession(const Params& params, const SessionOptions& options) : options_(options), pipeline_(params)
 {
   const std::string& path = options_.database;
   if (path.empty())
@@ -68,8 +68,9 @@ MapSession::MapSession(const Params& params, const SessionOptions& options)
   std::error_code ec;
   const bool exists = fs::exists(path, ec);
   if (options_.localization && !exists)
-    throw std::runtime_error("mode is localization, which needs the map of an existing database; map it first "
-                             "with mode mapping");
+    throw std::runtime_error(
+        "mode is localization, which needs the map of an existing database; map it first "
+        "with mode mapping");
   if (!exists && read_only)
     throw std::runtime_error("read_only is set but the database does not exist");
   const fs::path folder = fs::path(path).parent_path();
@@ -285,8 +286,7 @@ SessionLoad MapSession::load(const std::string& path, bool read_only, double sta
     }
     catch (const std::exception& e)
     {
-      out.warnings.push_back(
-          concat("cannot set up '", path, "' for writing (size bound, session start): ", e.what()));
+      out.warnings.push_back(concat("cannot set up '", path, "' for writing (size bound, session start): ", e.what()));
     }
   }
   source_ = path;
@@ -308,9 +308,10 @@ void MapSession::save(const std::string& path) const
   {
     // Renaming a new file over the open database would detach the session from it.
     throw std::runtime_error(
-        store_->readOnly() ?
-            concat("'", path, "' is the read-only database this map came from: it is never written; save to another path") :
-            concat("'", path, "' is the live database (always up to date); save to another path to copy it"));
+        store_->readOnly()
+            ? concat("'", path,
+                     "' is the read-only database this map came from: it is never written; save to another path")
+            : concat("'", path, "' is the live database (always up to date); save to another path to copy it"));
   }
   for (const auto& file : read_only_files_)
   {

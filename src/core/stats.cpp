@@ -110,14 +110,14 @@ void TimingSummary::print(std::ostream& os) const
 {
   const auto row = [&os](const std::string& name, const std::vector<double>& v) {
     const double mean = v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-    os << std::left << std::setw(16) << name << std::right << std::fixed << std::setprecision(2)
-       << std::setw(10) << quantile(v, 0.5) << std::setw(10) << mean << std::setw(10)
-       << quantile(v, 0.95) << std::setw(10) << (v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()))
-       << "\n";
+    os << std::left << std::setw(16) << name << std::right << std::fixed << std::setprecision(2) << std::setw(10)
+       << quantile(v, 0.5) << std::setw(10) << mean << std::setw(10) << quantile(v, 0.95) << std::setw(10)
+       << (v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())) << "\n";
   };
   os << "timing over " << frames_ << " frames (ms)\n"
-     << std::left << std::setw(16) << "stage" << std::right << std::setw(10) << "median"
-     << std::setw(10) << "mean" << std::setw(10) << "p95" << std::setw(10) << "max" << "\n";
+     << std::left << std::setw(16) << "stage" << std::right << std::setw(10) << "median" << std::setw(10) << "mean"
+     << std::setw(10) << "p95" << std::setw(10) << "max"
+     << "\n";
   for (const auto& name : order_)
     row(name, samples_.at(name));
   row("total", totals_);

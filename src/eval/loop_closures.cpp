@@ -46,7 +46,8 @@ std::vector<LoopClosureLine> parseLoopClosureLines(const std::string& text, cons
     for (std::size_t start = 0;;)
     {
       const std::size_t comma = line.find(',', start);
-      std::string_view field = line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+      std::string_view field =
+          line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
       const auto b = field.find_first_not_of(" \t");
       field = b == std::string_view::npos ? std::string_view() : field.substr(b, field.find_last_not_of(" \t") - b + 1);
       fields.push_back(field);

@@ -79,8 +79,8 @@ void smoothLine(cv::Mat& image, const cv::Point2d& a, const cv::Point2d& b, cons
 {
   constexpr int kShift = 4;  // fractional bits
   constexpr double kOne = 1 << kShift;
-  cv::line(image, cv::Point(cvRound(a.x * kOne), cvRound(a.y * kOne)), cv::Point(cvRound(b.x * kOne), cvRound(b.y * kOne)),
-           colour, thickness, cv::LINE_AA, kShift);
+  cv::line(image, cv::Point(cvRound(a.x * kOne), cvRound(a.y * kOne)),
+           cv::Point(cvRound(b.x * kOne), cvRound(b.y * kOne)), colour, thickness, cv::LINE_AA, kShift);
 }
 
 void dashedLine(cv::Mat& image, cv::Point2d a, cv::Point2d b, const cv::Scalar& colour, int thickness)
@@ -144,7 +144,6 @@ private:
   double scale_ = 1.0;
   cv::Point2d offset_;
 };
-
 
 }  // namespace
 
@@ -217,8 +216,8 @@ cv::Mat drawMapOverTrajectory(const MapSnapshot& map, const std::vector<GroundTr
   }
 
   // The plot area takes the route's aspect ratio within plot_width x plot_height.
-  const double fit = std::min(options.plot_width / std::max(world.width, 1e-6),
-                              options.plot_height / std::max(world.height, 1e-6));
+  const double fit =
+      std::min(options.plot_width / std::max(world.width, 1e-6), options.plot_height / std::max(world.height, 1e-6));
   const cv::Rect area(kMargin, kTitleHeight, std::max(1, static_cast<int>(std::lround(world.width * fit))),
                       std::max(1, static_cast<int>(std::lround(world.height * fit))));
   constexpr int kLegendFixedRows = 14;  // heading, symbol rows, map size rows and gaps
@@ -387,8 +386,10 @@ cv::Mat drawMapOverTrajectory(const MapSnapshot& map, const std::vector<GroundTr
     row("edge made by a loop closure");
     dashedLine(image, { double(x), double(y) }, { double(x + kSymbol), double(y) }, kFalseColour, kLoopEdgeThickness);
     row("false link (no members within 2R)");
-    cv::line(image, { x + kSymbol / 2 - kCrossHalf, y - kCrossHalf }, { x + kSymbol / 2 + kCrossHalf, y + kCrossHalf }, kBlack);
-    cv::line(image, { x + kSymbol / 2 - kCrossHalf, y + kCrossHalf }, { x + kSymbol / 2 + kCrossHalf, y - kCrossHalf }, kBlack);
+    cv::line(image, { x + kSymbol / 2 - kCrossHalf, y - kCrossHalf }, { x + kSymbol / 2 + kCrossHalf, y + kCrossHalf },
+             kBlack);
+    cv::line(image, { x + kSymbol / 2 - kCrossHalf, y + kCrossHalf }, { x + kSymbol / 2 + kCrossHalf, y - kCrossHalf },
+             kBlack);
     row("frame not in the map");
     y += kLineHeight / 2;
     char buffer[160];
@@ -425,8 +426,8 @@ cv::Mat drawPrecisionRecall(const std::vector<PrCurve>& curves, const PrPlotOpti
   constexpr int kTicks = 10;
   constexpr int kPointDot = 3;
   constexpr std::size_t kMaxDottedPoints = 150;
-  static const cv::Scalar kCurveColours[] = { { 200, 90, 20 }, { 20, 120, 230 }, { 40, 160, 40 }, { 160, 40, 160 },
-                                              { 30, 30, 200 }, { 60, 60, 60 } };
+  static const cv::Scalar kCurveColours[] = { { 200, 90, 20 },  { 20, 120, 230 }, { 40, 160, 40 },
+                                              { 160, 40, 160 }, { 30, 30, 200 },  { 60, 60, 60 } };
 
   const int s = options.size;
   const int legend_height = static_cast<int>(curves.size()) * 2 * kLineHeight + kLineHeight;

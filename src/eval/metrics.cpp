@@ -31,8 +31,7 @@ XSorted sortByX(const Scene& scene, const std::vector<int>& members)
 {
   XSorted s;
   s.frames = members;
-  std::sort(s.frames.begin(), s.frames.end(),
-            [&](int l, int r) { return scene.position[l].x < scene.position[r].x; });
+  std::sort(s.frames.begin(), s.frames.end(), [&](int l, int r) { return scene.position[l].x < scene.position[r].x; });
   s.xs.reserve(s.frames.size());
   for (int f : s.frames)
     s.xs.push_back(scene.position[f].x);
@@ -137,8 +136,7 @@ double MapScore::loopClosurePrecision() const
 // Map evaluation
 // --------------------------------------------------------------------------------------------
 
-MapEvaluation evaluateMap(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth,
-                          const EvalParams& params)
+MapEvaluation evaluateMap(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth, const EvalParams& params)
 {
   const Scene scene = makeScene(truth, params);
   const Assignment assignment = assignFrames(map, scene);

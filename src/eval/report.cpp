@@ -222,7 +222,8 @@ std::string metricsToJson(const MetricsReport& report)
 void printEvaluationTable(std::ostream& os, const MapEvaluation& evaluation, const std::string& title)
 {
   os << title << " (R = " << evaluation.params.radius << " m, T = " << evaluation.params.min_gap << " s)\n";
-  os << pad("scope", kScopeWidth) << "  frames  nodes places nodes/pl   rev-P   rev-R  rev-F1  node-P  node-R  edge-P"
+  os << pad("scope", kScopeWidth)
+     << "  frames  nodes places nodes/pl   rev-P   rev-R  rev-F1  node-P  node-R  edge-P"
         " unassig\n";
   printScoreRow(os, "overall", evaluation.overall);
   for (const MapScore& lap : evaluation.per_lap)
@@ -236,9 +237,8 @@ void printReport(std::ostream& os, const MetricsReport& report)
   printEvaluationTable(os, report.map, "map");
   const MapScore& s = report.map.overall;
   os << "revisits: " << s.revisits.correct << " correct of " << s.revisits.predicted << " predicted, "
-     << s.revisits.ground_truth << " in the ground truth; edges: " << s.correct_edges << " correct of "
-     << s.num_edges << "; loop closures flagged: " << s.loop_closures << " (" << s.correct_loop_closures
-     << " correct)\n";
+     << s.revisits.ground_truth << " in the ground truth; edges: " << s.correct_edges << " correct of " << s.num_edges
+     << "; loop closures flagged: " << s.loop_closures << " (" << s.correct_loop_closures << " correct)\n";
   if (report.oracle)
   {
     os << "\n";

@@ -38,8 +38,8 @@ Scene makeScene(const std::vector<GroundTruthFrame>& truth, const EvalParams& pa
   scene.lap_slot.resize(n, kNoSlot);
   for (std::size_t i = 0; i < n; ++i)
     if (scene.truth[i].lap >= 0)
-      scene.lap_slot[i] = static_cast<int>(
-          std::lower_bound(scene.laps.begin(), scene.laps.end(), scene.truth[i].lap) - scene.laps.begin());
+      scene.lap_slot[i] = static_cast<int>(std::lower_bound(scene.laps.begin(), scene.laps.end(), scene.truth[i].lap) -
+                                           scene.laps.begin());
   return scene;
 }
 

@@ -78,9 +78,7 @@ PrCurve sweep(std::vector<ScoredPrediction> predictions, std::size_t num_frames,
 
 }  // namespace
 
-
-PrCurve sweepMapSimilarity(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth,
-                           const EvalParams& params)
+PrCurve sweepMapSimilarity(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth, const EvalParams& params)
 {
   const Scene scene = makeScene(truth, params);
   const Assignment assignment = assignFrames(map, scene);
@@ -96,14 +94,14 @@ PrCurve sweepMapSimilarity(const MapSnapshot& map, const std::vector<GroundTruth
     if (!predictions.predicted[q])
       continue;
     const auto s = similarity.find(scene.truth[q].frame);
-    scored.push_back({ s == similarity.end() ? kInfinity : s->second, static_cast<int>(q),
-                       predictions.correct[q] != 0 });
+    scored.push_back(
+        { s == similarity.end() ? kInfinity : s->second, static_cast<int>(q), predictions.correct[q] != 0 });
   }
   return sweep(std::move(scored), scene.size(), countRevisits(groundTruthRevisits(scene)), "map similarity");
 }
 
-PrCurve sweepLoopClosureScores(const std::vector<LoopClosureLine>& lines,
-                               const std::vector<GroundTruthFrame>& truth, const EvalParams& params)
+PrCurve sweepLoopClosureScores(const std::vector<LoopClosureLine>& lines, const std::vector<GroundTruthFrame>& truth,
+                               const EvalParams& params)
 {
   const Scene scene = makeScene(truth, params);
   std::vector<ScoredPrediction> scored;

@@ -38,10 +38,9 @@ public:
   /// The stamp of `frame`, or 0 if the map has no record of it.
   ros::Time operator()(omni_topo_slam::FrameIndex frame) const
   {
-    const auto it = std::lower_bound(frames_->begin(), frames_->end(), frame,
-                                     [](const omni_topo_slam::FrameRecord& r, omni_topo_slam::FrameIndex f) {
-                                       return r.frame < f;
-                                     });
+    const auto it = std::lower_bound(
+        frames_->begin(), frames_->end(), frame,
+        [](const omni_topo_slam::FrameRecord& r, omni_topo_slam::FrameIndex f) { return r.frame < f; });
     return it != frames_->end() && it->frame == frame ? timeToMsg(it->stamp) : ros::Time();
   }
 
@@ -174,8 +173,9 @@ omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMapMsg& 
   }
   std::sort(map.nodes.begin(), map.nodes.end(),
             [](const omni_topo_slam::PlaceRecord& a, const omni_topo_slam::PlaceRecord& b) { return a.id < b.id; });
-  std::sort(map.frames.begin(), map.frames.end(),
-            [](const omni_topo_slam::FrameRecord& a, const omni_topo_slam::FrameRecord& b) { return a.frame < b.frame; });
+  std::sort(
+      map.frames.begin(), map.frames.end(),
+      [](const omni_topo_slam::FrameRecord& a, const omni_topo_slam::FrameRecord& b) { return a.frame < b.frame; });
   for (const auto& edge : msg.edges)
     map.edges.push_back(omni_topo_slam::EdgeRecord{ edge.a, edge.b, edge.traversals });
   return map;
@@ -220,8 +220,7 @@ omni_topo_slam::PlaceEvent eventToMsg(const omni_topo_slam::FrameResult& result,
 
 omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& result, double join_threshold,
                                              const std_msgs::Header& header, omni_topo_slam::FrameIndex frame,
-                                             double total_ms, std::int64_t rejected_frames,
-                                             std::int64_t dropped_frames)
+                                             double total_ms, std::int64_t rejected_frames, std::int64_t dropped_frames)
 {
   omni_topo_slam::PlaceEvent msg;
   msg.header = header;

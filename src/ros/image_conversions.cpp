@@ -6,9 +6,9 @@
 #include <stdexcept>
 
 #include <cv_bridge/cv_bridge.h>
+#include <sensor_msgs/image_encodings.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sensor_msgs/image_encodings.h>
 
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/pipeline.h"
@@ -35,8 +35,8 @@ struct EncodingInfo
 const EncodingInfo* supportedEncoding(const std::string& encoding)
 {
   static const std::map<std::string, EncodingInfo> kSupported = {
-    { enc::MONO8, { 1, 1, "mono8" } },  { enc::MONO16, { 1, 2, "mono8" } }, { enc::BGR8, { 3, 1, "bgr8" } },
-    { enc::RGB8, { 3, 1, "bgr8" } },    { enc::BGRA8, { 4, 1, "bgr8" } },   { enc::RGBA8, { 4, 1, "bgr8" } },
+    { enc::MONO8, { 1, 1, "mono8" } }, { enc::MONO16, { 1, 2, "mono8" } }, { enc::BGR8, { 3, 1, "bgr8" } },
+    { enc::RGB8, { 3, 1, "bgr8" } },   { enc::BGRA8, { 4, 1, "bgr8" } },   { enc::RGBA8, { 4, 1, "bgr8" } },
   };
   const auto it = kSupported.find(encoding);
   return it == kSupported.end() ? nullptr : &it->second;
@@ -164,8 +164,8 @@ ImageConversion imageToCv(const sensor_msgs::Image& msg)
 {
   const EncodingInfo* info = supportedEncoding(msg.encoding);
   if (!info)
-    return failure(concat("unsupported encoding '", msg.encoding,
-                          "' (supported: mono8, mono16, bgr8, rgb8, bgra8, rgba8)"));
+    return failure(
+        concat("unsupported encoding '", msg.encoding, "' (supported: mono8, mono16, bgr8, rgb8, bgra8, rgba8)"));
   if (msg.width == 0 || msg.height == 0)
     return failure(concat("zero-sized image (", msg.width, "x", msg.height, ")"));
   const std::uint64_t row_bytes = static_cast<std::uint64_t>(msg.width) * info->channels * info->bytes_per_channel;
@@ -210,8 +210,8 @@ ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg)
   // sends) are decoded.
   const DeclaredSize declared = declaredSize(msg.data);
   if (!declared.kind)
-    return failure(concat("compressed image is neither PNG nor JPEG, or declares no size (format '", msg.format,
-                          "', ", msg.data.size(), " bytes): only PNG and JPEG are decoded"));
+    return failure(concat("compressed image is neither PNG nor JPEG, or declares no size (format '", msg.format, "', ",
+                          msg.data.size(), " bytes): only PNG and JPEG are decoded"));
   const std::uint64_t pixels = std::uint64_t{ declared.width } * declared.height;
   if (declared.width == 0 || declared.height == 0 ||
       declared.width > static_cast<std::uint32_t>(omni_topo_slam::Pipeline::kMaxImageSide) ||
@@ -228,8 +228,8 @@ ImageConversion compressedToCv(const sensor_msgs::CompressedImage& msg)
   }
   catch (const cv::Exception& e)
   {
-    return failure(concat("cannot decode compressed image (format '", msg.format, "', ", msg.data.size(),
-                          " bytes): ", e.what()));
+    return failure(
+        concat("cannot decode compressed image (format '", msg.format, "', ", msg.data.size(), " bytes): ", e.what()));
   }
   if (decoded.empty())
     return failure(concat("undecodable compressed image (format '", msg.format, "', ", msg.data.size(), " bytes)"));

@@ -13,9 +13,8 @@ bool LogThrottle::allow(const std::string& key, std::int64_t& suppressed, Clock:
   {
     if (entries_.size() >= kMaxKinds)
     {
-      const auto oldest = std::min_element(entries_.begin(), entries_.end(), [](const auto& a, const auto& b) {
-        return a.second.last < b.second.last;
-      });
+      const auto oldest = std::min_element(entries_.begin(), entries_.end(),
+                                           [](const auto& a, const auto& b) { return a.second.last < b.second.last; });
       entries_.erase(oldest);
     }
     entries_.emplace(key, Entry{ now, 0 });

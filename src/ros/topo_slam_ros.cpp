@@ -229,8 +229,8 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   , image_topic_(inputTopic(nh, params_))
   , rate_throttle_(params_.runtime.max_rate_hz)
   , diagnostics_min_rate_(params_.runtime.diagnostics_min_rate_hz)
-  , diagnostics_max_rate_(params_.runtime.diagnostics_max_rate_hz > 0.0 ? params_.runtime.diagnostics_max_rate_hz :
-                                                                          std::numeric_limits<double>::infinity())
+  , diagnostics_max_rate_(params_.runtime.diagnostics_max_rate_hz > 0.0 ? params_.runtime.diagnostics_max_rate_hz
+                                                                        : std::numeric_limits<double>::infinity())
   , input_rate_(diagnostic_updater::FrequencyStatusParam(&diagnostics_min_rate_, &diagnostics_max_rate_), "input rate")
   , frame_delay_(diagnostic_updater::TimeStampStatusParam(-1.0, params_.runtime.diagnostics_max_delay), "frame delay")
   , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
@@ -263,15 +263,16 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   worker_ = std::thread(&TopoSlamRos::workerLoop, this);
   publishMap();
   if (localizing_)
-    ROS_INFO("%s: mode localization: each frame is recognised on the map of '%s' (%zu places); nothing is added "
-             "to the map or the database (~set_mode mapping extends it)",
-             pnh_.getNamespace().c_str(), session_->databasePath().c_str(), session_->map().numPlaces());
+    ROS_INFO(
+        "%s: mode localization: each frame is recognised on the map of '%s' (%zu places); nothing is added "
+        "to the map or the database (~set_mode mapping extends it)",
+        pnh_.getNamespace().c_str(), session_->databasePath().c_str(), session_->map().numPlaces());
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
            params_.runtime.image_transport.c_str(),
            session_->hasDatabase() ? concat("map database '", session_->databasePath(), "'",
                                             session_->databaseReadOnly() ? " (read-only)" : "")
-                                         .c_str() :
-                                     "no database (map in memory only)");
+                                         .c_str()
+                                   : "no database (map in memory only)");
 }
 
 TopoSlamRos::~TopoSlamRos()
@@ -326,9 +327,10 @@ void TopoSlamRos::openSession()
   const std::string& path = options.database;
   if (path.empty())
   {
-    ROS_WARN("%s: no database (~database is empty): the map is kept in memory only and lost when the node "
-             "stops; ~save_map saves it",
-             pnh_.getNamespace().c_str());
+    ROS_WARN(
+        "%s: no database (~database is empty): the map is kept in memory only and lost when the node "
+        "stops; ~save_map saves it",
+        pnh_.getNamespace().c_str());
     session_ = std::make_unique<omni_topo_slam::MapSession>(params_, options);
     return;
   }
@@ -383,7 +385,8 @@ void TopoSlamRos::advertise()
   services_.push_back(pnh_.advertiseService("resume", &TopoSlamRos::resume, this));
   // dynamic_reconfigure (~set_parameters, ~parameter_descriptions, ~parameter_updates), started
   // from the values loaded above, so that dynparam get and rqt_reconfigure show the node's own.
-  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<omni_topo_slam::TopoSlamConfig>>(reconfigure_mutex_, pnh_);
+  reconfigure_ =
+      std::make_unique<dynamic_reconfigure::Server<omni_topo_slam::TopoSlamConfig>>(reconfigure_mutex_, pnh_);
   reconfigure_->updateConfig(configOf(params_));
   reconfigure_->setCallback(
       [this](omni_topo_slam::TopoSlamConfig& config, std::uint32_t level) { reconfigure(config, level); });
@@ -472,7 +475,8 @@ void TopoSlamRos::handOver(ImageConversion converted, const std_msgs::Header& he
     const auto dropped = ++dropped_;
     warnThrottled(false, "queue full",
                   concat("processing queue full (", queue_.capacity(), " frames): dropped the oldest waiting frame (",
-                         dropped, " dropped so far); the input is faster than the pipeline, consider ~process_every_n"));
+                         dropped,
+                         " dropped so far); the input is faster than the pipeline, consider ~process_every_n"));
   }
 }
 
@@ -615,13 +619,13 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   if (!processed.write_error.empty())
     warnThrottled(true, "database write",
                   concat("frame ", result.record.frame, " is not stored: ", processed.write_error,
-                         ". Mapping continues in memory (", processed.unsaved_frames, " frames not stored, since frame ",
-                         processed.first_unsaved,
+                         ". Mapping continues in memory (", processed.unsaved_frames,
+                         " frames not stored, since frame ", processed.first_unsaved,
                          "); every frame retries the database; ~save_map to another path saves the whole map"));
   if (processed.recovered_frames > 0)
     ROS_INFO("%s: the database '%s' takes writes again: stored the %ld frames since frame %ld",
-             pnh_.getNamespace().c_str(), database.c_str(),
-             static_cast<long>(processed.recovered_frames), static_cast<long>(processed.recovered_since));
+             pnh_.getNamespace().c_str(), database.c_str(), static_cast<long>(processed.recovered_frames),
+             static_cast<long>(processed.recovered_since));
   if (!result.accepted)
   {
     reject(frame.input.frame, result.error);
@@ -671,7 +675,7 @@ void TopoSlamRos::continueFrameIndices()
 // ---------------------------------------------------------------------------------------------
 
 omni_topo_slam::TopologicalMapMsg TopoSlamRos::mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
-                                                       omni_topo_slam::PlaceId current) const
+                                                      omni_topo_slam::PlaceId current) const
 {
   std_msgs::Header header;
   header.frame_id = params_.runtime.map_frame;
@@ -694,8 +698,8 @@ void TopoSlamRos::publishMap()
     msg = mapMsg(snapshot, current);
     version = map_version_;
     if (place_broadcaster_)
-      place_tf = placeTransform(snapshot, current, params_.runtime.map_frame, params_.runtime.place_frame,
-                                ros::Time::now());
+      place_tf =
+          placeTransform(snapshot, current, params_.runtime.map_frame, params_.runtime.place_frame, ros::Time::now());
     if (want_markers)
     {
       // Stamp 0: rviz draws the markers with the latest transform of their frame.
@@ -751,8 +755,8 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
   if (!place || (map.frames().empty() && !localizing_))
   {
     res.success = false;
-    res.message = map.numPlaces() == 0 ? "no frame has been processed yet" :
-                                         "no current place (a new session has not processed a frame yet)";
+    res.message = map.numPlaces() == 0 ? "no frame has been processed yet"
+                                       : "no current place (a new session has not processed a frame yet)";
     res.place = omni_topo_slam::kNoPlace;
     return true;
   }
@@ -875,8 +879,8 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   res.message = concat("loaded ", res.places, " places and ", session_->map().numFrames(), " frames from '", path, "'",
                        loaded.continues ? " (mapping continues into it)" : " (read-only)",
-                       loaded.detached.empty() ? std::string() :
-                                                 concat("; database '", loaded.detached, "' is no longer written"));
+                       loaded.detached.empty() ? std::string()
+                                               : concat("; database '", loaded.detached, "' is no longer written"));
   ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   return true;
 }
@@ -901,8 +905,8 @@ bool TopoSlamRos::setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_sla
   map_dirty_ = true;
   res.success = error.empty();
   res.message = error.empty() ? concat("place ", req.place, " labelled '", req.label, "'",
-                                       session_->databaseReadOnly() ? " (in memory only: read-only database)" : "") :
-                                concat("label set in memory, but ", error);
+                                       session_->databaseReadOnly() ? " (in memory only: read-only database)" : "")
+                              : concat("label set in memory, but ", error);
   return true;
 }
 
@@ -1029,10 +1033,10 @@ bool TopoSlamRos::setMode(omni_topo_slam::SetMode::Request& req, omni_topo_slam:
       ROS_WARN("%s: %s", pnh_.getNamespace().c_str(), warning.c_str());
     localizing_ = false;
     localized_place_ = omni_topo_slam::kNoPlace;
-    res.message = concat("mode mapping: frames extend the map (", session_->map().numPlaces(), " places) in a new session",
-                         session_->hasDatabase() && !session_->databaseReadOnly() ?
-                             concat(" stored in '", session_->databasePath(), "'") :
-                             std::string(" in memory only"));
+    res.message = concat(
+        "mode mapping: frames extend the map (", session_->map().numPlaces(), " places) in a new session",
+        session_->hasDatabase() && !session_->databaseReadOnly() ? concat(" stored in '", session_->databasePath(), "'")
+                                                                 : std::string(" in memory only"));
   }
   ++map_version_;
   map_dirty_ = true;
@@ -1050,8 +1054,8 @@ bool TopoSlamRos::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response
   ++map_version_;
   map_dirty_ = true;
   res.success = error.empty();
-  res.message = error.empty() ? concat("map cleared (", places, " places removed)") :
-                                concat("map cleared in memory, but ", error);
+  res.message = error.empty() ? concat("map cleared (", places, " places removed)")
+                              : concat("map cleared in memory, but ", error);
   ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   return true;
 }
@@ -1133,11 +1137,12 @@ std::string TopoSlamRos::inputProblem() const
   if (type == wanted)
     return "";
   if (!compressed && type == kCompressed)
-    return concat(image_topic_, " carries ", kCompressed, ", but the node reads ", kImage,
-                  " with image_transport raw: set image_transport:=compressed (launch argument; parameter ~image_transport)",
-                  base_is_compressed_topic ? concat(" and remap image to ", base.substr(0, base.size() - suffix.size()),
-                                                    " (the node adds /compressed)") :
-                                             std::string());
+    return concat(
+        image_topic_, " carries ", kCompressed, ", but the node reads ", kImage,
+        " with image_transport raw: set image_transport:=compressed (launch argument; parameter ~image_transport)",
+        base_is_compressed_topic ? concat(" and remap image to ", base.substr(0, base.size() - suffix.size()),
+                                          " (the node adds /compressed)")
+                                 : std::string());
   if (!compressed && type.empty() && typeOf(image_topic_ + suffix) == kCompressed)
     return concat("nothing is published on ", image_topic_, ", but ", image_topic_, suffix, " carries ", kCompressed,
                   ": set image_transport:=compressed (launch argument; parameter ~image_transport)");
@@ -1237,7 +1242,8 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   diagnostic_updater::DiagnosticStatusWrapper rate;
   input_rate_.run(rate);
   if (rate.level == DiagnosticStatus::WARN)
-    status.mergeSummaryf(DiagnosticStatus::WARN, "input rate %s on %s (diagnostics_min_rate_hz %g, diagnostics_max_rate_hz %g)",
+    status.mergeSummaryf(DiagnosticStatus::WARN,
+                         "input rate %s on %s (diagnostics_min_rate_hz %g, diagnostics_max_rate_hz %g)",
                          rate.message == "Frequency too high." ? "too high" : "too low", image_topic_.c_str(),
                          params_.runtime.diagnostics_min_rate_hz, params_.runtime.diagnostics_max_rate_hz);
   std::string rate_hz = "0";
@@ -1258,8 +1264,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
                          static_cast<long>(dropped_since));
   const std::size_t waiting = queue_.size();
   if (queue_.capacity() > 1 && 2 * waiting >= queue_.capacity())
-    status.mergeSummaryf(DiagnosticStatus::WARN, "backlog: %zu of %zu queue places taken", waiting,
-                         queue_.capacity());
+    status.mergeSummaryf(DiagnosticStatus::WARN, "backlog: %zu of %zu queue places taken", waiting, queue_.capacity());
 
   status.add("input topic", image_topic_);
   status.add("input rate [Hz]", rate_hz);

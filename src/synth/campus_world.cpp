@@ -105,8 +105,7 @@ bool overlaps(double a0, double a1, double b0, double b1)
   return a0 < b1 && b0 < a1;
 }
 
-cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, const PhotoLibrary& photos,
-                    cv::RNG& rng)
+cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, const PhotoLibrary& photos, cv::RNG& rng)
 {
   using paint::Canvas;
   Canvas c(length, height, ppm, f.colour);
@@ -126,7 +125,8 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, c
     case Facade::Material::Timber:
       paint::timberCladding(c, all, photos.get("Wood"), f.colour, rng);
       break;
-    case Facade::Material::Glass: {
+    case Facade::Material::Glass:
+    {
       // A curtain wall: one big reflection, mullions every 1.5 m, dark spandrels per floor.
       c.photo(0.0, 0.0, length, height, photos.get("Aqua"), cv::Rect2d(0.0, 0.0, 0.7, 0.6));
       c.shade(0.0, 0.0, length, height, 0.8);
@@ -166,8 +166,7 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, c
     {
       const double su = f.sign_u >= 0.0 ? f.sign_u : f.entrance_u;
       const double half = 0.45 * f.sign_h * (f.sign.size() + 2);
-      if (overlaps(u0, u1, su - half, su + half) &&
-          overlaps(z0, z1, f.sign_z - f.sign_h, f.sign_z + f.sign_h))
+      if (overlaps(u0, u1, su - half, su + half) && overlaps(z0, z1, f.sign_z - f.sign_h, f.sign_z + f.sign_h))
         return true;
     }
     return false;
@@ -216,8 +215,7 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, c
   }
   if (f.entrance_u >= 0.0)
   {
-    paint::glassDoor(c, f.entrance_u - 0.5 * f.entrance_w, f.entrance_w, 2.5, cv::Scalar(60, 60, 62),
-                     sky_photo, rng);
+    paint::glassDoor(c, f.entrance_u - 0.5 * f.entrance_w, f.entrance_w, 2.5, cv::Scalar(60, 60, 62), sky_photo, rng);
     // Canopy over the door and a step.
     c.fill(f.entrance_u - 0.5 * f.entrance_w - 0.5, 2.65, f.entrance_u + 0.5 * f.entrance_w + 0.5, 2.9,
            cv::Scalar(55, 55, 58));
@@ -228,8 +226,7 @@ cv::Mat paintFacade(const Facade& f, double length, double height, double ppm, c
     paint::poster(c, p.u0, p.z0, p.w, p.h, photos.get(p.photo), cv::Rect2d(0.1, 0.05, 0.8, 0.9), p.caption,
                   cv::Scalar(40, 40, 40));
   if (!f.sign.empty())
-    paint::sign(c, f.sign_u >= 0.0 ? f.sign_u : f.entrance_u, f.sign_z, f.sign, f.sign_h, f.sign_bg,
-                f.sign_fg);
+    paint::sign(c, f.sign_u >= 0.0 ? f.sign_u : f.entrance_u, f.sign_z, f.sign, f.sign_h, f.sign_bg, f.sign_fg);
   paint::photoGrit(c, photos.get(f.grit), 3.0);
   return c.image();
 }
@@ -289,21 +286,16 @@ private:
     }
     const double ppm = b_.ppm(kGroundPpm);
     cv::RNG rng = b_.rng("ground");
-    const int grass_tex =
-        b_.addTexture(paint::photoTile(photos_.get("GreenMeadow"), cv::Rect2d(0.1, 0.2, 0.6, 0.6), 3.0, ppm,
-                                       cv::Scalar(95, 88, 100)),
-                      ppm, true, true);
+    const int grass_tex = b_.addTexture(
+        paint::photoTile(photos_.get("GreenMeadow"), cv::Rect2d(0.1, 0.2, 0.6, 0.6), 3.0, ppm, cv::Scalar(95, 88, 100)),
+        ppm, true, true);
     const int asphalt_tex = b_.addTexture(paint::asphalt(4.0, ppm, 78.0, rng), ppm, true, true);
-    const int paint_tex =
-        b_.addTexture(paint::roadPaint(2.0, ppm, cv::Scalar(225, 228, 230), rng), ppm, true, true);
-    const int kerb_tex =
-        b_.addTexture(paint::paving(2.0, 1.0, ppm, cv::Scalar(165, 168, 170), rng), ppm, true, true);
-    const int pave_tex =
-        b_.addTexture(paint::paving(4.0, 0.5, ppm, cv::Scalar(150, 158, 165), rng), ppm, true, true);
+    const int paint_tex = b_.addTexture(paint::roadPaint(2.0, ppm, cv::Scalar(225, 228, 230), rng), ppm, true, true);
+    const int kerb_tex = b_.addTexture(paint::paving(2.0, 1.0, ppm, cv::Scalar(165, 168, 170), rng), ppm, true, true);
+    const int pave_tex = b_.addTexture(paint::paving(4.0, 0.5, ppm, cv::Scalar(150, 158, 165), rng), ppm, true, true);
     const int tunnel_tex = b_.addTexture(paint::asphalt(4.0, ppm, 26.0, rng), ppm, true, true);
     const int park_tex = b_.addTexture(paint::asphalt(4.0, ppm, 92.0, rng), ppm, true, true);
-    const int plaza_tex =
-        b_.addTexture(paint::paving(3.0, 0.6, ppm, cv::Scalar(135, 165, 190), rng), ppm, true, true);
+    const int plaza_tex = b_.addTexture(paint::paving(3.0, 0.6, ppm, cv::Scalar(135, 165, 190), rng), ppm, true, true);
 
     const int grass = b_.addGroundMaterial(grass_tex);  // id 0: everything not painted
     const int asphalt = b_.addGroundMaterial(asphalt_tex);
@@ -340,8 +332,8 @@ private:
       b_.groundPolyline(line, true, kLineWidth, paint_m);
     }
     for (double s = 0.0; s + kDashLength < r.length(); s += kDashPeriod)
-      b_.groundPolyline({ r.point(s), r.point(s + 0.5 * kDashLength), r.point(s + kDashLength) }, false,
-                        kLineWidth, paint_m);
+      b_.groundPolyline({ r.point(s), r.point(s + 0.5 * kDashLength), r.point(s + kDashLength) }, false, kLineWidth,
+                        paint_m);
     // Zebra crossing on the south side, between twin hall A and the sports centre.
     for (int k = 0; k < 6; ++k)
       b_.groundRect(cv::Rect2d(31.5, -3.0 + k * 1.05, 3.0, 0.5), paint_m);
@@ -492,8 +484,7 @@ private:
       f.sign_h = 0.9;
       f.sign_bg = cv::Scalar(150, 192, 212);
       f.sign_fg = cv::Scalar(40, 50, 60);
-      f.posters = { { 2.2, 4.6, 1.8, 4.6, "TwoWings", "NATURE" },
-                    { 18.0, 4.6, 1.8, 4.6, "LadyBird", "INSECTS" } };
+      f.posters = { { 2.2, 4.6, 1.8, 4.6, "TwoWings", "NATURE" }, { 18.0, 4.6, 1.8, 4.6, "LadyBird", "INSECTS" } };
       // The museum faces south (towards the north road): CCW box, north side listed third.
       const int south = facade(f, 22.0, 13.0, "museum south");
       Facade side = f;
@@ -531,8 +522,8 @@ private:
     // A free-standing advertising hoarding on the north lawn, facing the road.
     {
       paint::Canvas c(5.0, 3.5, b_.ppm(kFacadePpm), cv::Scalar(40, 40, 40));
-      paint::poster(c, 0.0, 0.9, 5.0, 2.6, photos_.get("FreshFlower"), cv::Rect2d(0.0, 0.1, 1.0, 0.8),
-                    "SPRING CONCERT", cv::Scalar(30, 30, 30));
+      paint::poster(c, 0.0, 0.9, 5.0, 2.6, photos_.get("FreshFlower"), cv::Rect2d(0.0, 0.1, 1.0, 0.8), "SPRING CONCERT",
+                    cv::Scalar(30, 30, 30));
       const int front = b_.addTexture(c.image(), b_.ppm(kFacadePpm), false, false);
       paint::Canvas back(5.0, 3.5, b_.ppm(kFacadePpm), cv::Scalar(95, 98, 100));
       paint::photoGrit(back, photos_.get("Storm"), 5.0);
@@ -665,8 +656,8 @@ private:
     const double ppm = b_.ppm(kSpritePpm);
     const int lamp = b_.addTexture(paint::lampPost(0.7, 5.5, ppm), ppm, false, false);
     const Route& r = w_.route;
-    const auto [dark0, dark1] = std::make_pair(r.nearestArcLength({ 80.0, kTunnelY0 - 2.0 }),
-                                               r.nearestArcLength({ 80.0, kTunnelY1 + 2.0 }));
+    const auto [dark0, dark1] =
+        std::make_pair(r.nearestArcLength({ 80.0, kTunnelY0 - 2.0 }), r.nearestArcLength({ 80.0, kTunnelY1 + 2.0 }));
     for (double s = 4.0; s < r.length(); s += 18.0)
     {
       if (s > dark0 && s < dark1)
@@ -687,8 +678,7 @@ private:
       const double width = rng.uniform(4.0, 6.0);
       const double height = rng.uniform(6.5, 9.5);
       kinds.push_back(b_.addTexture(
-          paint::tree(width, height, ppm, photos_.get(foliage[k % 3]), photos_.get("Wood"), rng), ppm, false,
-          false));
+          paint::tree(width, height, ppm, photos_.get(foliage[k % 3]), photos_.get("Wood"), rng), ppm, false, false));
       kind_size_.emplace_back(width, height);
     }
     // Lawns and gaps between buildings (x, y, w, h) and how many trees each gets.
@@ -698,12 +688,10 @@ private:
       int count;
     };
     const Zone zones[] = {
-      { { -8.0, -22.0, 12.0, 14.0 }, 4 }, { { 29.5, -21.0, 6.0, 12.0 }, 2 },
-      { { 57.0, -26.0, 15.0, 4.0 }, 3 },  { { -8.0, 45.5, 8.0, 10.0 }, 2 },
-      { { 9.0, 46.5, 10.0, 8.0 }, 2 },    { { 43.0, 46.0, 7.0, 9.0 }, 2 },
-      { { 35.5, 12.0, 9.0, 12.0 }, 3 },   { { 65.0, 11.0, 5.5, 14.0 }, 2 },
-      { { 90.0, -6.0, 8.0, 12.0 }, 2 },   { { 93.0, 10.0, 6.0, 16.0 }, 2 },
-      { { 76.0, 47.0, 10.0, 8.0 }, 2 },   { { -20.0, -12.0, 10.0, 8.0 }, 2 },
+      { { -8.0, -22.0, 12.0, 14.0 }, 4 }, { { 29.5, -21.0, 6.0, 12.0 }, 2 }, { { 57.0, -26.0, 15.0, 4.0 }, 3 },
+      { { -8.0, 45.5, 8.0, 10.0 }, 2 },   { { 9.0, 46.5, 10.0, 8.0 }, 2 },   { { 43.0, 46.0, 7.0, 9.0 }, 2 },
+      { { 35.5, 12.0, 9.0, 12.0 }, 3 },   { { 65.0, 11.0, 5.5, 14.0 }, 2 },  { { 90.0, -6.0, 8.0, 12.0 }, 2 },
+      { { 93.0, 10.0, 6.0, 16.0 }, 2 },   { { 76.0, 47.0, 10.0, 8.0 }, 2 },  { { -20.0, -12.0, 10.0, 8.0 }, 2 },
       { { -20.0, 40.0, 10.0, 8.0 }, 2 },
     };
     cv::RNG rng = b_.rng("tree placement");
@@ -712,8 +700,8 @@ private:
       {
         const int k = rng.uniform(0, kKinds);
         const cv::Point2d p(z.r.x + rng.uniform(0.0, z.r.width), z.r.y + rng.uniform(0.0, z.r.height));
-        b_.sprite(p, kind_size_[static_cast<std::size_t>(k)].first,
-                  kind_size_[static_cast<std::size_t>(k)].second, kinds[static_cast<std::size_t>(k)]);
+        b_.sprite(p, kind_size_[static_cast<std::size_t>(k)].first, kind_size_[static_cast<std::size_t>(k)].second,
+                  kinds[static_cast<std::size_t>(k)]);
       }
   }
 
@@ -740,9 +728,9 @@ private:
     {
       cv::RNG look = b_.rng("walker " + std::to_string(k));
       const double height = look.uniform(1.6, 1.9);
-      const int tex = b_.addTexture(
-          paint::person(0.62, height, ppm, photos_.get(tops[k % 6]), photos_.get(bottoms[k % 3]), look), ppm,
-          false, false);
+      const int tex =
+          b_.addTexture(paint::person(0.62, height, ppm, photos_.get(tops[k % 6]), photos_.get(bottoms[k % 3]), look),
+                        ppm, false, false);
       const double speed = rng.uniform(1.0, 1.5);
       const double phase = rng.uniform(0.0, 100.0);
       b_.walker(p.p0, p.p1, speed, phase, 0.62, height, tex);

@@ -74,11 +74,10 @@ cv::Mat outdoorView(const PhotoLibrary& photos, cv::RNG& rng)
   c.photo(0.0, 1.4, 4.0, 3.0, photos.get("Storm"), cv::Rect2d(rng.uniform(0.0, 0.5), 0.0, 0.5, 0.35));
   cv::Mat& img = c.image();
   // Lawn and tree line: photos shrunk and mirror-tiled so that their detail reads as distant.
-  const cv::Mat lawn = paint::photoTile(photos.get("GreenMeadow"), cv::Rect2d(0.0, 0.2, 1.0, 0.6), kTreeScale,
-                                        100.0, cv::Scalar(100, 105, 110));
-  const cv::Mat leaves =
-      paint::photoTile(photos.get(rng.uniform(0, 2) ? "Blinds" : "RainDrops"), cv::Rect2d(0.0, 0.0, 1.0, 1.0),
-                       kTreeScale, 100.0, cv::Scalar(60, 75, 65));
+  const cv::Mat lawn = paint::photoTile(photos.get("GreenMeadow"), cv::Rect2d(0.0, 0.2, 1.0, 0.6), kTreeScale, 100.0,
+                                        cv::Scalar(100, 105, 110));
+  const cv::Mat leaves = paint::photoTile(photos.get(rng.uniform(0, 2) ? "Blinds" : "RainDrops"),
+                                          cv::Rect2d(0.0, 0.0, 1.0, 1.0), kTreeScale, 100.0, cv::Scalar(60, 75, 65));
   cv::Mat trees;
   cv::repeat(leaves, kH / leaves.rows + 1, kW / leaves.cols + 1, trees);
   cv::Mat ground;
@@ -148,8 +147,7 @@ cv::Mat paintCorridorWall(double length, const Scheme& s, WallKind kind, int roo
       look.crop = 0.85;
       if (rng.uniform(0.0, 1.0) < 0.4)
         look.blinds = rng.uniform(0.15, 0.5);
-      paint::window(c, u, 1.05, w, 1.2, look, views[static_cast<std::size_t>(rng.uniform(0, kViewCount))],
-                    rng);
+      paint::window(c, u, 1.05, w, 1.2, look, views[static_cast<std::size_t>(rng.uniform(0, kViewCount))], rng);
       paint::radiator(c, u + 0.1, 0.2, w - 0.2, 0.55);
       used = w;
     }
@@ -159,8 +157,8 @@ cv::Mat paintCorridorWall(double length, const Scheme& s, WallKind kind, int roo
       const double h = w * rng.uniform(1.25, 1.45);
       const int k = rng.uniform(0, 8);
       paint::poster(c, u, 1.15, w, h, photos.get(kPosterPhotos[k]),
-                    cv::Rect2d(rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.3), 0.6, 0.7),
-                    kCaptions[rng.uniform(0, 10)], cv::Scalar(30, 30, 30));
+                    cv::Rect2d(rng.uniform(0.0, 0.3), rng.uniform(0.0, 0.3), 0.6, 0.7), kCaptions[rng.uniform(0, 10)],
+                    cv::Scalar(30, 30, 30));
       used = w;
     }
     else if (r < 0.9)
@@ -197,8 +195,7 @@ public:
     floorAndCeiling();
     walls();
     walkers();
-    w_.dark_stretches.emplace_back(w_.route.nearestArcLength({ 44.0, 1.2 }),
-                                   w_.route.nearestArcLength({ 44.0, 14.8 }));
+    w_.dark_stretches.emplace_back(w_.route.nearestArcLength({ 44.0, 1.2 }), w_.route.nearestArcLength({ 44.0, 14.8 }));
     Pose2D a{ 22.0, 0.0, 0.0 };
     Pose2D b{ 2 * kTwinCentre.x - a.x, 2 * kTwinCentre.y - a.y, M_PI };
     w_.alias_pairs.push_back({ a, b, "identical middles of the south and north corridors" });
@@ -215,8 +212,7 @@ private:
         cv::RNG view_rng = b_.rng("view " + std::to_string(k));
         views_.push_back(outdoorView(photos_, view_rng));
       }
-    return b_.addTexture(paintCorridorWall(length, s, kind, room, ppm, photos_, views_, rng), ppm, true,
-                         false);
+    return b_.addTexture(paintCorridorWall(length, s, kind, room, ppm, photos_, views_, rng), ppm, true, false);
   }
 
   void floorAndCeiling()
@@ -225,10 +221,8 @@ private:
     cv::RNG rng = b_.rng("floor");
     // 0.4 m tiles: 44 and 16 are multiples, so the half-turn symmetry keeps the grid.
     const int lino = b_.addTexture(
-        paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(150, 160, 165), cv::Scalar(135, 145, 152), rng), ppm,
-        true, true);
-    cv::Mat dark_tiles =
-        paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(34, 36, 37), cv::Scalar(30, 32, 33), rng);
+        paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(150, 160, 165), cv::Scalar(135, 145, 152), rng), ppm, true, true);
+    cv::Mat dark_tiles = paint::floorTiles(2.4, 0.4, ppm, cv::Scalar(34, 36, 37), cv::Scalar(30, 32, 33), rng);
     const int dark = b_.addTexture(dark_tiles, ppm, true, true);
     const int m_lino = b_.addGroundMaterial(lino);
     const int m_dark = b_.addGroundMaterial(dark);
@@ -298,15 +292,15 @@ private:
     b_.wall({ kTwinU1, Y1 }, { X1, Y1 }, 0.0, kWallHeight,
             wallTexture(X1 - kTwinU1, cream, WallKind::Outer, 270, "north outer east"), 0.0, false);
     // West corridor, blue.
-    b_.wall({ x0, y1 }, { x0, y0 }, 0.0, kWallHeight,
-            wallTexture(y1 - y0, blue, WallKind::Inner, 301, "west inner"), 0.0, false);
-    b_.wall({ X0, Y0 }, { X0, Y1 }, 0.0, kWallHeight,
-            wallTexture(Y1 - Y0, blue, WallKind::Outer, 350, "west outer"), 0.0, false);
+    b_.wall({ x0, y1 }, { x0, y0 }, 0.0, kWallHeight, wallTexture(y1 - y0, blue, WallKind::Inner, 301, "west inner"),
+            0.0, false);
+    b_.wall({ X0, Y0 }, { X0, Y1 }, 0.0, kWallHeight, wallTexture(Y1 - Y0, blue, WallKind::Outer, 350, "west outer"),
+            0.0, false);
     // East corridor, lights off; its outer wall's lit ends close the south and north corridors.
-    b_.wall({ x1, y0 }, { x1, y1 }, 0.0, kWallHeight,
-            wallTexture(y1 - y0, dark, WallKind::Dark, 401, "east inner"), 0.0, false);
-    b_.wall({ X1, y1 }, { X1, y0 }, 0.0, kWallHeight,
-            wallTexture(y1 - y0, dark, WallKind::Dark, 450, "east outer"), 0.0, false);
+    b_.wall({ x1, y0 }, { x1, y1 }, 0.0, kWallHeight, wallTexture(y1 - y0, dark, WallKind::Dark, 401, "east inner"),
+            0.0, false);
+    b_.wall({ X1, y1 }, { X1, y0 }, 0.0, kWallHeight, wallTexture(y1 - y0, dark, WallKind::Dark, 450, "east outer"),
+            0.0, false);
     b_.wall({ X1, Y1 }, { X1, y1 }, 0.0, kWallHeight, endWall("NORTH STAIRS", "end north"), 0.0, false);
     b_.wall({ X1, y0 }, { X1, Y0 }, 0.0, kWallHeight, endWall("SOUTH STAIRS", "end south"), 0.0, false);
     // Fire-door lintels at both ends of the dark corridor: lit face outside, dark face inside.
@@ -339,8 +333,7 @@ private:
     paint::Canvas c(2 * kHalfWidth, kWallHeight, ppm, s.wall);
     c.fill(0.0, kLintelZ, 2 * kHalfWidth, kLintelZ + 0.08, s.skirting);
     if (!text.empty())
-      paint::sign(c, kHalfWidth, kLintelZ + 0.28, text, 0.1, cv::Scalar(40, 120, 20),
-                  cv::Scalar(245, 245, 245));
+      paint::sign(c, kHalfWidth, kLintelZ + 0.28, text, 0.1, cv::Scalar(40, 120, 20), cv::Scalar(245, 245, 245));
     return b_.addTexture(c.image(), ppm, false, false);
   }
 
@@ -365,9 +358,9 @@ private:
     {
       cv::RNG look = b_.rng("walker " + std::to_string(k));
       const double height = look.uniform(1.6, 1.9);
-      const int tex = b_.addTexture(
-          paint::person(0.55, height, ppm, photos_.get(tops[k % 4]), photos_.get(bottoms[k % 3]), look), ppm,
-          false, false);
+      const int tex =
+          b_.addTexture(paint::person(0.55, height, ppm, photos_.get(tops[k % 4]), photos_.get(bottoms[k % 3]), look),
+                        ppm, false, false);
       b_.walker(p.p0, p.p1, rng.uniform(0.9, 1.3), rng.uniform(0.0, 80.0), 0.55, height, tex);
       ++k;
     }

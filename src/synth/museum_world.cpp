@@ -364,9 +364,7 @@ std::vector<cv::Point2d> offsetPolyline(const std::vector<cv::Point2d>& pts, dou
 class MuseumBuilder
 {
 public:
-  explicit MuseumBuilder(WorldBuilder& b) : b_(b), w_(b.world()), photos_(b.photos())
-  {
-  }
+  explicit MuseumBuilder(WorldBuilder& b) : b_(b), w_(b.world()), photos_(b.photos()) {}
 
   void build()
   {
@@ -402,16 +400,10 @@ public:
   }
 
 private:
-  double ppm() const
-  {
-    return b_.ppm(kWallPpm);
-  }
+  double ppm() const { return b_.ppm(kWallPpm); }
 
   /// A wall texture from a painter (wrapping in u, so that pieces of one wall continue it).
-  int texture(const cv::Mat& image, double ppm)
-  {
-    return b_.addTexture(image, ppm, true, false);
-  }
+  int texture(const cv::Mat& image, double ppm) { return b_.addTexture(image, ppm, true, false); }
 
   /**
    * The wall p -> q, its front towards `inside`, `height` tall, painted by `painter`; openings
@@ -508,14 +500,8 @@ private:
   {
     return { { kCorners[1].x, -kServiceHalf }, kCorners[2], kCorners[3], { kNorthEndX, kNorthY } };
   }
-  static std::vector<cv::Point2d> galleryLeft()
-  {
-    return offsetPolyline(galleryLine(), kGalleryHalf);
-  }
-  static std::vector<cv::Point2d> galleryRight()
-  {
-    return offsetPolyline(galleryLine(), -kGalleryHalf);
-  }
+  static std::vector<cv::Point2d> galleryLeft() { return offsetPolyline(galleryLine(), kGalleryHalf); }
+  static std::vector<cv::Point2d> galleryRight() { return offsetPolyline(galleryLine(), -kGalleryHalf); }
 
   void ceiling(const cv::Rect2d& r, double height, int tex, const cv::Point2d& origin = { 0.0, 0.0 })
   {

@@ -66,8 +66,7 @@ cv::Mat smoothNoise(int rows, int cols, int cells_x, int cells_y, bool wrap_y, c
   const double sy = static_cast<double>(rows) / cells_y;
   cv::Mat big;
   cv::resize(padded, big,
-             cv::Size(static_cast<int>(std::lround(padded.cols * sx)),
-                      static_cast<int>(std::lround(padded.rows * sy))),
+             cv::Size(static_cast<int>(std::lround(padded.cols * sx)), static_cast<int>(std::lround(padded.rows * sy))),
              0, 0, cv::INTER_CUBIC);
   const int ox = std::min(static_cast<int>(std::lround(kPad * sx)), big.cols - cols);
   const int oy = std::min(static_cast<int>(std::lround(kPad * sy)), big.rows - rows);
@@ -137,8 +136,7 @@ cv::Mat mirrorTile(const cv::Mat& quarter)
 
 /// Glass: a sky-photo reflection with a vertical gradient, darker towards the bottom (or, for
 /// a view, the photo itself slightly tinted).
-cv::Mat glass(cv::Size size, const cv::Mat& sky_photo, cv::RNG& rng, bool lit, double crop = 0.35,
-              bool view = false)
+cv::Mat glass(cv::Size size, const cv::Mat& sky_photo, cv::RNG& rng, bool lit, double crop = 0.35, bool view = false)
 {
   cv::Mat g = cropResized(sky_photo, randomCrop(crop, crop, rng), size);
   cv::Mat f;
@@ -202,8 +200,8 @@ void Canvas::line(double u0, double z0, double u1, double z1, double t, const cv
   constexpr int kShift = 4;  // sub-pixel precision bits
   const double s = ppm_ * (1 << kShift);
   cv::line(img_, cv::Point(static_cast<int>(u0 * s), static_cast<int>((height_m_ - z0) * s)),
-           cv::Point(static_cast<int>(u1 * s), static_cast<int>((height_m_ - z1) * s)), colour,
-           atLeast1(toPx(t, ppm_)), cv::LINE_AA, kShift);
+           cv::Point(static_cast<int>(u1 * s), static_cast<int>((height_m_ - z1) * s)), colour, atLeast1(toPx(t, ppm_)),
+           cv::LINE_AA, kShift);
 }
 
 void Canvas::disc(double u, double z, double radius, const cv::Scalar& colour)
@@ -232,8 +230,8 @@ void Canvas::photo(double u0, double z0, double u1, double z1, const cv::Mat& ph
     cv::addWeighted(src, alpha, img_(vis), 1.0 - alpha, 0.0, img_(vis));
 }
 
-void Canvas::text(const std::string& s, double u_centre, double z_centre, double height,
-                  const cv::Scalar& colour, double weight)
+void Canvas::text(const std::string& s, double u_centre, double z_centre, double height, const cv::Scalar& colour,
+                  double weight)
 {
   if (s.empty())
     return;
@@ -244,8 +242,7 @@ void Canvas::text(const std::string& s, double u_centre, double z_centre, double
   const double scale = h_px / std::max(1, unit.height);
   const int thickness = atLeast1(static_cast<int>(std::lround(weight * h_px)));
   const cv::Size size = cv::getTextSize(s, kFont, scale, thickness, &baseline);
-  const cv::Point org(toPx(u_centre, ppm_) - size.width / 2,
-                      toPx(height_m_ - z_centre, ppm_) + size.height / 2);
+  const cv::Point org(toPx(u_centre, ppm_) - size.width / 2, toPx(height_m_ - z_centre, ppm_) + size.height / 2);
   cv::putText(img_, s, org, kFont, scale, colour, thickness, cv::LINE_AA);
 }
 
@@ -258,8 +255,7 @@ void Canvas::shade(double u0, double z0, double u1, double z1, double factor)
 
 // ---- wall materials ---------------------------------------------------------------------------
 
-void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar,
-               cv::RNG& rng)
+void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar, cv::RNG& rng)
 {
   constexpr double kBrickW = 0.30;
   constexpr double kCourse = 0.10;
@@ -290,16 +286,15 @@ void plaster(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, cv::RN
   const cv::Mat blotches = smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 1.5)),
                                        atLeast1(static_cast<int>(area.height / 1.5)), false, rng);
   // Rain streaks: narrow in u, long in z.
-  const cv::Mat streaks =
-      smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 0.25)), 3, false, rng);
+  const cv::Mat streaks = smoothNoise(r.height, r.width, atLeast1(static_cast<int>(area.width / 0.25)), 3, false, rng);
   cv::Mat combined = blotches * 0.6 + streaks * 0.4;
   cv::Mat tile = roi.clone();
   modulate(tile, combined, 0.09);
   tile.copyTo(roi);
 }
 
-void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, double panel_w,
-                    double panel_h, cv::RNG& rng)
+void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, double panel_w, double panel_h,
+                    cv::RNG& rng)
 {
   constexpr double kSeam = 0.025;
   constexpr double kTieHoleRadius = 0.018;
@@ -320,8 +315,7 @@ void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour,
   }
 }
 
-void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood, const cv::Scalar& tint,
-                    cv::RNG& rng)
+void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood, const cv::Scalar& tint, cv::RNG& rng)
 {
   constexpr double kBoard = 0.16;
   constexpr double kGap = 0.012;
@@ -382,8 +376,8 @@ void photoGrit(Canvas& c, const cv::Mat& photo, double strength)
 
 // ---- facade elements ---------------------------------------------------------------------------
 
-void window(Canvas& c, double u0, double z0, double w, double h, const WindowLook& look,
-            const cv::Mat& sky_photo, cv::RNG& rng)
+void window(Canvas& c, double u0, double z0, double w, double h, const WindowLook& look, const cv::Mat& sky_photo,
+            cv::RNG& rng)
 {
   constexpr double kFrame = 0.07;
   constexpr double kMullion = 0.05;
@@ -539,8 +533,7 @@ void noticeBoard(Canvas& c, double u0, double z0, double w, double h, cv::RNG& r
     // A heading and lines of "text".
     c.fill(su + 0.03, sz + sh - 0.07, su + sw * 0.8, sz + sh - 0.04, cv::Scalar(40, 40, 40));
     for (double z = sz + sh - 0.11; z > sz + 0.04; z -= 0.025)
-      c.fill(su + 0.03, z, su + 0.03 + (sw - 0.06) * rng.uniform(0.5, 1.0), z + 0.008,
-             cv::Scalar(110, 110, 110));
+      c.fill(su + 0.03, z, su + 0.03 + (sw - 0.06) * rng.uniform(0.5, 1.0), z + 0.008, cv::Scalar(110, 110, 110));
     c.disc(su + sw / 2, sz + sh - 0.02, 0.012, cv::Scalar(30, 30, 200));
   }
   c.frame(u0, z0, u0 + w, z0 + h, kFrame, cv::Scalar(60, 90, 120));
@@ -570,8 +563,7 @@ void extinguisher(Canvas& c, double u_centre)
 
 // ---- tiling textures ------------------------------------------------------------------------
 
-cv::Mat photoTile(const cv::Mat& photo, const cv::Rect2d& crop, double size_m, double ppm,
-                  const cv::Scalar& tint)
+cv::Mat photoTile(const cv::Mat& photo, const cv::Rect2d& crop, double size_m, double ppm, const cv::Scalar& tint)
 {
   const int half = atLeast1(toPx(0.5 * size_m, ppm));
   cv::Mat q = cropResized(photo, crop, cv::Size(half, half));
@@ -588,8 +580,8 @@ cv::Mat asphalt(double size_m, double ppm, double brightness, cv::RNG& rng)
   cv::Scalar mean, stddev;
   cv::meanStdDev(grain, mean, stddev);
   grain /= std::max(1e-3, stddev[0]);
-  cv::Mat patches = smoothNoise(n, n, atLeast1(static_cast<int>(size_m / 1.2)),
-                                atLeast1(static_cast<int>(size_m / 1.2)), true, rng);
+  cv::Mat patches =
+      smoothNoise(n, n, atLeast1(static_cast<int>(size_m / 1.2)), atLeast1(static_cast<int>(size_m / 1.2)), true, rng);
   // Grain and patches scale with the brightness: dark asphalt is also low-contrast.
   cv::Mat v = brightness + 0.12 * brightness * grain + 0.09 * brightness * patches;
   // Speckles: a few light stones.
@@ -631,8 +623,7 @@ cv::Mat roadPaint(double size_m, double ppm, const cv::Scalar& colour, cv::RNG& 
   return out;
 }
 
-cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b,
-                   cv::RNG& rng)
+cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b, cv::RNG& rng)
 {
   constexpr double kGrout = 0.006;
   const int tiles = std::max(2, static_cast<int>(std::lround(size_m / tile_m)) / 2 * 2);
@@ -685,8 +676,8 @@ cv::Mat darkConcrete(double size_u, double size_v, double ppm, double brightness
 {
   const int w = atLeast1(toPx(size_u, ppm));
   const int h = atLeast1(toPx(size_v, ppm));
-  cv::Mat n = smoothNoise(h, w, atLeast1(static_cast<int>(size_u / 2)),
-                          atLeast1(static_cast<int>(size_v / 2)), true, rng);
+  cv::Mat n =
+      smoothNoise(h, w, atLeast1(static_cast<int>(size_u / 2)), atLeast1(static_cast<int>(size_v / 2)), true, rng);
   cv::Mat grain(h, w, CV_32F);
   rng.fill(grain, cv::RNG::NORMAL, 0.0, 1.0);
   cv::Mat v = brightness + 2.5 * n + 1.5 * wrapBlur(grain, 0.8);
@@ -722,15 +713,15 @@ cv::Mat sky(int width, int height, const cv::Mat& foliage, cv::RNG& rng)
       const float s = 0.5f + 0.5f * shading.at<float>(y, x);
       const cv::Vec3f cloud = s * cloud_top + (1.f - s) * cloud_base;
       const cv::Vec3f p = (1.f - amount) * base + amount * cloud;
-      out.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uchar>(p[0]), cv::saturate_cast<uchar>(p[1]),
-                                          cv::saturate_cast<uchar>(p[2]));
+      out.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(cv::saturate_cast<uchar>(p[0]), cv::saturate_cast<uchar>(p[1]), cv::saturate_cast<uchar>(p[2]));
     }
   }
   // The distant tree line: a dark foliage band whose height varies with azimuth.
   const double rows_per_deg = height / 90.0;
   cv::Mat trees;
-  cv::resize(foliage, trees, cv::Size(width, atLeast1(static_cast<int>(kTreeLineMaxDeg * rows_per_deg) + 2)),
-             0, 0, cv::INTER_AREA);
+  cv::resize(foliage, trees, cv::Size(width, atLeast1(static_cast<int>(kTreeLineMaxDeg * rows_per_deg) + 2)), 0, 0,
+             cv::INTER_AREA);
   trees.convertTo(trees, -1, 0.45);
   cv::multiply(trees, cv::Scalar(0.8, 1.0, 0.8), trees);
   const cv::Mat profile = smoothNoise(1, width, 40, 2, false, rng);
@@ -764,8 +755,7 @@ cv::Mat withAlpha(const Canvas& colour, const Canvas& mask)
 }
 }  // namespace
 
-cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage, const cv::Mat& bark,
-             cv::RNG& rng)
+cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage, const cv::Mat& bark, cv::RNG& rng)
 {
   constexpr int kBlobs = 30;
   constexpr double kLeafTile = 0.9;  // m covered by one (mirror-tiled) foliage photo crop
@@ -803,10 +793,9 @@ cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage
     const double r = rng.uniform(0.16, 0.24) * std::min(width_m, crown_h);
     mask.disc(u, z, r, kOpaque);
     const double height_light = 0.45 + 0.3 * (z - crown_base) / crown_h;  // the top is sunnier
-    cv::circle(shade, px(u, z), static_cast<int>(r * s), cv::Scalar(height_light), cv::FILLED, cv::LINE_AA,
-               4);
-    cv::circle(shade, px(u - 0.3 * r, z + 0.3 * r), static_cast<int>(0.6 * r * s),
-               cv::Scalar(height_light + 0.25), cv::FILLED, cv::LINE_AA, 4);
+    cv::circle(shade, px(u, z), static_cast<int>(r * s), cv::Scalar(height_light), cv::FILLED, cv::LINE_AA, 4);
+    cv::circle(shade, px(u - 0.3 * r, z + 0.3 * r), static_cast<int>(0.6 * r * s), cv::Scalar(height_light + 0.25),
+               cv::FILLED, cv::LINE_AA, 4);
   }
   cv::GaussianBlur(shade, shade, cv::Size(), std::max(1.0, 0.08 * ppm));
   // Fine foliage: a patchwork of random crops of the photo, kLeafTile metres each (no repeats).
@@ -852,8 +841,8 @@ cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage
   return out;
 }
 
-cv::Mat person(double width_m, double height_m, double ppm, const cv::Mat& top_photo,
-               const cv::Mat& bottom_photo, cv::RNG& rng)
+cv::Mat person(double width_m, double height_m, double ppm, const cv::Mat& top_photo, const cv::Mat& bottom_photo,
+               cv::RNG& rng)
 {
   Canvas col(width_m, height_m, ppm, kBlack);
   Canvas mask(width_m, height_m, ppm, kBlack);
@@ -926,14 +915,13 @@ cv::Mat lampPost(double width_m, double height_m, double ppm)
   mask.fill(cu - 0.1, 0.0, cu + 0.1, 0.5, kOpaque);
   col.fill(cu - 0.45 * width_m, height_m - 0.3, cu + 0.45 * width_m, height_m - 0.12, metal);
   mask.fill(cu - 0.45 * width_m, height_m - 0.3, cu + 0.45 * width_m, height_m - 0.12, kOpaque);
-  col.fill(cu - 0.4 * width_m, height_m - 0.36, cu + 0.4 * width_m, height_m - 0.3,
-           cv::Scalar(210, 235, 245));
+  col.fill(cu - 0.4 * width_m, height_m - 0.36, cu + 0.4 * width_m, height_m - 0.3, cv::Scalar(210, 235, 245));
   mask.fill(cu - 0.4 * width_m, height_m - 0.36, cu + 0.4 * width_m, height_m - 0.3, kOpaque);
   return withAlpha(col, mask);
 }
 
-cv::Mat carSide(double length_m, double height_m, double ppm, const cv::Scalar& body,
-                const cv::Mat& sky_photo, cv::RNG& rng)
+cv::Mat carSide(double length_m, double height_m, double ppm, const cv::Scalar& body, const cv::Mat& sky_photo,
+                cv::RNG& rng)
 {
   Canvas col(length_m, height_m, ppm, kBlack);
   Canvas mask(length_m, height_m, ppm, kBlack);

@@ -126,8 +126,8 @@ PanoramaRenderer::PanoramaRenderer(int width, int height) : width_(width), heigh
     throw std::invalid_argument("width: must be an even number >= " + std::to_string(kMinWidth) + " (got " +
                                 std::to_string(width) + ")");
   if (height < kMinHeight)
-    throw std::invalid_argument("height: must be >= " + std::to_string(kMinHeight) + " (got " +
-                                std::to_string(height) + ")");
+    throw std::invalid_argument("height: must be >= " + std::to_string(kMinHeight) + " (got " + std::to_string(height) +
+                                ")");
   focal_ = width / (2.0 * M_PI);
   column_azimuth_.resize(static_cast<std::size_t>(width));
   for (int x = 0; x < width; ++x)
@@ -156,8 +156,8 @@ double PanoramaRenderer::tanElevationOfRow(double y) const
   return (0.5 * height_ - (y + 0.5)) / focal_;
 }
 
-cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double time,
-                                 const Lighting& lighting, const RenderFlags& flags) const
+cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double time, const Lighting& lighting,
+                                 const RenderFlags& flags) const
 {
   const int W = width_;
   const int H = height_;
@@ -229,8 +229,7 @@ cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double 
   }
 
   cv::Mat columns(W, H, CV_8UC3);  // one row per panorama column, transposed at the end
-  const Texture* sky =
-      world.sky_texture >= 0 ? &world.textures[static_cast<std::size_t>(world.sky_texture)] : nullptr;
+  const Texture* sky = world.sky_texture >= 0 ? &world.textures[static_cast<std::size_t>(world.sky_texture)] : nullptr;
   const int sky_level = sky ? sky->levelFor(1.0 / f) : 0;
 
   cv::parallel_for_(cv::Range(0, W), [&](const cv::Range& range) {
@@ -257,8 +256,8 @@ cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double 
         const double t = cross(ao, e) / denom;
         const double s = cross(ao, dir) / denom;
         if (t > kNearPlane && s >= 0.0 && s <= 1.0)
-          hits.push_back({ t, w.u0 + s * wall_info[i].len, std::abs(denom) / wall_info[i].len,
-                           static_cast<int>(i), false });
+          hits.push_back(
+              { t, w.u0 + s * wall_info[i].len, std::abs(denom) / wall_info[i].len, static_cast<int>(i), false });
       }
       for (std::size_t i = 0; i < sprites.size(); ++i)
       {
@@ -309,10 +308,8 @@ cv::Mat PanoramaRenderer::render(const World& world, const Pose2D& pose, double 
           level = tex->levelFor(hit.t / f / std::sqrt(std::max(hit.cos_inc, kMinIncidenceCos)));
         }
         // Rows whose ray height at distance t lies in [z0, z1].
-        const int y_first =
-            std::max(0, static_cast<int>(std::ceil(0.5 * H - f * (z1 - cam_h) / hit.t - 0.5)));
-        const int y_last =
-            std::min(H - 1, static_cast<int>(std::floor(0.5 * H - f * (z0 - cam_h) / hit.t - 0.5)));
+        const int y_first = std::max(0, static_cast<int>(std::ceil(0.5 * H - f * (z1 - cam_h) / hit.t - 0.5)));
+        const int y_last = std::min(H - 1, static_cast<int>(std::floor(0.5 * H - f * (z0 - cam_h) / hit.t - 0.5)));
         const bool alpha = tex->hasAlpha();
         const float haze_keep = hazy ? static_cast<float>(std::exp(-hit.t / world.haze_distance)) : 1.f;
         for (int y = y_first; y <= y_last; ++y)

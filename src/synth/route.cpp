@@ -140,8 +140,7 @@ const Route::Piece& Route::pieceAt(double& s) const
   s = std::fmod(s, length_);
   if (s < 0.0)
     s += length_;
-  auto it =
-      std::upper_bound(pieces_.begin(), pieces_.end(), s, [](double v, const Piece& p) { return v < p.s0; });
+  auto it = std::upper_bound(pieces_.begin(), pieces_.end(), s, [](double v, const Piece& p) { return v < p.s0; });
   const Piece& piece = *(it == pieces_.begin() ? it : it - 1);
   s -= piece.s0;
   return piece;

@@ -70,8 +70,8 @@ double detailFor(int width)
 World makeWorld(const SynthOptions& o)
 {
   // A folder the user names may hold any photographs; the world's own are a package's files.
-  const PhotoLibrary photos = o.texture_dir.empty() ? PhotoLibrary(worldPhotos(o.world), photoReduction(o.width)) :
-                                                      PhotoLibrary(o.texture_dir, photoReduction(o.width));
+  const PhotoLibrary photos = o.texture_dir.empty() ? PhotoLibrary(worldPhotos(o.world), photoReduction(o.width))
+                                                    : PhotoLibrary(o.texture_dir, photoReduction(o.width));
   return buildWorld(o.world, o.seed, detailFor(o.width), photos);
 }
 
@@ -100,8 +100,8 @@ void SynthOptions::validate() const
     throw std::invalid_argument("world: unknown world '" + world + "' (known: " + known + ")");
   }
   if (laps < 1 || laps > kMaxLaps)
-    throw std::invalid_argument("laps: must be in [1, " + std::to_string(kMaxLaps) + "] (got " +
-                                std::to_string(laps) + ")");
+    throw std::invalid_argument("laps: must be in [1, " + std::to_string(kMaxLaps) + "] (got " + std::to_string(laps) +
+                                ")");
   if (width < kMinWidth || width > kMaxWidth || width % 2 != 0)
     throw std::invalid_argument("width: must be an even number in [" + std::to_string(kMinWidth) + ", " +
                                 std::to_string(kMaxWidth) + "] (got " + std::to_string(width) + ")");
@@ -241,8 +241,7 @@ void SyntheticSequence::buildTrajectory()
       // covers `step` metres of its own path whatever the bends.
       for (int k = 0; k < kSubSteps; ++k)
       {
-        const double stretch =
-            1.0 - route.curvature(reversed ? -travelled : travelled) * offsetAt(travelled, odo);
+        const double stretch = 1.0 - route.curvature(reversed ? -travelled : travelled) * offsetAt(travelled, odo);
         travelled += step / kSubSteps / std::max(kMinStretch, stretch);
       }
     }

@@ -20,8 +20,7 @@ constexpr int kAlphaThreshold = 128;
 
 std::string lowerCase(std::string s)
 {
-  std::transform(s.begin(), s.end(), s.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
 }
 
@@ -116,8 +115,7 @@ Texture::Texture(const cv::Mat& image, double px_per_metre, bool wrap_u, bool wr
   }
 }
 
-PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction)
-  : PhotoLibrary(PhotoPackage{ "", dir, {} }, reduction)
+PhotoLibrary::PhotoLibrary(const std::string& dir, int reduction) : PhotoLibrary(PhotoPackage{ "", dir, {} }, reduction)
 {
 }
 
@@ -126,8 +124,8 @@ PhotoLibrary::PhotoLibrary(const PhotoPackage& package, int reduction) : dir_(pa
   namespace fs = std::filesystem;
   const int flag = imreadFlag(reduction);
   const std::string& dir = package.dir;
-  const std::string hint = package.package.empty() ? "point texture_dir at a folder of photos" :
-                                                     "install the Debian package " + package.package +
+  const std::string hint = package.package.empty() ? "point texture_dir at a folder of photos"
+                                                   : "install the Debian package " + package.package +
                                                          " or point texture_dir at a folder of photos";
   std::error_code ec;
   if (dir.empty() || !fs::is_directory(dir, ec))

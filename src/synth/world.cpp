@@ -123,8 +123,8 @@ int WorldBuilder::addTexture(const cv::Mat& image, double px_per_metre, bool wra
   return world_.addTexture(Texture(image, px_per_metre, wrap_u, wrap_v));
 }
 
-void WorldBuilder::wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1, int texture,
-                        double u0, bool sunlit)
+void WorldBuilder::wall(const cv::Point2d& a, const cv::Point2d& b, double z0, double z1, int texture, double u0,
+                        bool sunlit)
 {
   WallSegment w;
   w.a = a;
@@ -156,8 +156,8 @@ void WorldBuilder::sprite(const cv::Point2d& p, double width, double height, int
   world_.billboards.push_back(b);
 }
 
-void WorldBuilder::walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase,
-                          double width, double height, int texture)
+void WorldBuilder::walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase, double width,
+                          double height, int texture)
 {
   Billboard b;
   b.p0 = p0;
@@ -200,8 +200,8 @@ void WorldBuilder::initGround(const cv::Rect2d& area, double cell, int fill)
   GroundLayer& g = world_.ground;
   g.origin = cv::Point2d(area.x, area.y);
   g.cell = cell;
-  g.material.create(static_cast<int>(std::ceil(area.height / cell)),
-                    static_cast<int>(std::ceil(area.width / cell)), CV_8U);
+  g.material.create(static_cast<int>(std::ceil(area.height / cell)), static_cast<int>(std::ceil(area.width / cell)),
+                    CV_8U);
   g.material.setTo(fill);
   g.outside_material = fill;
 }
@@ -240,9 +240,8 @@ void WorldBuilder::groundPolygon(const std::vector<cv::Point2d>& pts, int m)
 
 void WorldBuilder::groundRect(const cv::Rect2d& r, int m)
 {
-  groundPolygon(
-      { { r.x, r.y }, { r.x + r.width, r.y }, { r.x + r.width, r.y + r.height }, { r.x, r.y + r.height } },
-      m);
+  groundPolygon({ { r.x, r.y }, { r.x + r.width, r.y }, { r.x + r.width, r.y + r.height }, { r.x, r.y + r.height } },
+                m);
 }
 
 }  // namespace synth

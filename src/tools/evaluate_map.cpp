@@ -56,26 +56,29 @@ struct Options
 void declareOptions(omni_topo_slam_tools::CommandLine& cli, Options& o)
 {
   namespace po = omni_topo_slam_tools::po;
-  cli.options().add_options()
-    ("map", po::value(&o.map_path)->value_name("FILE"),
-     "the map to score: a map JSON (\"omni_topo_slam/map\", version 1) or a map database (.db)")
-    ("gt", po::value(&o.gt_path)->value_name("FILE"), "ground truth CSV: frame,stamp_sec,x,y,yaw[,lap]")
-    ("bag", po::value(&o.bag_path)->value_name("FILE"),
-     "ground truth from a bag's nav_msgs/Odometry: each map frame takes the message whose stamp is nearest")
-    ("odom-topic", po::value(&o.odom_topic)->value_name("TOPIC")->default_value(o.odom_topic), "odometry topic in the bag")
-    ("max-odom-gap", po::value(&o.max_odom_gap)->value_name("S")->default_value(o.max_odom_gap),
-     "frames further than S seconds from every odometry message get no ground truth")
-    ("radius", po::value(&o.params.radius)->value_name("R")->default_value(o.params.radius),
-     "R in metres: frames within R show the same place")
-    ("min-gap", po::value(&o.params.min_gap)->value_name("T")->default_value(o.params.min_gap),
-     "T in seconds: a revisit is at least T after the earlier visit")
-    ("out", po::value(&o.out_path)->value_name("FILE"), "write the figures as JSON (revisit_precision, node_precision, ...)")
-    ("png", po::value(&o.png_path)->value_name("FILE"), "draw the map over the trajectory")
-    ("sweep", po::value(&o.sweep_path)->value_name("FILE"),
-     "draw the precision-recall curve of the similarity sweep (and of the loop-closure scores of --loop-closures)")
-    ("oracle", po::value(&o.oracle_path)->value_name("FILE"), "write the oracle map (the ground-truth partition) as map JSON")
-    ("loop-closures", po::value(&o.loop_closures_path)->value_name("FILE"),
-     "also score a detector's lines query_frame,match_frame[,score]");
+  cli.options().add_options()(
+      "map", po::value(&o.map_path)->value_name("FILE"),
+      "the map to score: a map JSON (\"omni_topo_slam/map\", version 1) or a map database (.db)")(
+      "gt", po::value(&o.gt_path)->value_name("FILE"), "ground truth CSV: frame,stamp_sec,x,y,yaw[,lap]")(
+      "bag", po::value(&o.bag_path)->value_name("FILE"),
+      "ground truth from a bag's nav_msgs/Odometry: each map frame takes the message whose stamp is nearest")(
+      "odom-topic", po::value(&o.odom_topic)->value_name("TOPIC")->default_value(o.odom_topic),
+      "odometry topic in the bag")("max-odom-gap",
+                                   po::value(&o.max_odom_gap)->value_name("S")->default_value(o.max_odom_gap),
+                                   "frames further than S seconds from every odometry message get no ground truth")(
+      "radius", po::value(&o.params.radius)->value_name("R")->default_value(o.params.radius),
+      "R in metres: frames within R show the same place")(
+      "min-gap", po::value(&o.params.min_gap)->value_name("T")->default_value(o.params.min_gap),
+      "T in seconds: a revisit is at least T after the earlier visit")(
+      "out", po::value(&o.out_path)->value_name("FILE"),
+      "write the figures as JSON (revisit_precision, node_precision, ...)")(
+      "png", po::value(&o.png_path)->value_name("FILE"), "draw the map over the trajectory")(
+      "sweep", po::value(&o.sweep_path)->value_name("FILE"),
+      "draw the precision-recall curve of the similarity sweep (and of the loop-closure scores of --loop-closures)")(
+      "oracle", po::value(&o.oracle_path)->value_name("FILE"),
+      "write the oracle map (the ground-truth partition) as map JSON")(
+      "loop-closures", po::value(&o.loop_closures_path)->value_name("FILE"),
+      "also score a detector's lines query_frame,match_frame[,score]");
 }
 
 void checkOptions(Options& o, const omni_topo_slam_tools::po::variables_map& vm)
@@ -150,8 +153,8 @@ std::vector<StampedPose> readOdometry(const std::string& bag_path, const std::st
     std::string list;
     for (const std::string& t : topics)
       list += (list.empty() ? "" : ", ") + t;
-    throw std::runtime_error("no message on " + topic + " in '" + bag_path + "'; its topics: " +
-                             (list.empty() ? std::string("none") : list));
+    throw std::runtime_error("no message on " + topic + " in '" + bag_path +
+                             "'; its topics: " + (list.empty() ? std::string("none") : list));
   }
   return trajectory;
 }
@@ -161,8 +164,8 @@ std::vector<GroundTruthFrame> loadGroundTruth(const Options& options, const MapS
   if (!options.gt_path.empty())
     return readGroundTruthCsv(options.gt_path);
   std::size_t skipped = 0;
-  std::vector<GroundTruthFrame> truth =
-      groundTruthAtStamps(map.frames, readOdometry(options.bag_path, options.odom_topic), options.max_odom_gap, &skipped);
+  std::vector<GroundTruthFrame> truth = groundTruthAtStamps(
+      map.frames, readOdometry(options.bag_path, options.odom_topic), options.max_odom_gap, &skipped);
   if (skipped > 0)
     std::cerr << "evaluate_map: " << skipped << " of " << map.frames.size() << " map frames are more than "
               << options.max_odom_gap << " s from every message on " << options.odom_topic

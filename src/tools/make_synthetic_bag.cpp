@@ -20,14 +20,14 @@
 #include <string>
 #include <vector>
 
-#include <boost/make_shared.hpp>
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
-#include <opencv2/imgcodecs.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
+#include <boost/make_shared.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "omni_topo_slam/core/progress.h"
 #include "omni_topo_slam/eval/ground_truth.h"
@@ -75,28 +75,27 @@ void declareOptions(omni_topo_slam_tools::CommandLine& cli, Args& a)
 {
   namespace po = omni_topo_slam_tools::po;
   const SynthOptions d;
-  cli.options().add_options()
-    ("world", po::value(&a.synth.world)->value_name(worldList())->default_value(d.world), "world to drive through")
-    ("seed", po::value(&a.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)),
-     "details, walkers, noise and later laps' lighting")
-    ("laps", po::value(&a.synth.laps)->value_name("N")->default_value(d.laps),
-     "laps of the route; every 3rd lap (2, 5, ...) is driven in reverse")
-    ("width", po::value(&a.synth.width)->value_name("W")->default_value(d.width), "panorama width in px, even")
-    ("height", po::value(&a.synth.height)->value_name("H")->default_value(d.height), "panorama height in px")
-    ("frames", po::value(&a.synth.max_frames)->value_name("N")->default_value(0), "write at most N frames, 0 = all")
-    ("rate", po::value(&a.synth.rate_hz)->value_name("HZ")->default_value(d.rate_hz), "frame rate")
-    ("noise", po::value(&a.synth.noise_sigma)->value_name("SIGMA")->default_value(d.noise_sigma),
-     "sensor noise in grey levels")
-    ("no-occluders", "no walking people")
-    ("textures", po::value(&a.synth.texture_dir)->value_name("DIR"),
-     "folder of photographs (default: the world's own, from the Debian package mate-backgrounds for campus and "
-     "corridors, from lomiri-wallpapers-16.04 for museum)")
-    ("out", po::value(&a.out)->value_name("FILE.bag"), "the bag to write (required)")
-    ("gt-csv", po::value(&a.gt_csv)->value_name("FILE.csv"),
-     "ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)")
-    ("png-dir", po::value(&a.png_dir)->value_name("DIR"), "also write every frame as DIR/frame_%06d.png")
-    ("compression", po::value(&a.compression)->value_name("none|lz4|bz2")->default_value(a.compression),
-     "bag chunk compression (none: the sensor noise leaves little to compress)");
+  cli.options().add_options()("world", po::value(&a.synth.world)->value_name(worldList())->default_value(d.world),
+                              "world to drive through")(
+      "seed", po::value(&a.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)),
+      "details, walkers, noise and later laps' lighting")(
+      "laps", po::value(&a.synth.laps)->value_name("N")->default_value(d.laps),
+      "laps of the route; every 3rd lap (2, 5, ...) is driven in reverse")(
+      "width", po::value(&a.synth.width)->value_name("W")->default_value(d.width), "panorama width in px, even")(
+      "height", po::value(&a.synth.height)->value_name("H")->default_value(d.height), "panorama height in px")(
+      "frames", po::value(&a.synth.max_frames)->value_name("N")->default_value(0), "write at most N frames, 0 = all")(
+      "rate", po::value(&a.synth.rate_hz)->value_name("HZ")->default_value(d.rate_hz),
+      "frame rate")("noise", po::value(&a.synth.noise_sigma)->value_name("SIGMA")->default_value(d.noise_sigma),
+                    "sensor noise in grey levels")("no-occluders", "no walking people")(
+      "textures", po::value(&a.synth.texture_dir)->value_name("DIR"),
+      "folder of photographs (default: the world's own, from the Debian package mate-backgrounds for campus and "
+      "corridors, from lomiri-wallpapers-16.04 for museum)")("out", po::value(&a.out)->value_name("FILE.bag"),
+                                                             "the bag to write (required)")(
+      "gt-csv", po::value(&a.gt_csv)->value_name("FILE.csv"),
+      "ground truth CSV (default: <bag stem>_groundtruth.csv beside the bag)")(
+      "png-dir", po::value(&a.png_dir)->value_name("DIR"), "also write every frame as DIR/frame_%06d.png")(
+      "compression", po::value(&a.compression)->value_name("none|lz4|bz2")->default_value(a.compression),
+      "bag chunk compression (none: the sensor noise leaves little to compress)");
 }
 
 /// Checks the parsed values; @throws UsageError.
@@ -218,8 +217,7 @@ void checkOutputs(const Args& a)
     const fs::path parent = fs::path(file).parent_path();
     std::error_code ec;
     if (!parent.empty() && !fs::is_directory(parent, ec))
-      throw UsageError("cannot write " + flag + " '" + file + "': folder '" + parent.string() +
-                       "' does not exist");
+      throw UsageError("cannot write " + flag + " '" + file + "': folder '" + parent.string() + "' does not exist");
   };
   checkParent("--out", a.out);
   checkParent("--gt-csv", a.gt_csv);

@@ -8,12 +8,12 @@
 #include <iostream>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
 #include <ros/ros.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
@@ -74,8 +74,8 @@ sensor_msgs::Image imageFromFile(const std::string& path)
 int run(const Options& o)
 {
   const sensor_msgs::Image image = o.bag.empty() ? imageFromFile(o.image) : imageFromBag(o);
-  const std::string service = (o.node.size() > 1 && o.node.back() == '/' ? o.node.substr(0, o.node.size() - 1) : o.node) +
-                              "/query_place";
+  const std::string service =
+      (o.node.size() > 1 && o.node.back() == '/' ? o.node.substr(0, o.node.size() - 1) : o.node) + "/query_place";
   if (!ros::service::waitForService(service, ros::Duration(o.timeout)))
     throw std::runtime_error("no service " + service + " within " + std::to_string(o.timeout) +
                              " s: is the node running (--node)?");
@@ -111,15 +111,16 @@ int main(int argc, char** argv)
       "or sensor_msgs/CompressedImage, decoded here) or an image file (png, jpg ...). Prints the best place\n"
       "(or \"unknown\" below the node's join_threshold) and the ranked places. The map is not changed.");
   namespace po = omni_topo_slam_tools::po;
-  cli.options().add_options()
-    ("bag", po::value(&o.bag)->value_name("FILE"), "bag holding the image")
-    ("topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")
-    ("frame", po::value(&o.frame)->value_name("N")->default_value(o.frame), "index of the image among the topic's messages")
-    ("image", po::value(&o.image)->value_name("FILE"), "an image file instead of a bag")
-    ("node", po::value(&o.node)->value_name("NAME")->default_value(o.node), "the node to ask")
-    ("max-results", po::value(&o.max_results)->value_name("N")->default_value(o.max_results), "places to list")
-    ("timeout", po::value(&o.timeout)->value_name("S")->default_value(o.timeout), "seconds to wait for the service");
-  cli.setEpilogue("Exit status: 0 when the node answered, 1 on runtime errors (no node, unusable image), 2 on usage errors.");
+  cli.options().add_options()("bag", po::value(&o.bag)->value_name("FILE"), "bag holding the image")(
+      "topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")(
+      "frame", po::value(&o.frame)->value_name("N")->default_value(o.frame),
+      "index of the image among the topic's messages")("image", po::value(&o.image)->value_name("FILE"),
+                                                       "an image file instead of a bag")(
+      "node", po::value(&o.node)->value_name("NAME")->default_value(o.node), "the node to ask")(
+      "max-results", po::value(&o.max_results)->value_name("N")->default_value(o.max_results), "places to list")(
+      "timeout", po::value(&o.timeout)->value_name("S")->default_value(o.timeout), "seconds to wait for the service");
+  cli.setEpilogue(
+      "Exit status: 0 when the node answered, 1 on runtime errors (no node, unusable image), 2 on usage errors.");
   return cli.run(argc, argv, [&](const po::variables_map&) {
     if (o.bag.empty() == o.image.empty())
       throw UsageError("give exactly one of --bag and --image");

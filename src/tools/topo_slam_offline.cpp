@@ -20,9 +20,6 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CompressedImage.h>
@@ -30,17 +27,20 @@
 #include <tf2/buffer_core.h>
 #include <tf2/exceptions.h>
 #include <tf2_msgs/TFMessage.h>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "omni_topo_slam/core/debug_image.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/progress.h"
-#include "omni_topo_slam/core/debug_image.h"
-#include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/session.h"
+#include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/storage/map_json.h"
-#include "omni_topo_slam/synth/synthetic_sequence.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/visualization.h"
+#include "omni_topo_slam/synth/synthetic_sequence.h"
 #include "omni_topo_slam/tools/command_line.h"
 
 namespace fs = std::filesystem;
@@ -52,7 +52,7 @@ namespace
 struct Options
 {
   std::string bag, topic = "/camera/image_raw", images, synthetic, config, out_map = "map.json", db, frames_csv,
-      debug_dir, map_frame, base_frame;
+                   debug_dir, map_frame, base_frame;
   synth::SynthOptions synth;
   double rate = 5.0;
   int every = 0;
@@ -68,36 +68,41 @@ void declareOptions(omni_topo_slam_tools::CommandLine& cli, Options& o)
 {
   namespace po = omni_topo_slam_tools::po;
   const synth::SynthOptions d;
-  cli.options().add_options()
-    ("bag", po::value(&o.bag)->value_name("FILE"), "input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)")
-    ("topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")
-    ("map-frame", po::value(&o.map_frame)->value_name("FRAME"),
-     "with --bag: each frame's pose is looked up in the bag's /tf and /tf_static, --base-frame in FRAME, "
-     "at the frame's stamp (default: the config's map_frame)")
-    ("base-frame", po::value(&o.base_frame)->value_name("FRAME"), "the robot's frame (default: the config's base_frame)")
-    ("images", po::value(&o.images)->value_name("DIR"), "input folder of images (png, jpg, ...), processed in name order")
-    ("synthetic", po::value(&o.synthetic)->value_name("WORLD"),
-     "frames of make_synthetic_bag's WORLD (campus, corridors, museum), rendered in memory and handed over as "
-     "sensor_msgs/Image bgr8 messages, as from a raw bag")
-    ("seed", po::value(&o.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)), "--synthetic: seed")
-    ("laps", po::value(&o.synth.laps)->value_name("N")->default_value(d.laps), "--synthetic: laps")
-    ("width", po::value(&o.synth.width)->value_name("W")->default_value(d.width), "--synthetic: panorama width (px)")
-    ("height", po::value(&o.synth.height)->value_name("H")->default_value(d.height), "--synthetic: panorama height (px)")
-    ("rate", po::value(&o.rate)->value_name("HZ")->default_value(o.rate),
-     "stamps for --images (frame i at i / HZ s) and the frame rate of --synthetic")
-    ("config", po::value(&o.config)->value_name("FILE"), "parameters (flat YAML, see config/default.yaml)")
-    ("every", po::value(&o.every)->value_name("N"), "process one frame in N (default: the config's process_every_n)")
-    ("max-frames", po::value(&o.max_frames)->value_name("N")->default_value(0), "stop after N input frames (0 = all)")
-    ("out-map", po::value(&o.out_map)->value_name("FILE")->default_value(o.out_map), "map JSON to write")
-    ("db", po::value(&o.db)->value_name("FILE"), "SQLite map database; an existing one is continued in a new session")
-    ("frames-csv", po::value(&o.frames_csv)->value_name("FILE"), "one line per processed frame: decision, counts, ms per stage")
-    ("debug-dir", po::value(&o.debug_dir)->value_name("DIR"), "write a segmentation/features picture of every N-th processed frame")
-    ("debug-every", po::value(&o.debug_every)->value_name("N")->default_value(o.debug_every), "N of --debug-dir")
-    ("reference-mser", po::value(&o.reference_mser)->value_name("N")->default_value(0),
-     "every N-th processed frame, also time one cv::MSER::detectRegions (OpenCV's defaults) on the full grey "
-     "frame and print the ratio of the median frame time to it (0 = off; not counted in the frame times)")
-    ("quiet", po::bool_switch(&o.quiet), "no progress bar (there is none when stderr is not a terminal)")
-    ("dump-config", "print every parameter with its default as YAML and exit");
+  cli.options().add_options()("bag", po::value(&o.bag)->value_name("FILE"),
+                              "input bag (sensor_msgs/Image or sensor_msgs/CompressedImage on --topic)")(
+      "topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")(
+      "map-frame", po::value(&o.map_frame)->value_name("FRAME"),
+      "with --bag: each frame's pose is looked up in the bag's /tf and /tf_static, --base-frame in FRAME, "
+      "at the frame's stamp (default: the config's map_frame)")("base-frame",
+                                                                po::value(&o.base_frame)->value_name("FRAME"),
+                                                                "the robot's frame (default: the config's base_frame)")(
+      "images", po::value(&o.images)->value_name("DIR"),
+      "input folder of images (png, jpg, ...), processed in name order")(
+      "synthetic", po::value(&o.synthetic)->value_name("WORLD"),
+      "frames of make_synthetic_bag's WORLD (campus, corridors, museum), rendered in memory and handed over as "
+      "sensor_msgs/Image bgr8 messages, as from a raw bag")(
+      "seed", po::value(&o.seed)->value_name("N")->default_value(static_cast<long long>(d.seed)), "--synthetic: seed")(
+      "laps", po::value(&o.synth.laps)->value_name("N")->default_value(d.laps), "--synthetic: laps")(
+      "width", po::value(&o.synth.width)->value_name("W")->default_value(d.width), "--synthetic: panorama width (px)")(
+      "height", po::value(&o.synth.height)->value_name("H")->default_value(d.height),
+      "--synthetic: panorama height (px)")(
+      "rate", po::value(&o.rate)->value_name("HZ")->default_value(o.rate),
+      "stamps for --images (frame i at i / HZ s) and the frame rate of --synthetic")(
+      "config", po::value(&o.config)->value_name("FILE"), "parameters (flat YAML, see config/default.yaml)")(
+      "every", po::value(&o.every)->value_name("N"), "process one frame in N (default: the config's process_every_n)")(
+      "max-frames", po::value(&o.max_frames)->value_name("N")->default_value(0), "stop after N input frames (0 = all)")(
+      "out-map", po::value(&o.out_map)->value_name("FILE")->default_value(o.out_map), "map JSON to write")(
+      "db", po::value(&o.db)->value_name("FILE"), "SQLite map database; an existing one is continued in a new session")(
+      "frames-csv", po::value(&o.frames_csv)->value_name("FILE"),
+      "one line per processed frame: decision, counts, ms per stage")(
+      "debug-dir", po::value(&o.debug_dir)->value_name("DIR"),
+      "write a segmentation/features picture of every N-th processed frame")(
+      "debug-every", po::value(&o.debug_every)->value_name("N")->default_value(o.debug_every), "N of --debug-dir")(
+      "reference-mser", po::value(&o.reference_mser)->value_name("N")->default_value(0),
+      "every N-th processed frame, also time one cv::MSER::detectRegions (OpenCV's defaults) on the full grey "
+      "frame and print the ratio of the median frame time to it (0 = off; not counted in the frame times)")(
+      "quiet", po::bool_switch(&o.quiet), "no progress bar (there is none when stderr is not a terminal)")(
+      "dump-config", "print every parameter with its default as YAML and exit");
 }
 
 /// Checks the parsed options (exactly one input, ranges); @throws UsageError.
@@ -349,10 +354,10 @@ void writeCsvRow(std::ostream& os, const FrameResult& r, const StageTimes& times
                  const std::vector<std::string>& stages, double wall_ms)
 {
   const FrameRecord& f = r.record;
-  os << f.frame << ',' << std::fixed << std::setprecision(3) << f.stamp << ',' << f.node << ',' << f.new_place
-     << ',' << f.loop_closure << ',' << f.low_confidence << ',' << std::setprecision(4) << f.similarity << ','
-     << r.num_regions << ',' << r.num_features << ',' << r.num_tentative << ',' << r.num_inliers << ','
-     << r.decision.num_compared << std::setprecision(2);
+  os << f.frame << ',' << std::fixed << std::setprecision(3) << f.stamp << ',' << f.node << ',' << f.new_place << ','
+     << f.loop_closure << ',' << f.low_confidence << ',' << std::setprecision(4) << f.similarity << ',' << r.num_regions
+     << ',' << r.num_features << ',' << r.num_tentative << ',' << r.num_inliers << ',' << r.decision.num_compared
+     << std::setprecision(2);
   for (const auto& s : stages)
     os << ',' << times.get(s);
   os << ',' << times.total() << ',' << wall_ms << '\n';
@@ -376,8 +381,9 @@ int run(const Options& o)
   const Pipeline& pipeline = session.pipeline();
   if (session.continued())
     std::cerr << "continuing the map in '" << o.db << "' in session " << pipeline.map().session() << ": "
-              << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames() << " frames (opened and loaded in "
-              << std::fixed << std::setprecision(0) << open_ms << " ms)\n" << std::defaultfloat;
+              << pipeline.map().numPlaces() << " places, " << pipeline.map().numFrames()
+              << " frames (opened and loaded in " << std::fixed << std::setprecision(0) << open_ms << " ms)\n"
+              << std::defaultfloat;
   if (!o.debug_dir.empty())
     fs::create_directories(o.debug_dir);
 
@@ -462,8 +468,8 @@ int run(const Options& o)
       log(LogLevel::Error, concat("frame ", frame, " is not stored: ", processed.write_error,
                                   ". Mapping continues in memory; every frame retries the database"));
     if (processed.recovered_frames > 0)
-      log(LogLevel::Info, concat("the database '", o.db, "' takes writes again: stored the ", processed.recovered_frames,
-                                 " frames since frame ", processed.recovered_since));
+      log(LogLevel::Info, concat("the database '", o.db, "' takes writes again: stored the ",
+                                 processed.recovered_frames, " frames since frame ", processed.recovered_since));
     StageTimes times;
     times.add("decode", decode_ms);
     times.stages.insert(times.stages.end(), r.times.stages.begin(), r.times.stages.end());
@@ -519,9 +525,9 @@ int run(const Options& o)
   if (!reference_ms.empty())
   {
     const double mser_ms = quantile(reference_ms, 0.5);
-    std::cout << "reference: cv::MSER::detectRegions on the full " << pipeline.imageSize().width << "x" << pipeline.imageSize().height
-              << " grey frame, median of " << reference_ms.size() << ": " << std::fixed << std::setprecision(2)
-              << mser_ms << " ms; median frame (wall) / MSER = " << std::setprecision(3)
+    std::cout << "reference: cv::MSER::detectRegions on the full " << pipeline.imageSize().width << "x"
+              << pipeline.imageSize().height << " grey frame, median of " << reference_ms.size() << ": " << std::fixed
+              << std::setprecision(2) << mser_ms << " ms; median frame (wall) / MSER = " << std::setprecision(3)
               << timing.medianWall() / std::max(1e-9, mser_ms) << "\n";
   }
   if (!closed.catch_up_error.empty())
@@ -544,8 +550,9 @@ int main(int argc, char** argv)
       "map JSON, optionally the SQLite database and a per-frame CSV; shows a progress bar on a terminal and\n"
       "prints a timing summary per stage at the end.");
   declareOptions(cli, options);
-  cli.setEpilogue("Exit status: 0 on success, 1 on runtime errors (unreadable files ..., or a --db that still lacks\n"
-                  "frames at the end because writes failed: the map JSON holds them), 2 on usage errors.");
+  cli.setEpilogue(
+      "Exit status: 0 on success, 1 on runtime errors (unreadable files ..., or a --db that still lacks\n"
+      "frames at the end because writes failed: the map JSON holds them), 2 on usage errors.");
   return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
     if (vm.count("dump-config"))
     {

@@ -11,11 +11,11 @@
 #include <cctype>
 #include <cmath>
 #include <iomanip>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <memory>
 #include <optional>
-#include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -334,7 +334,8 @@ void study(const Params& params, const World& w, const std::string& label, Featu
     const FeatureSet& f = describe(q)->features();
     int count[8] = {};
     for (const auto& m : s.matches)
-      ++count[std::clamp(static_cast<int>(8.0 * f.keypoints[static_cast<std::size_t>(m.query)].pt.x / f.image_width), 0, 7)];
+      ++count[std::clamp(static_cast<int>(8.0 * f.keypoints[static_cast<std::size_t>(m.query)].pt.x / f.image_width), 0,
+                         7)];
     r.sectors.push_back(static_cast<double>(std::count_if(count, count + 8, [](int k) { return k >= 3; })));
     return s.value;
   };
@@ -407,8 +408,8 @@ void study(const Params& params, const World& w, const std::string& label, Featu
               << fmt(quantile(r.c, 1.0));
     if (!r.tentative.empty())
       std::cout << "  tentative " << std::setw(4) << quantile(r.tentative, 0.5) << "  at " << std::setprecision(1)
-                << std::fixed << quantile(r.metres, 0.5) << " m  sectors p10/50/90 " << quantile(r.sectors, 0.1)
-                << "/" << quantile(r.sectors, 0.5) << "/" << quantile(r.sectors, 0.9);
+                << std::fixed << quantile(r.metres, 0.5) << " m  sectors p10/50/90 " << quantile(r.sectors, 0.1) << "/"
+                << quantile(r.sectors, 0.5) << "/" << quantile(r.sectors, 0.9);
     if (!r.significance.empty())
       std::cout << "  -lgNFA " << fmt(quantile(r.significance, 0.1)) << "/" << fmt(quantile(r.significance, 0.5)) << "/"
                 << fmt(quantile(r.significance, 0.9));
@@ -432,8 +433,10 @@ void study(const Params& params, const World& w, const std::string& label, Featu
   {
     if (r.name.rfind("far", 0) == 0 || r.name.rfind("hardest", 0) == 0)
       continue;
-    const auto above = std::count_if(r.significance.begin(), r.significance.end(), [tau_nfa](double v) { return v > tau_nfa; });
-    std::cout << "  [" << r.name << "] " << fmt(r.significance.empty() ? 0.0 : static_cast<double>(above) / r.significance.size());
+    const auto above =
+        std::count_if(r.significance.begin(), r.significance.end(), [tau_nfa](double v) { return v > tau_nfa; });
+    std::cout << "  [" << r.name << "] "
+              << fmt(r.significance.empty() ? 0.0 : static_cast<double>(above) / r.significance.size());
   }
   std::cout << std::endl;
 }
@@ -536,8 +539,8 @@ std::string cell(const MapScore& m, double run_score)
 struct RunResult
 {
   MapEvaluation evaluation;
-  PrCurve sweep;              ///< the map's similarity sweep (recall at 100 % precision)
-  double median_ms = 0.0;     ///< median total time per frame
+  PrCurve sweep;           ///< the map's similarity sweep (recall at 100 % precision)
+  double median_ms = 0.0;  ///< median total time per frame
 };
 
 RunResult runOne(const Params& params, const World& w, const std::string& label, bool quiet, bool print_timing,
@@ -559,7 +562,9 @@ RunResult runOne(const Params& params, const World& w, const std::string& label,
   if (!maps_dir.empty())
   {
     std::string name = concat(label, "_", w.name, "_", w.seed);
-    std::replace_if(name.begin(), name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '.'; }, '-');
+    std::replace_if(
+        name.begin(), name.end(),
+        [](char c) { return !std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '.'; }, '-');
     writeMapJson(snapshot, maps_dir + "/" + name + ".json");
     writeGroundTruthCsv(w.truth, maps_dir + "/" + concat(w.name, "_", w.seed) + "_truth.csv");
   }
@@ -613,7 +618,9 @@ const std::vector<AblationStep>& ablationSteps()
     { "+ place views in the index", { { "rank_views", "1" } }, true },
     { "+ member checks", { { "member_checks", "0" } }, true },
     { "+ neighbours first", { { "jump_margin", "1" } }, true },
-    { "+ established places, absorbed duplicates", { { "established_gap", "0" }, { "absorb_duplicates", "false" } }, true },
+    { "+ established places, absorbed duplicates",
+      { { "established_gap", "0" }, { "absorb_duplicates", "false" } },
+      true },
     { "+ loop consistency (defaults)", { { "loop_consistency", "1" } }, true },
   };
   return steps;
@@ -669,7 +676,8 @@ std::vector<std::pair<std::string, Params>> leaveOneOutRows(const Params& base)
 void printAblationTable(std::ostream& os, const std::vector<std::string>& rows, const World& w,
                         const std::vector<RunResult>& results)
 {
-  os << "\n" << w.name << " seed " << w.seed << ", " << w.frames.size() << " frames, " << w.frames.front().cols << "x"
+  os << "\n"
+     << w.name << " seed " << w.seed << ", " << w.frames.size() << " frames, " << w.frames.front().cols << "x"
      << w.frames.front().rows << "\n\n";
   os << "| configuration | revisit P | revisit R | F1 | R@100%P | node P | node R | edge P | nodes/place |";
   const auto& laps = results.front().evaluation.per_lap;
@@ -682,8 +690,8 @@ void printAblationTable(std::ostream& os, const std::vector<std::string>& rows, 
   for (std::size_t r = 0; r < rows.size(); ++r)
   {
     const auto& e = results[r].evaluation;
-    os << "| " << rows[r] << " | " << fmt(e.overall.revisitPrecision()) << " | " << fmt(e.overall.revisitRecall()) << " | "
-       << fmt(e.overall.revisitF1()) << " | " << fmt(results[r].sweep.recall_at_full_precision) << " | "
+    os << "| " << rows[r] << " | " << fmt(e.overall.revisitPrecision()) << " | " << fmt(e.overall.revisitRecall())
+       << " | " << fmt(e.overall.revisitF1()) << " | " << fmt(results[r].sweep.recall_at_full_precision) << " | "
        << fmt(e.overall.nodePrecision()) << " | " << fmt(e.overall.nodeRecall()) << " | "
        << fmt(e.overall.edgePrecision()) << " | " << fmt(e.overall.nodesPerPlace()) << " |";
     for (const auto& lap : e.per_lap)
@@ -805,7 +813,8 @@ using HeldOut = std::map<std::pair<std::string, std::uint64_t>, std::map<std::si
 /// The --leave-one-out table (Markdown): per world left out, the choice on the others, its
 /// figures on the left-out world (the --seeds runs and the held-out seeds), and the point the
 /// left-out world alone would pick.
-void printLeaveOneOutTable(const Options& o, const GridPoints& runs, const std::vector<std::vector<RunFigures>>& figures,
+void printLeaveOneOutTable(const Options& o, const GridPoints& runs,
+                           const std::vector<std::vector<RunFigures>>& figures,
                            const std::vector<Choice>& without_world, const HeldOut& held_out)
 {
   std::cout << "\nLeave one world out (revisit P / R, node P, nodes/place, score; precision floor "
@@ -858,8 +867,8 @@ void runGrid(const Options& o, const GridPoints& runs)
   const Choice chosen = choose(figures, "", o.precision_floor);
   std::cout << "chosen: " << runs[chosen.index].second << " (worst score " << fmt(chosen.worst_score)
             << ", worst revisit precision " << fmt(chosen.worst_precision)
-            << (chosen.floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor))
-            << ")" << std::endl;
+            << (chosen.floor_met ? "" : "; no grid point reaches the precision floor " + fmt(o.precision_floor)) << ")"
+            << std::endl;
   // Leave one world out: the choice without it, then what that choice does on it.
   std::vector<Choice> without_world;
   if (o.leave_one_out)

@@ -23,8 +23,8 @@ cv::Mat photoPanorama()
     ADD_FAILURE() << "missing " << path << " (Debian package mate-backgrounds; scripts/setup installs it)";
   cv::Mat pano;
   if (!photo.empty())
-    cv::resize(photo(cv::Rect(0, photo.rows / 4, photo.cols, photo.cols * 309 / 1024)), pano, cv::Size(1024, 309), 0,
-               0, cv::INTER_AREA);
+    cv::resize(photo(cv::Rect(0, photo.rows / 4, photo.cols, photo.cols * 309 / 1024)), pano, cv::Size(1024, 309), 0, 0,
+               cv::INTER_AREA);
   return pano;
 }
 

@@ -24,8 +24,8 @@ namespace omni_topo_slam
 {
 namespace
 {
-constexpr float kWidth = 2048.f;   ///< panorama width (px), the x period
-constexpr float kHeight = 618.f;   ///< panorama height (px)
+constexpr float kWidth = 2048.f;  ///< panorama width (px), the x period
+constexpr float kHeight = 618.f;  ///< panorama height (px)
 constexpr float kQuantum = 1.f / 64.f;
 constexpr double kPi = 3.14159265358979323846;
 
@@ -163,8 +163,8 @@ Scene panoramaScene(int num_inliers, double outlier_ratio, unsigned seed, double
 
 struct Rates
 {
-  double inliers_kept = 0.0;     ///< fraction of the inliers that survive
-  double outliers_removed = 1.0; ///< fraction of the outliers that do not
+  double inliers_kept = 0.0;      ///< fraction of the inliers that survive
+  double outliers_removed = 1.0;  ///< fraction of the outliers that do not
 };
 
 Rates rates(const Scene& scene, const std::vector<int>& survivors)
@@ -175,8 +175,7 @@ Rates rates(const Scene& scene, const std::vector<int>& survivors)
     (scene.inlier[static_cast<std::size_t>(i)] ? kept_in : kept_out)++;
   Rates r;
   r.inliers_kept = scene.num_inliers > 0 ? static_cast<double>(kept_in) / scene.num_inliers : 1.0;
-  r.outliers_removed =
-      scene.num_outliers > 0 ? 1.0 - static_cast<double>(kept_out) / scene.num_outliers : 1.0;
+  r.outliers_removed = scene.num_outliers > 0 ? 1.0 - static_cast<double>(kept_out) / scene.num_outliers : 1.0;
   return r;
 }
 
@@ -241,8 +240,8 @@ float referenceThreshold(const std::vector<std::vector<float>>& d, GtmThreshold 
 
 using Matrix = std::vector<std::vector<char>>;
 
-Matrix referenceGraph(const std::vector<std::vector<float>>& d, float eta2, int k,
-                      const std::vector<char>& alive, bool undirected)
+Matrix referenceGraph(const std::vector<std::vector<float>>& d, float eta2, int k, const std::vector<char>& alive,
+                      bool undirected)
 {
   const std::size_t n = d.size();
   Matrix a(n, std::vector<char>(n, 0));
@@ -268,8 +267,7 @@ Matrix referenceGraph(const std::vector<std::vector<float>>& d, float eta2, int 
   return a;
 }
 
-ReferenceResult referenceGtm(const Points& p, const Points& q, const GtmParams& params,
-                             float wrap_p, float wrap_q)
+ReferenceResult referenceGtm(const Points& p, const Points& q, const GtmParams& params, float wrap_p, float wrap_q)
 {
   const auto dp = referenceDistances(p, wrap_p);
   const auto dq = referenceDistances(q, wrap_q);
@@ -345,8 +343,8 @@ ReferenceResult referenceGtm(const Points& p, const Points& q, const GtmParams& 
 // Consensus: 4 -> {2, 0}; 0 and 2 keep in-edges; 5 has no edge -> isolated.
 // Result {0, 2, 4}, removal order [3, 1] with residuals [4, 1], isolated [5].
 // -----------------------------------------------------------------------------------------------
-const Points kHandP = {{8, 3}, {7, 1}, {0, 0}, {8, 9}, {3, 3}, {0, 9}};
-const Points kHandQ = {{8, 3}, {7, 1}, {0, 0}, {5, 3}, {3, 3}, {0, 9}};
+const Points kHandP = { { 8, 3 }, { 7, 1 }, { 0, 0 }, { 8, 9 }, { 3, 3 }, { 0, 9 } };
+const Points kHandQ = { { 8, 3 }, { 7, 1 }, { 0, 0 }, { 5, 3 }, { 3, 3 }, { 0, 9 } };
 
 TEST(GtmHandExample, ExactGraphsResidualsAndRemovalOrder)
 {
@@ -357,15 +355,15 @@ TEST(GtmHandExample, ExactGraphsResidualsAndRemovalOrder)
   EXPECT_DOUBLE_EQ(trace.eta_p, std::sqrt(61.0));
   EXPECT_DOUBLE_EQ(trace.eta_q, std::sqrt(34.0));
   const int x = kGtmNoNeighbour;
-  EXPECT_EQ(trace.initial_neighbours_p, (std::vector<int>{1, 4, 0, 4, 4, 1, 0, 4, 2, 1, x, x}));
-  EXPECT_EQ(trace.initial_neighbours_q, (std::vector<int>{1, 3, 0, 3, 4, 3, 4, 1, 3, 2, x, x}));
-  EXPECT_EQ(trace.initial_residuals, (std::vector<int>{1, 3, 0, 4, 2, 0}));
-  EXPECT_EQ(trace.removal_order, (std::vector<int>{3, 1}));
+  EXPECT_EQ(trace.initial_neighbours_p, (std::vector<int>{ 1, 4, 0, 4, 4, 1, 0, 4, 2, 1, x, x }));
+  EXPECT_EQ(trace.initial_neighbours_q, (std::vector<int>{ 1, 3, 0, 3, 4, 3, 4, 1, 3, 2, x, x }));
+  EXPECT_EQ(trace.initial_residuals, (std::vector<int>{ 1, 3, 0, 4, 2, 0 }));
+  EXPECT_EQ(trace.removal_order, (std::vector<int>{ 3, 1 }));
   EXPECT_EQ(matcher.removalOrder(), trace.removal_order);
-  EXPECT_EQ(trace.removal_residuals, (std::vector<int>{4, 1}));
-  EXPECT_EQ(trace.isolated, (std::vector<int>{5}));
+  EXPECT_EQ(trace.removal_residuals, (std::vector<int>{ 4, 1 }));
+  EXPECT_EQ(trace.isolated, (std::vector<int>{ 5 }));
   EXPECT_TRUE(trace.invalid.empty());
-  EXPECT_EQ(survivors, (std::vector<int>{0, 2, 4}));
+  EXPECT_EQ(survivors, (std::vector<int>{ 0, 2, 4 }));
   EXPECT_EQ(gtmFilter(kHandP, kHandQ, paramsWithK(2), 0.0, 0.0), survivors);
 }
 
@@ -378,9 +376,9 @@ TEST(GtmHandExample, SameResultAcrossTheSeam)
   const Points p = shifted(kHandP, 95.f, kPeriod);
   const Points q = shifted(kHandQ, 97.f, kPeriod);
   GraphTransformationMatcher matcher(paramsWithK(2));
-  EXPECT_EQ(matcher.filter(p, q, kPeriod, kPeriod), (std::vector<int>{0, 2, 4}));
-  EXPECT_EQ(matcher.removalOrder(), (std::vector<int>{3, 1}));
-  EXPECT_NE(matcher.filter(p, q, 0.0, 0.0), (std::vector<int>{0, 2, 4}));
+  EXPECT_EQ(matcher.filter(p, q, kPeriod, kPeriod), (std::vector<int>{ 0, 2, 4 }));
+  EXPECT_EQ(matcher.removalOrder(), (std::vector<int>{ 3, 1 }));
+  EXPECT_NE(matcher.filter(p, q, 0.0, 0.0), (std::vector<int>{ 0, 2, 4 }));
 }
 
 TEST(GtmHandExample, CoordinatesBeyondThePeriodAreReduced)
@@ -393,7 +391,7 @@ TEST(GtmHandExample, CoordinatesBeyondThePeriodAreReduced)
     pt.x += 2.f * kPeriod;
   for (auto& pt : q)
     pt.x -= kPeriod;
-  EXPECT_EQ(gtmFilter(p, q, paramsWithK(2), kPeriod, kPeriod), (std::vector<int>{0, 2, 4}));
+  EXPECT_EQ(gtmFilter(p, q, paramsWithK(2), kPeriod, kPeriod), (std::vector<int>{ 0, 2, 4 }));
 }
 
 // -----------------------------------------------------------------------------------------------
@@ -411,14 +409,14 @@ TEST(GtmReference, IncrementalUpdatesEqualFullRebuilds)
     bool panorama;
   };
   const std::vector<Case> cases = {
-      {40, 0.3, 5, GtmThreshold::Median, GtmAdjacency::Directed, false},
-      {40, 0.6, 2, GtmThreshold::Median, GtmAdjacency::Directed, true},
-      {60, 0.5, 1, GtmThreshold::Median, GtmAdjacency::Directed, false},
-      {60, 0.45, 3, GtmThreshold::Mean, GtmAdjacency::Directed, true},
-      {50, 0.3, 4, GtmThreshold::Median, GtmAdjacency::Undirected, true},
-      {50, 0.6, 2, GtmThreshold::Mean, GtmAdjacency::Undirected, false},
-      {80, 0.2, 6, GtmThreshold::Median, GtmAdjacency::Directed, true},
-      {30, 0.7, 3, GtmThreshold::Median, GtmAdjacency::Undirected, true},
+    { 40, 0.3, 5, GtmThreshold::Median, GtmAdjacency::Directed, false },
+    { 40, 0.6, 2, GtmThreshold::Median, GtmAdjacency::Directed, true },
+    { 60, 0.5, 1, GtmThreshold::Median, GtmAdjacency::Directed, false },
+    { 60, 0.45, 3, GtmThreshold::Mean, GtmAdjacency::Directed, true },
+    { 50, 0.3, 4, GtmThreshold::Median, GtmAdjacency::Undirected, true },
+    { 50, 0.6, 2, GtmThreshold::Mean, GtmAdjacency::Undirected, false },
+    { 80, 0.2, 6, GtmThreshold::Median, GtmAdjacency::Directed, true },
+    { 30, 0.7, 3, GtmThreshold::Median, GtmAdjacency::Undirected, true },
   };
   GraphTransformationMatcher reused(paramsWithK(1));  // buffers reused across sizes
   int total_removals = 0;
@@ -473,8 +471,8 @@ TEST(GtmReference, UnevenLayoutsEqualFullRebuilds)
   const auto clusters = [](std::mt19937& rng) {
     std::uniform_int_distribution<int> which(0, 3);
     std::normal_distribution<float> spread(0.f, 25.f);
-    const float cx[] = {100.f, 700.f, 1500.f, 2000.f};
-    const float cy[] = {100.f, 500.f, 300.f, 50.f};
+    const float cx[] = { 100.f, 700.f, 1500.f, 2000.f };
+    const float cy[] = { 100.f, 500.f, 300.f, 50.f };
     const int c = which(rng);
     return cv::Point2f(wrapX(quantise(cx[c] + spread(rng)), kWidth), quantise(cy[c] + spread(rng)));
   };
@@ -487,18 +485,16 @@ TEST(GtmReference, UnevenLayoutsEqualFullRebuilds)
     return cv::Point2f(256.f * static_cast<float>(cell(rng)), 80.f * static_cast<float>(cell(rng)));
   };
   for (unsigned seed = 1; seed <= 3; ++seed)
-    for (GtmAdjacency adjacency : {GtmAdjacency::Directed, GtmAdjacency::Undirected})
+    for (GtmAdjacency adjacency : { GtmAdjacency::Directed, GtmAdjacency::Undirected })
     {
       GtmParams params = paramsWithK(4);
       params.adjacency = adjacency;
-      const std::vector<Scene> scenes = {layoutScene(90, seed, clusters),
-                                         layoutScene(70, seed, line),
-                                         layoutScene(80, seed, lattice)};
+      const std::vector<Scene> scenes = { layoutScene(90, seed, clusters), layoutScene(70, seed, line),
+                                          layoutScene(80, seed, lattice) };
       for (std::size_t s = 0; s < scenes.size(); ++s)
-        for (float wrap : {0.f, kWidth})
+        for (float wrap : { 0.f, kWidth })
         {
-          const ReferenceResult expected =
-              referenceGtm(scenes[s].p, scenes[s].q, params, wrap, wrap);
+          const ReferenceResult expected = referenceGtm(scenes[s].p, scenes[s].q, params, wrap, wrap);
           GraphTransformationMatcher matcher(params);
           EXPECT_EQ(matcher.filter(scenes[s].p, scenes[s].q, wrap, wrap), expected.survivors)
               << "layout " << s << " seed " << seed << " wrap " << wrap;
@@ -546,9 +542,8 @@ void expectRates(bool panorama, GtmAdjacency adjacency, const std::vector<double
       removed += r.outliers_removed / kSeeds;
     }
     std::cout << (panorama ? "panorama" : "similarity")
-              << (adjacency == GtmAdjacency::Directed ? " directed" : " undirected") << " outliers "
-              << ratio * 100 << " %: inliers kept " << kept * 100 << " %, outliers removed "
-              << removed * 100 << " %\n";
+              << (adjacency == GtmAdjacency::Directed ? " directed" : " undirected") << " outliers " << ratio * 100
+              << " %: inliers kept " << kept * 100 << " %, outliers removed " << removed * 100 << " %\n";
     EXPECT_GE(kept, kMinInliersKept) << "outlier ratio " << ratio;
     EXPECT_GE(removed, kMinOutliersRemoved) << "outlier ratio " << ratio;
   }
@@ -557,8 +552,8 @@ void expectRates(bool panorama, GtmAdjacency adjacency, const std::vector<double
 // Directed GTM (the default) up to 45 % outliers; at 60 % it keeps only about 85 % of the inliers
 // (greedy removal cascades), so the 60 % case is checked with the undirected variant, whose
 // residual also counts a vertex's own out-edges and singles outliers out more clearly.
-const std::vector<double> kDirectedRatios = {0.1, 0.2, 0.3, 0.45};
-const std::vector<double> kUndirectedRatios = {0.1, 0.2, 0.3, 0.45, 0.6};
+const std::vector<double> kDirectedRatios = { 0.1, 0.2, 0.3, 0.45 };
+const std::vector<double> kUndirectedRatios = { 0.1, 0.2, 0.3, 0.45, 0.6 };
 
 TEST(GtmRates, SimilarityTransformWithOutliers)
 {
@@ -613,7 +608,7 @@ TEST(GtmPanorama, CircularShiftGivesIdenticalMatches)
     const std::vector<int> base = matcher.filter(scene.p, scene.q, kWidth, kWidth);
     const std::vector<int> base_order = matcher.removalOrder();
     ASSERT_GT(base.size(), 50u);
-    for (float s : {1.f, 300.f, 1024.f, 2047.f})
+    for (float s : { 1.f, 300.f, 1024.f, 2047.f })
     {
       const Points ps = shifted(scene.p, s, kWidth);
       const Points qs = shifted(scene.q, kWidth - s / 2.f, kWidth);
@@ -657,7 +652,7 @@ TEST(GtmDegenerate, TooFewCorrespondencesGiveNothing)
   const int k = 3;
   GraphTransformationMatcher matcher(paramsWithK(k));
   const Scene scene = panoramaScene(20, 0.0, 5, 0.0);
-  for (int n : {0, 1, k})
+  for (int n : { 0, 1, k })
   {
     const Points p(scene.p.begin(), scene.p.begin() + n);
     const Points q(scene.q.begin(), scene.q.begin() + n);
@@ -672,16 +667,16 @@ TEST(GtmDegenerate, KPlusOneKeepsOnlyAConsistentCentre)
   // K = 2, three points. Triangle (0,0) (4,0) (1,1): squared distances 16, 2, 10, median 10.
   // Only vertex 2 has both others within eta (2 and 10), so the graph is 2 -> {0, 1}; with q = p
   // the graphs agree and 0, 1 keep in-edges: all three survive.
-  const Points tri = {{0, 0}, {4, 0}, {1, 1}};
-  EXPECT_EQ(gtmFilter(tri, tri, paramsWithK(2), 0.0, 0.0), (std::vector<int>{0, 1, 2}));
+  const Points tri = { { 0, 0 }, { 4, 0 }, { 1, 1 } };
+  EXPECT_EQ(gtmFilter(tri, tri, paramsWithK(2), 0.0, 0.0), (std::vector<int>{ 0, 1, 2 }));
   // Collinear p = 0, 1, 3 (centre 1 -> {0, 2}); q = 0, 3, 1 (centre 2 -> {0, 1}). Column sums:
   // col0 = 2, col1 = 1, col2 = 1 -> 0 is removed; two points cannot have 2 neighbours: nothing.
-  const Points p = {{0, 0}, {1, 0}, {3, 0}};
-  const Points q = {{0, 0}, {3, 0}, {1, 0}};
+  const Points p = { { 0, 0 }, { 1, 0 }, { 3, 0 } };
+  const Points q = { { 0, 0 }, { 3, 0 }, { 1, 0 } };
   GraphTransformationMatcher matcher(paramsWithK(2));
   EXPECT_TRUE(matcher.filter(p, q, 0.0, 0.0).empty());
-  EXPECT_EQ(matcher.removalOrder(), (std::vector<int>{0}));
-  EXPECT_EQ(matcher.trace().isolated, (std::vector<int>{1, 2}));
+  EXPECT_EQ(matcher.removalOrder(), (std::vector<int>{ 0 }));
+  EXPECT_EQ(matcher.trace().isolated, (std::vector<int>{ 1, 2 }));
 }
 
 TEST(GtmDegenerate, DuplicatePoints)
@@ -705,7 +700,7 @@ TEST(GtmDegenerate, DuplicatePoints)
   GraphTransformationMatcher matcher(paramsWithK(5));
   const std::vector<int> survivors = matcher.filter(scene.p, scene.q, kWidth, kWidth);
   const int extra = static_cast<int>(scene.p.size()) - 1;
-  EXPECT_EQ(matcher.removalOrder(), std::vector<int>{extra});
+  EXPECT_EQ(matcher.removalOrder(), std::vector<int>{ extra });
   std::vector<int> originals(static_cast<std::size_t>(extra));
   std::iota(originals.begin(), originals.end(), 0);
   EXPECT_EQ(survivors, originals);
@@ -716,16 +711,15 @@ TEST(GtmDegenerate, NonFiniteCoordinatesAreDropped)
   Scene scene = panoramaScene(50, 0.2, 31, 0.5);
   const std::vector<int> clean = gtmFilter(scene.p, scene.q, paramsWithK(5), kWidth, kWidth);
   // Insert NaN / inf correspondences at the front: the others shift by two indices.
-  scene.p.insert(scene.p.begin(), {cv::Point2f(std::nanf(""), 10.f), cv::Point2f(5.f, 5.f)});
-  scene.q.insert(scene.q.begin(),
-                 {cv::Point2f(5.f, 5.f), cv::Point2f(std::numeric_limits<float>::infinity(), 1.f)});
+  scene.p.insert(scene.p.begin(), { cv::Point2f(std::nanf(""), 10.f), cv::Point2f(5.f, 5.f) });
+  scene.q.insert(scene.q.begin(), { cv::Point2f(5.f, 5.f), cv::Point2f(std::numeric_limits<float>::infinity(), 1.f) });
   GraphTransformationMatcher matcher(paramsWithK(5));
   const std::vector<int> survivors = matcher.filter(scene.p, scene.q, kWidth, kWidth);
   std::vector<int> expected;
   for (int i : clean)
     expected.push_back(i + 2);
   EXPECT_EQ(survivors, expected);
-  EXPECT_EQ(matcher.trace().invalid, (std::vector<int>{0, 1}));
+  EXPECT_EQ(matcher.trace().invalid, (std::vector<int>{ 0, 1 }));
 }
 
 TEST(GtmDegenerate, EverythingDisconnectedGivesNothing)
@@ -735,8 +729,8 @@ TEST(GtmDegenerate, EverythingDisconnectedGivesNothing)
   // (rank 14) is 10, so every vertex has exactly 4 points within eta (2 sides, 2 short
   // diagonals): fewer than K, no vertex has edges, the residual is zero from the start and
   // nothing survives.
-  const Points p = {{700, 400}, {600, 500}, {400, 500}, {300, 400},
-                    {300, 200}, {400, 100}, {600, 100}, {700, 200}};
+  const Points p = { { 700, 400 }, { 600, 500 }, { 400, 500 }, { 300, 400 },
+                     { 300, 200 }, { 400, 100 }, { 600, 100 }, { 700, 200 } };
   GraphTransformationMatcher matcher(paramsWithK(5));
   EXPECT_TRUE(matcher.filter(p, p, 0.0, 0.0).empty());
   EXPECT_TRUE(matcher.removalOrder().empty());
@@ -746,7 +740,7 @@ TEST(GtmDegenerate, EverythingDisconnectedGivesNothing)
   GraphTransformationMatcher four(paramsWithK(4));
   EXPECT_EQ(four.filter(p, p, 0.0, 0.0).size(), p.size());
   const std::vector<int>& vertex0 = four.trace().initial_neighbours_p;
-  EXPECT_EQ(std::vector<int>(vertex0.begin(), vertex0.begin() + 4), (std::vector<int>{1, 7, 2, 6}));
+  EXPECT_EQ(std::vector<int>(vertex0.begin(), vertex0.begin() + 4), (std::vector<int>{ 1, 7, 2, 6 }));
 }
 
 TEST(GtmConfig, DisabledReturnsEverything)
@@ -754,9 +748,9 @@ TEST(GtmConfig, DisabledReturnsEverything)
   GtmParams params = paramsWithK(5);
   params.enabled = false;
   params.min_matches = 100;
-  const Points p = {{0, 0}, {1, 1}, {2, 2}};
-  const Points q = {{9, 9}, {0, 7}, {3, 1}};
-  EXPECT_EQ(gtmFilter(p, q, params, 0.0, 0.0), (std::vector<int>{0, 1, 2}));
+  const Points p = { { 0, 0 }, { 1, 1 }, { 2, 2 } };
+  const Points q = { { 9, 9 }, { 0, 7 }, { 3, 1 } };
+  EXPECT_EQ(gtmFilter(p, q, params, 0.0, 0.0), (std::vector<int>{ 0, 1, 2 }));
 }
 
 TEST(GtmConfig, GroupsBelowMinMatchesAreDropped)
@@ -771,16 +765,16 @@ TEST(GtmConfig, GroupsBelowMinMatchesAreDropped)
 
 TEST(GtmConfig, InvalidArgumentsThrow)
 {
-  const Points two = {{0, 0}, {1, 1}};
-  const Points three = {{0, 0}, {1, 1}, {2, 2}};
+  const Points two = { { 0, 0 }, { 1, 1 } };
+  const Points three = { { 0, 0 }, { 1, 1 }, { 2, 2 } };
   EXPECT_THROW(gtmFilter(two, three, paramsWithK(5), 0.0, 0.0), std::invalid_argument);
   EXPECT_THROW(gtmFilter(two, two, paramsWithK(5), -1.0, 0.0), std::invalid_argument);
   EXPECT_THROW(gtmFilter(two, two, paramsWithK(5), 0.0, std::nan("")), std::invalid_argument);
-  EXPECT_THROW(GraphTransformationMatcher{paramsWithK(0)}, std::invalid_argument);
-  EXPECT_THROW(GraphTransformationMatcher{paramsWithK(kGtmMaxK + 1)}, std::invalid_argument);
+  EXPECT_THROW(GraphTransformationMatcher{ paramsWithK(0) }, std::invalid_argument);
+  EXPECT_THROW(GraphTransformationMatcher{ paramsWithK(kGtmMaxK + 1) }, std::invalid_argument);
   GtmParams params = paramsWithK(5);
   params.min_matches = -1;
-  EXPECT_THROW(GraphTransformationMatcher{params}, std::invalid_argument);
+  EXPECT_THROW(GraphTransformationMatcher{ params }, std::invalid_argument);
   try
   {
     GraphTransformationMatcher matcher(paramsWithK(0));

@@ -22,13 +22,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../support/photo_mosaics.h"
 #include "omni_topo_slam/core/segmentation/color_quantizer.h"
 #include "omni_topo_slam/core/segmentation/draw.h"
 #include "omni_topo_slam/core/segmentation/jimage.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
 #include "omni_topo_slam/core/segmentation/region_growing.h"
 #include "omni_topo_slam/core/segmentation/region_merge.h"
-#include "../support/photo_mosaics.h"
 
 namespace omni_topo_slam
 {
@@ -273,8 +273,7 @@ TEST(JImage, CircularShiftGivesBitIdenticalShiftedJImage)
 TEST(ColorQuantizer, FlatColoursBecomeOneClassEach)
 {
   cv::Mat3b image(60, 160);
-  const std::vector<cv::Vec3b> colours = { { 40, 40, 200 }, { 40, 180, 40 }, { 200, 60, 30 },
-                                           { 128, 128, 128 } };
+  const std::vector<cv::Vec3b> colours = { { 40, 40, 200 }, { 40, 180, 40 }, { 200, 60, 30 }, { 128, 128, 128 } };
   for (int k = 0; k < 4; ++k)
     image.colRange(40 * k, 40 * (k + 1)).setTo(colours[k]);
   cv::Mat3b noise(image.size());
@@ -317,8 +316,7 @@ TEST(ColorQuantizer, ThresholdControlsTheNumberOfClasses)
   QuantizerParams fine, coarse;
   fine.threshold = 10.0;
   coarse.threshold = kMaxQuantizeThreshold;
-  EXPECT_GT(ColorQuantizer(fine).quantize(image).num_classes,
-            ColorQuantizer(coarse).quantize(image).num_classes);
+  EXPECT_GT(ColorQuantizer(fine).quantize(image).num_classes, ColorQuantizer(coarse).quantize(image).num_classes);
   QuantizerParams few;
   few.max_classes = 3;
   few.threshold = 1.0;
@@ -545,8 +543,7 @@ TEST(JsegSegmenter, BrightnessChangeKeepsTheRegionCount)
       cv::Mat changed;
       mosaics[i].image.convertTo(changed, -1, gain, 0.0);
       const int m = segmenter.segment(changed).num_regions;
-      EXPECT_LE(std::abs(m - n), 0.2 * n) << "mosaic " << i << " gain " << gain << ": " << n
-                                          << " -> " << m;
+      EXPECT_LE(std::abs(m - n), 0.2 * n) << "mosaic " << i << " gain " << gain << ": " << n << " -> " << m;
     }
   }
 }
@@ -575,9 +572,9 @@ TEST(JsegSegmenter, OutputContract)
     std::set<int> present(s.labels.begin(), s.labels.end());
     EXPECT_EQ(static_cast<int>(present.size()), s.num_regions);
     for (const char* stage : { "resize", "quantize", "jimage", "grow", "merge", "upsample" })
-      EXPECT_TRUE(std::any_of(s.times.stages.begin(), s.times.stages.end(),
-                              [&](const auto& st) { return st.first == stage; }))
-          << stage;
+      EXPECT_TRUE(std::any_of(s.times.stages.begin(), s.times.stages.end(), [&](const auto& st) {
+        return st.first == stage;
+      })) << stage;
   }
   EXPECT_EQ(segmenter.segment(cv::Mat()).num_regions, 0);
   EXPECT_EQ(segmenter.segment(cv::Mat(10, 10, CV_16UC1, cv::Scalar(0))).num_regions, 0);

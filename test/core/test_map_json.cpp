@@ -25,8 +25,8 @@ public:
   TempDir()
   {
     const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() / ("omni_topo_test_map_json_" + std::to_string(stamp) + "_" +
-                                         std::to_string(std::random_device{}()));
+    path_ = fs::temp_directory_path() /
+            ("omni_topo_test_map_json_" + std::to_string(stamp) + "_" + std::to_string(std::random_device{}()));
     fs::create_directories(path_);
   }
   ~TempDir()

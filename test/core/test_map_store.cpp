@@ -19,13 +19,13 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "../support/raw_sql.h"
+#include "../support/scene_frames.h"
 #include "omni_topo_slam/core/features/mser_sift.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
-#include "../support/raw_sql.h"
-#include "../support/scene_frames.h"
 
 namespace omni_topo_slam
 {
@@ -36,10 +36,10 @@ using namespace test_support;
 
 /// The frames of the stored map: four scenes, revisits (loop closures), a dark frame, and a
 /// second session (from kSessionStart) that opens a place of its own.
-const std::vector<Step> kStoredSteps = { { 0, 0 },  { 0, 4 },  { 0, 9 },  { 0, 15 }, { 1, 0 },     { 1, 5 },
-                                         { 1, 11 }, { 1, 18 }, { 2, 0 },  { 2, 4 },  { 2, 8 },     { 2, 13 },
+const std::vector<Step> kStoredSteps = { { 0, 0 },  { 0, 4 },     { 0, 9 },  { 0, 15 }, { 1, 0 }, { 1, 5 },
+                                         { 1, 11 }, { 1, 18 },    { 2, 0 },  { 2, 4 },  { 2, 8 }, { 2, 13 },
                                          { 0, -5 }, { kDark, 0 }, { 0, 20 }, { 1, -4 }, { 1, 7 }, { 3, 0 },
-                                         { 3, 6 },  { 3, 12 }, { 2, -3 }, { 2, 6 } };
+                                         { 3, 6 },  { 3, 12 },    { 2, -3 }, { 2, 6 } };
 constexpr std::size_t kSessionStart = 17;
 constexpr double kSessionStamp = 1000.5;
 constexpr PlaceId kLabelledPlace = 1;
@@ -449,7 +449,8 @@ TEST_F(MapStoreTest, RoundTripRestoresTheMapAndContinuesWithTheSameDecisions)
   expectSameMapState(restored, reloaded);
 
   // SIFT descriptors went in as bytes, and no features of released frames were left behind.
-  EXPECT_EQ(rawSql(db, "SELECT DISTINCT descriptor_bytes FROM features"), (std::vector<std::vector<std::string>>{ { "1" } }));
+  EXPECT_EQ(rawSql(db, "SELECT DISTINCT descriptor_bytes FROM features"),
+            (std::vector<std::vector<std::string>>{ { "1" } }));
   EXPECT_EQ(rawSql(db, "SELECT count(*) FROM features")[0][0], std::to_string(restored.features().size()));
 }
 
@@ -647,10 +648,11 @@ TEST_F(MapStoreTest, RefusalsLeaveFileAndPipelineUntouched)
   // "Another application": a real SQLite file with tables of its own.
   {
     sqlite3* handle = nullptr;
-    ASSERT_EQ(sqlite3_open_v2((folder / "other.db").c_str(), &handle, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr),
-              SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(handle, "CREATE TABLE recipes(name TEXT); INSERT INTO recipes VALUES('soup')", nullptr, nullptr,
-                           nullptr),
+    ASSERT_EQ(
+        sqlite3_open_v2((folder / "other.db").c_str(), &handle, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr),
+        SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(handle, "CREATE TABLE recipes(name TEXT); INSERT INTO recipes VALUES('soup')", nullptr,
+                           nullptr, nullptr),
               SQLITE_OK);
     sqlite3_close(handle);
   }
@@ -853,12 +855,14 @@ TEST_F(MapStoreTest, AFailedSaveLeavesTheExistingFileIntact)
   Pipeline other(testParams());  // a different (empty) map
 
   // A missing folder.
-  EXPECT_NE(errorOf([&] { saveMapFile(other.state(), folder / "missing/map.db"); }).find("does not exist"), std::string::npos);
+  EXPECT_NE(errorOf([&] { saveMapFile(other.state(), folder / "missing/map.db"); }).find("does not exist"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(folder / "missing"));
 
   // The disk fills up while the new file is written (file size limit; works for root too).
   {
-    struct rlimit old_limit{};
+    struct rlimit old_limit
+    {};
     ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old_limit), 0);
     const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
     struct rlimit small = old_limit;

@@ -106,14 +106,15 @@ std::vector<GroundTruthFrame> circleLaps(int laps, int per_lap, double lateral_o
  */
 std::vector<GroundTruthFrame> handTruth()
 {
-  return { gt(0, 0, 0, 0, 0),  gt(1, 10, 20, 0, 0), gt(2, 40, 1, 0, 1),  gt(3, 50, 21, 0, 1),
+  return { gt(0, 0, 0, 0, 0),  gt(1, 10, 20, 0, 0),  gt(2, 40, 1, 0, 1),  gt(3, 50, 21, 0, 1),
            gt(4, 55, 2, 0, 1), gt(5, 60, 100, 0, 1), gt(6, 70, 0.5, 0, 1) };
 }
 
 MapSnapshot handMap()
 {
   // Edges A-B and B-C are crossed by the sequence; A-C is listed though never crossed.
-  return makeMap(handTruth(), { 0, 1, 0, 1, 2, 1, kNoPlace }, std::vector<std::pair<PlaceId, PlaceId>>{ { 0, 1 }, { 1, 2 }, { 0, 2 } },
+  return makeMap(handTruth(), { 0, 1, 0, 1, 2, 1, kNoPlace },
+                 std::vector<std::pair<PlaceId, PlaceId>>{ { 0, 1 }, { 1, 2 }, { 0, 2 } },
                  { 1.0, 1.0, 0.5, 0.4, 1.0, 0.3, 0.0 });
 }
 
@@ -300,8 +301,8 @@ TEST(Metrics, OracleStructureByHand)
   // Centres: 0 (frame 0), 6 (frame 2: 6 m from 0), 12 (frame 4: 6 m from 6). Nearest centre:
   // 3 -> tie 0/6 -> older cell 0; 9 -> tie 6/12 -> cell 1; 10 -> 12 (2 m) cell 2; 4 -> 6 (2 m)
   // cell 1; 1 -> cell 0.
-  const std::vector<GroundTruthFrame> truth = { gt(0, 0, 0),     gt(1, 1, 3),     gt(2, 2, 6),    gt(3, 3, 9),
-                                                gt(4, 4, 12),    gt(5, 100, 10),  gt(6, 101, 4),  gt(7, 102, 1) };
+  const std::vector<GroundTruthFrame> truth = { gt(0, 0, 0),  gt(1, 1, 3),    gt(2, 2, 6),   gt(3, 3, 9),
+                                                gt(4, 4, 12), gt(5, 100, 10), gt(6, 101, 4), gt(7, 102, 1) };
   const MapSnapshot oracle = oracleMap(truth);
   ASSERT_EQ(3u, oracle.nodes.size());
   EXPECT_EQ((std::vector<FrameIndex>{ 0, 1, 7 }), oracle.nodes[0].members);
@@ -406,8 +407,7 @@ TEST(LoopClosures, HandCase)
   // On the hand ground truth: 2->0 correct (1 m, 40 s); 3->1 correct; 5->1 wrong (80 m);
   // 4->2 wrong (1 m but only 15 s older); 3->1 again correct; 99->0 has no ground truth.
   const std::vector<LoopClosureLine> lines = parseLoopClosureLines(
-      "query_frame,match_frame,score\n2,0,0.9\n3,1,0.8\n5,1,0.7\n# a comment\n\n4,2,0.65\n3,1,0.6\n99,0,0.5\n",
-      "test");
+      "query_frame,match_frame,score\n2,0,0.9\n3,1,0.8\n5,1,0.7\n# a comment\n\n4,2,0.65\n3,1,0.6\n99,0,0.5\n", "test");
   ASSERT_EQ(6u, lines.size());
   const DetectorEvaluation e = evaluateLoopClosures(lines, handTruth());
   EXPECT_EQ(1u, e.lines_without_ground_truth);

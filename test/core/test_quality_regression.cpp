@@ -56,8 +56,7 @@ void expectAtLeast(const char* world, const char* figure, double value, const Fl
 }
 
 class QualityRegression : public ::testing::TestWithParam<Case>
-{
-};
+{};
 }  // namespace
 
 TEST_P(QualityRegression, SequenceKeepsItsFigures)
@@ -77,7 +76,8 @@ TEST_P(QualityRegression, SequenceKeepsItsFigures)
   Pipeline pipeline{ Params{} };
   for (std::size_t i = 0; i < truth.size(); ++i)
   {
-    const FrameResult r = pipeline.process(FrameInput{ sequence.renderFrame(i), truth[i].stamp, truth[i].frame, truth[i].pose });
+    const FrameResult r =
+        pipeline.process(FrameInput{ sequence.renderFrame(i), truth[i].stamp, truth[i].frame, truth[i].pose });
     ASSERT_TRUE(r.accepted) << r.error;
   }
   const MapEvaluation e = evaluateMap(pipeline.snapshot(), truth);

@@ -34,7 +34,7 @@ constexpr double kWallPpm = 150.0;     // texels per metre on the walls
 constexpr double kCeilingPpm = 50.0;   // and on the ceiling and floor
 constexpr double kPhotoWidth = 1.4;    // m: the photographs on the walls (a large print)
 constexpr double kPhotoHeight = 0.95;
-constexpr double kPhotoBottom = 1.0;   // m above the floor
+constexpr double kPhotoBottom = 1.0;     // m above the floor
 const cv::Scalar kPaint(196, 204, 208);  // BGR: pale grey-beige walls
 const cv::Scalar kWhite(235, 238, 240);  // skirting, window and door frames
 const cv::Scalar kCeilingPaint(225, 228, 230);
@@ -141,8 +141,8 @@ bool buildRoom(const RoomSpec& spec, Room& room, std::string& missing)
     const cv::Point2d along = (b - a) / length;
     const cv::Point3d inwards(-along.y, along.x, 0.0);
     room.walls.push_back(lit(
-        wall.image(), kWallPpm, [&](double u, double z) { return cv::Point3d(a.x + along.x * u, a.y + along.y * u, z); },
-        inwards, kLamp));
+        wall.image(), kWallPpm,
+        [&](double u, double z) { return cv::Point3d(a.x + along.x * u, a.y + along.y * u, z); }, inwards, kLamp));
   }
   // The ceiling gets the light the walls reflect, most of it in the middle; the lamp's rose.
   synth::paint::Canvas ceiling(spec.width, spec.depth, kCeilingPpm, kCeilingPaint);
@@ -153,7 +153,8 @@ bool buildRoom(const RoomSpec& spec, Room& room, std::string& missing)
       cv::Point3d(0.0, 0.0, -1.0), cv::Point3d(0.0, 0.0, 0.3));
   synth::paint::Canvas floor(spec.width, spec.depth, kCeilingPpm, kFloor);
   room.floor = lit(
-      floor.image(), kCeilingPpm, [&](double u, double v) { return cv::Point3d(u - spec.width / 2, v - spec.depth / 2, 0.0); },
+      floor.image(), kCeilingPpm,
+      [&](double u, double v) { return cv::Point3d(u - spec.width / 2, v - spec.depth / 2, 0.0); },
       cv::Point3d(0.0, 0.0, 1.0), kLamp);
   return true;
 }
@@ -229,12 +230,12 @@ cv::Mat render(const Room& room, const Pose2D& pose)
 // square, stitched into the equirectangular image. The sensor noise lives on the sensors' pixels,
 // and the stitching resamples it: near the zenith and nadir one sensor pixel covers many
 // panorama columns, so the noise there is stretched into streaks, as in real stitched panoramas.
-constexpr int kLensPixels = 1088;          // a lens circle as wide as the panorama is high, about
-constexpr double kLensHalfAngle = 95.0;    // degrees
-constexpr double kExposure = 0.5;          // a dim room: the walls at about 40 % of white
-constexpr double kShotNoise = 6.0;         // grey levels at white, growing with sqrt(level)
-constexpr double kReadNoise = 2.0;         // grey levels
-constexpr double kDenoiseSigma = 1.0;      // px on the sensor: the camera's noise reduction leaves blotches
+constexpr int kLensPixels = 1088;        // a lens circle as wide as the panorama is high, about
+constexpr double kLensHalfAngle = 95.0;  // degrees
+constexpr double kExposure = 0.5;        // a dim room: the walls at about 40 % of white
+constexpr double kShotNoise = 6.0;       // grey levels at white, growing with sqrt(level)
+constexpr double kReadNoise = 2.0;       // grey levels
+constexpr double kDenoiseSigma = 1.0;    // px on the sensor: the camera's noise reduction leaves blotches
 constexpr int kJpegQuality = 80;
 
 /// Unit-variance noise as the two sensors record it, resampled onto the panorama grid.
@@ -349,7 +350,7 @@ struct Shots
 {
   bool ok = false;
   std::string missing;
-  cv::Mat first, second, other;                 ///< the photographs
+  cv::Mat first, second, other;                    ///< the photographs
   cv::Mat first_range, second_range, other_range;  ///< structure of the noise-free panoramas
 };
 
@@ -375,12 +376,12 @@ const Shots& shots()
   return s;
 }
 
-#define SKIP_WITHOUT_PHOTOS()                                                                                    \
-  do                                                                                                             \
-  {                                                                                                              \
-    if (!shots().ok)                                                                                             \
-      GTEST_SKIP() << "missing " << shots().missing << ": the Debian package " << kPhotoPackage                 \
-                   << " is not installed (scripts/setup installs it)";                                          \
+#define SKIP_WITHOUT_PHOTOS()                                                                   \
+  do                                                                                            \
+  {                                                                                             \
+    if (!shots().ok)                                                                            \
+      GTEST_SKIP() << "missing " << shots().missing << ": the Debian package " << kPhotoPackage \
+                   << " is not installed (scripts/setup installs it)";                          \
   } while (false)
 }  // namespace
 

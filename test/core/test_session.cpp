@@ -17,11 +17,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "../support/raw_sql.h"
+#include "../support/scene_frames.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
-#include "../support/raw_sql.h"
-#include "../support/scene_frames.h"
 
 extern char** environ;
 
@@ -33,8 +33,8 @@ namespace fs = std::filesystem;
 using namespace test_support;
 
 /// Three scenes, then revisits of the first two and a dark frame: new places and loop closures.
-const std::vector<Step> kSteps = { { 0, 0 }, { 0, 5 },  { 0, 10 }, { 1, 0 },     { 1, 6 }, { 1, 12 },
-                                   { 2, 0 }, { 2, 5 },  { 2, 11 }, { 0, -4 },    { 0, 7 }, { kDark, 0 },
+const std::vector<Step> kSteps = { { 0, 0 },  { 0, 5 }, { 0, 10 }, { 1, 0 },  { 1, 6 }, { 1, 12 },
+                                   { 2, 0 },  { 2, 5 }, { 2, 11 }, { 0, -4 }, { 0, 7 }, { kDark, 0 },
                                    { 1, -5 }, { 1, 9 }, { 3, 0 },  { 3, 6 } };
 /// The environment variables of the helper that is killed mid-run (KilledHelper below).
 constexpr const char* kKillDbVariable = "OMNI_TOPO_SESSION_KILL_DB";
@@ -126,8 +126,8 @@ TEST(MapSession, ARestartedSessionContinuesTheMapWithFrameIndicesAfterIt)
     EXPECT_TRUE(session.continued());
     EXPECT_EQ(session.source(), db);
     EXPECT_EQ(session.map().numFrames(), 9u);
-    EXPECT_EQ(session.map().session(), 1);                 // a new session ...
-    EXPECT_EQ(session.map().currentPlace(), kNoPlace);     // ... with no edge from the last place
+    EXPECT_EQ(session.map().session(), 1);              // a new session ...
+    EXPECT_EQ(session.map().currentPlace(), kNoPlace);  // ... with no edge from the last place
     EXPECT_EQ(session.nextFrameIndex(), 9);
     const auto frames = run(session, 9, kSteps.size());
     EXPECT_EQ(frames.front().result.record.frame, 9);
@@ -229,8 +229,8 @@ TEST(MapSession, ABoundedDatabaseKeepsTheMapInMemoryAndSaysWhatItLacks)
 
     // Closing tries once more, in vain: the bound still holds.
     const SessionClose closed = session.close();
-    EXPECT_NE(closed.catch_up_error.find(concat("lacks the last ", session.health().unsaved_frames, " frames (since frame ",
-                                                first_unsaved, ")")),
+    EXPECT_NE(closed.catch_up_error.find(concat("lacks the last ", session.health().unsaved_frames,
+                                                " frames (since frame ", first_unsaved, ")")),
               std::string::npos)
         << closed.catch_up_error;
     EXPECT_TRUE(closed.close_error.empty()) << closed.close_error;
@@ -250,7 +250,8 @@ TEST(MapSession, TheFirstWriteThatWorksAgainStoresEverythingMissed)
   MapSession session(testParams(), onDatabase(db));
   run(session, 0, 6);
   // A full disk for a while: a file size limit fails the writes (SIGXFSZ ignored, as the node does).
-  struct rlimit old_limit{};
+  struct rlimit old_limit
+  {};
   ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old_limit), 0);
   const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
   struct rlimit full = old_limit;

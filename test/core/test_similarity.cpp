@@ -98,8 +98,8 @@ TEST(DescriptorIndex, ThresholdRatioAndOneToOne)
   base.push_back(b);
   DescriptorIndex index(base, params);
   cv::Mat query;
-  query.push_back(noisy(a, rng));   // matches row 0
-  query.push_back(noisy(a, rng));   // also row 0: one-to-one keeps only the closer one
+  query.push_back(noisy(a, rng));          // matches row 0
+  query.push_back(noisy(a, rng));          // also row 0: one-to-one keeps only the closer one
   query.push_back(randomDescriptor(rng));  // too far from both
   const auto matches = index.match(query);
   ASSERT_EQ(matches.size(), 1u);
@@ -148,7 +148,8 @@ TEST(Similarity, GtmRemovesGeometricOutliers)
   {
     Scene s = makeScene(6, seed);
     SimilarityMeasure measure(MatchParams{}, GtmParams{}, noVerification(), true);
-    const Similarity sim = measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
+    const Similarity sim =
+        measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(s.base, MatchParams{}));
     EXPECT_EQ(sim.tentative, 26);
     for (const auto& m : sim.matches)
       (m.query < 20 ? kept_inliers : kept_outliers)++;
@@ -186,8 +187,11 @@ TEST(Similarity, EmptyImagesHaveZeroSimilarity)
 {
   Scene s = makeScene(0, 3);
   SimilarityMeasure measure(MatchParams{}, GtmParams{}, noVerification(), true);
-  EXPECT_DOUBLE_EQ(measure.compare(IndexedFeatures(emptySet(), MatchParams{}), IndexedFeatures(s.base, MatchParams{})).value, 0.0);
-  EXPECT_DOUBLE_EQ(measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(emptySet(), MatchParams{})).value, 0.0);
+  EXPECT_DOUBLE_EQ(
+      measure.compare(IndexedFeatures(emptySet(), MatchParams{}), IndexedFeatures(s.base, MatchParams{})).value, 0.0);
+  EXPECT_DOUBLE_EQ(
+      measure.compare(IndexedFeatures(s.current, MatchParams{}), IndexedFeatures(emptySet(), MatchParams{})).value,
+      0.0);
 }
 
 TEST(Similarity, FeatureWithoutRegionIsRefusedUntilDropped)

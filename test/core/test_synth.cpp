@@ -48,15 +48,15 @@ bool museumPhotosInstalled()
   return true;
 }
 
-#define REQUIRE_PHOTOS()                                                                                     \
-  if (!photosInstalled())                                                                                    \
+#define REQUIRE_PHOTOS()  \
+  if (!photosInstalled()) \
   GTEST_SKIP() << "no photographs in " << kDefaultTextureDir << " (install mate-backgrounds)"
-#define REQUIRE_MUSEUM_PHOTOS()                                                                              \
-  if (!museumPhotosInstalled())                                                                              \
+#define REQUIRE_MUSEUM_PHOTOS() \
+  if (!museumPhotosInstalled()) \
   GTEST_SKIP() << "the museum's photographs are missing (install lomiri-wallpapers-16.04)"
 /// For the tests over all three worlds.
-#define REQUIRE_ALL_PHOTOS()                                                                                 \
-  REQUIRE_PHOTOS();                                                                                          \
+#define REQUIRE_ALL_PHOTOS() \
+  REQUIRE_PHOTOS();          \
   REQUIRE_MUSEUM_PHOTOS()
 
 SynthOptions smallOptions(const std::string& world)
@@ -289,8 +289,7 @@ TEST(PanoramaRenderer, LightingCurveAndNoise)
     EXPECT_NEAR(centre[c], 127.5, 0.6);
   Lighting cast;
   cast.cast = cv::Vec3d(0.5, 1.0, 1.0);
-  const cv::Vec3b blueless =
-      r.render(w, { 0.0, 0.0, 0.0 }, 0.0, cast, clean()).at<cv::Vec3b>(kH / 2 + 1, kW / 2);
+  const cv::Vec3b blueless = r.render(w, { 0.0, 0.0, 0.0 }, 0.0, cast, clean()).at<cv::Vec3b>(kH / 2 + 1, kW / 2);
   EXPECT_NEAR(blueless[0], 127.5, 0.6);
   EXPECT_EQ(blueless[2], 255);
 
@@ -363,7 +362,7 @@ TEST(Route, FromCornersIsClosedSmoothAndCanCrossItself)
   ASSERT_GT(second, 0.0);
   EXPECT_NEAR(r.heading(second), -M_PI / 2, 1e-6);
   EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 1, 0 } }, 1.0), std::invalid_argument);
-  EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 3, 0 }, { 3, 3 } }, 2.0), std::invalid_argument);  // no room
+  EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 3, 0 }, { 3, 3 } }, 2.0), std::invalid_argument);     // no room
   EXPECT_THROW(Route::fromCorners({ { 0, 0 }, { 5, 0 }, { 0, 0.01 } }, 0.1), std::invalid_argument);  // U-turn
 }
 
@@ -381,9 +380,9 @@ TEST(SensorModel, DefaultChangesNothingOtherwiseVignettesAddsNoiseAndCompresses)
   v.vertical_vignetting = 0.1;
   cv::Mat vig = flat.clone();
   applySensorModel(v, vig, 3);
-  const int mid = 39;  // the horizon row
-  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 125)[0], 160, 1);        // straight ahead: a camera's centre
-  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 150)[0], 160 * 0.8, 1.5);  // a seam
+  const int mid = 39;                                                       // the horizon row
+  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 125)[0], 160, 1);                      // straight ahead: a camera's centre
+  EXPECT_NEAR(vig.at<cv::Vec3b>(mid, 150)[0], 160 * 0.8, 1.5);              // a seam
   EXPECT_LT(vig.at<cv::Vec3b>(0, 125)[0], vig.at<cv::Vec3b>(mid, 125)[0]);  // top row darker
   EXPECT_EQ(cv::norm(vig.col(125 - 50), vig.col(125), cv::NORM_INF), 0.0);  // the next camera alike
 
@@ -763,8 +762,7 @@ TEST_F(SynthWorlds, TunnelIsMuchDarkerThanTheRest)
     ASSERT_GT(s1 - s0, 10.0);  // long enough to matter
     const double mid = 0.5 * (s0 + s1);
     const cv::Point2d pt = w.route.point(mid);
-    const double dark =
-        meanGrey(s.renderPanorama({ pt.x, pt.y, w.route.heading(mid) }, 0.0, Lighting{}, clean()));
+    const double dark = meanGrey(s.renderPanorama({ pt.x, pt.y, w.route.heading(mid) }, 0.0, Lighting{}, clean()));
     double lit = 0.0;
     int n = 0;
     for (double a = s1 + 15.0; a < s0 + w.route.length() - 15.0; a += 20.0, ++n)
@@ -790,9 +788,7 @@ TEST_F(SynthWorlds, AliasedFacadesLookAlikeFromCorrespondingPoses)
     const PanoramaRenderer& r = s.renderer();
     const int c0 = static_cast<int>(r.columnOfAzimuth(-M_PI / 2 + 0.7));
     const int c1 = static_cast<int>(r.columnOfAzimuth(-M_PI / 2 - 0.7));
-    auto band = [&](const Pose2D& p) {
-      return s.renderPanorama(p, 0.0, Lighting{}, clean()).colRange(c0, c1).clone();
-    };
+    auto band = [&](const Pose2D& p) { return s.renderPanorama(p, 0.0, Lighting{}, clean()).colRange(c0, c1).clone(); };
     const cv::Mat a = band(pair.a);
     const double twin = ncc(a, band(pair.b));
     // The same place 15 m further on is a different view.
@@ -1070,9 +1066,7 @@ TEST_F(SynthWorlds, MuseumFramesCarryItsSensorModelAndTheOthersDoNot)
   {
     const int centre = (kW / 2 + k * kW / cameras) % kW;
     const int seam = (centre + kW / (2 * cameras)) % kW;
-    const auto ratio = [&](int col) {
-      return cv::mean(ff.col(col))[0] / std::max(1.0, cv::mean(rf.col(col))[0]);
-    };
+    const auto ratio = [&](int col) { return cv::mean(ff.col(col))[0] / std::max(1.0, cv::mean(rf.col(col))[0]); };
     centre_ratio += ratio(centre) / cameras;
     seam_ratio += ratio(seam) / cameras;
   }

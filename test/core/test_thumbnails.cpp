@@ -15,9 +15,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "../support/raw_sql.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
-#include "../support/raw_sql.h"
 
 namespace omni_topo_slam
 {

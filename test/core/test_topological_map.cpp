@@ -231,7 +231,12 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   map.addFrame(frame(1), false, {}, sim);  // place 1
   map.addFrame(frame(5), false, {}, sim);  // place 2, current
   // ... but only place 1 is a candidate, so it opens a new place instead.
-  const auto d = map.addFrame(frame(2), false, [] { return std::vector<Candidate>{ { 1, -1 } }; }, sim);
+  const auto d = map.addFrame(
+      frame(2), false,
+      [] {
+        return std::vector<Candidate>{ { 1, -1 } };
+      },
+      sim);
   EXPECT_TRUE(d.new_place);
   EXPECT_EQ(map.numPlaces(), 4u);
 }
@@ -479,7 +484,12 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   TopologicalMap map(p);
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);
-  const auto d = map.addFrame(frame(2), false, [] { return std::vector<Candidate>{ { 0, -1 } }; }, sim);
+  const auto d = map.addFrame(
+      frame(2), false,
+      [] {
+        return std::vector<Candidate>{ { 0, -1 } };
+      },
+      sim);
   EXPECT_EQ(d.place, 0);
   EXPECT_TRUE(d.loop_closure);
 }
@@ -602,7 +612,12 @@ TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
   for (FrameIndex f : { 0, 1, 2, 3 })
     map.addFrame(frame(f), false, {}, sim);
   ASSERT_EQ(map.numPlaces(), 2u);
-  const auto d = map.addFrame(frame(4), false, [] { return std::vector<Candidate>{ { 0, -1 } }; }, sim);
+  const auto d = map.addFrame(
+      frame(4), false,
+      [] {
+        return std::vector<Candidate>{ { 0, -1 } };
+      },
+      sim);
   EXPECT_EQ(d.place, 1);
 }
 

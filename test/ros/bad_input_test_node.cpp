@@ -4,9 +4,9 @@
 #include <cstring>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
@@ -86,8 +86,8 @@ TEST_F(BadInput, RawImagesAreRejectedAndCountedWithTheMapIntact)
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>("/bad/image", 20);
   EventLog events(nh, "/bad_raw/place");
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
-                        std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
   double stamp = 1000.0;
   FrameIndex frame = 0;
   std::vector<FrameIndex> accepted;
@@ -146,8 +146,8 @@ TEST_F(BadInput, RawImagesAreRejectedAndCountedWithTheMapIntact)
   EXPECT_NE(events.find(back), nullptr);
 
   // A dark frame without features stays in the current place, with low confidence.
-  sensor_msgs::Image dark = *omni_topo_slam_ros::imageFromCv(cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar::all(3)),
-                                                             headerAt(11.0));
+  sensor_msgs::Image dark =
+      *omni_topo_slam_ros::imageFromCv(cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar::all(3)), headerAt(11.0));
   const FrameIndex dark_frame = sendGood(dark);
   const auto* dark_event = events.find(dark_frame);
   ASSERT_NE(dark_event, nullptr);
@@ -179,8 +179,8 @@ TEST_F(BadInput, UndecodableCompressedImagesAreRejected)
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::CompressedImage>("/bad/cimage/compressed", 20);
   EventLog events(nh, "/bad_compressed/place");
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
-                        std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
   pub.publish(omni_topo_slam_ros::compressedFromCv(texturedImage(kWidth, kHeight, 7), headerAt(1.0), "png"));
   ASSERT_TRUE(events.waitFor(0));
   sensor_msgs::CompressedImage garbage;

@@ -7,9 +7,9 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <sensor_msgs/image_encodings.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sensor_msgs/image_encodings.h>
 
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/frame_queue.h"
@@ -707,8 +707,8 @@ TEST(DebugImage, DrawsBoundariesFeaturesAndInliers)
   ASSERT_EQ(canvas.type(), CV_8UC3);
   ASSERT_EQ(canvas.size(), details.image.size());
   const cv::Vec3b grey(128, 128, 128);
-  EXPECT_NE(canvas.at<cv::Vec3b>(90, 99), grey);   // boundary pixel
-  EXPECT_EQ(canvas.at<cv::Vec3b>(90, 50), grey);   // inside a region
+  EXPECT_NE(canvas.at<cv::Vec3b>(90, 99), grey);  // boundary pixel
+  EXPECT_EQ(canvas.at<cv::Vec3b>(90, 50), grey);  // inside a region
   // Around each feature: the inlier is drawn in green, the other feature in yellow.
   const auto count = [&canvas](cv::Point centre, auto predicate) {
     int n = 0;

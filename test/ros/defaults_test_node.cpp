@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/raw_sql.h"
 #include "omni_topo_slam/ros/map_files.h"
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
-#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
 using omni_topo_slam::test_support::rawSql;

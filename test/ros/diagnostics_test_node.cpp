@@ -87,8 +87,8 @@ TEST(Diagnostics, ASlowInputAndStaleFramesWarnNamingTheirBounds)
   const std::string topic = "/diagnostics_test/slow";
   ros::NodeHandle nh;
   DiagnosticsLog diagnostics(nh);
-  NodeProcess node("diag_slow", topic,
-                   { "database:=", "diagnostics_min_rate_hz:=20", "diagnostics_max_delay:=2" }, dir.file("slow.log"));
+  NodeProcess node("diag_slow", topic, { "database:=", "diagnostics_min_rate_hz:=20", "diagnostics_max_delay:=2" },
+                   dir.file("slow.log"));
   ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("slow.log"));
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>(topic, 10);
   ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0; }, std::chrono::seconds(20)));

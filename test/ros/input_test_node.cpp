@@ -6,8 +6,8 @@
 #include <set>
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <sensor_msgs/CompressedImage.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
@@ -39,7 +39,8 @@ TEST(Input, TheImageTransportLaunchArgumentReadsTheCompressedSubTopic)
   ASSERT_TRUE(ros::service::waitForService("/input_compressed/get_map", ros::Duration(60)));
   ros::Publisher pub = nh.advertise<sensor_msgs::CompressedImage>("/input_test/cam/compressed", 10);
   EventLog events(nh, "/input_compressed/place");
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
   for (int i = 0; i < 2; ++i)
   {
     pub.publish(jpeg(30 + i, 10.0 + i));
@@ -102,8 +103,8 @@ TEST(Input, TheOldTransportKeyStillReadsCompressedImagesAndSaysItIsDeprecated)
     NodeProcess node("input_old_key", topic, { "database:=", "transport:=compressed" }, dir.file("old.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("old.log"));
     EventLog events(nh, node.service("place"));
-    ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
-                          std::chrono::seconds(20)));
+    ASSERT_TRUE(
+        spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
     pub.publish(jpeg(50, 30.0));
     EXPECT_TRUE(events.waitFor(0, 60.0));
     stop(node, dir.file("old.log"));
@@ -121,7 +122,8 @@ TEST(Input, MaxRateSkipsFramesByStamp)
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>(topic, 100);
   EventLog events(nh, node.service("place"));
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
   // 21 frames stamped 0.1 s apart (10 Hz) into a node bounded to 2 Hz: one frame in five.
   std_msgs::Header header;
   for (int i = 0; i <= 20; ++i)

@@ -47,8 +47,8 @@ TEST(Nodelet, LoadedInAManagerItProcessesFrames)
       << "the nodelet did not come up in " << kManager;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 10);
   EventLog events(nh, std::string(kNode) + "/place");
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
-                        std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
 
   // The topics are the nodelet's, published from the manager's process.
   const std::vector<std::string> publishers = publishersOf(std::string(kNode) + "/place");

@@ -54,14 +54,14 @@ TEST(ReadParams, AnEmptyNamespaceGivesTheStructDefaults)
 TEST(ReadParams, EveryScalarTypeIsAccepted)
 {
   ros::NodeHandle pnh = freshNamespace("types");
-  pnh.setParam("mser_max_variation", 1);        // int for a double
-  pnh.setParam("mser_delta", 7.0);              // integral double for an int
-  pnh.setParam("panorama_wrap", false);         // bool
-  pnh.setParam("feature_equalize", 0);          // 0/1 for a bool
-  pnh.setParam("gtm_threshold", "mean");        // text choice
+  pnh.setParam("mser_max_variation", 1);  // int for a double
+  pnh.setParam("mser_delta", 7.0);        // integral double for an int
+  pnh.setParam("panorama_wrap", false);   // bool
+  pnh.setParam("feature_equalize", 0);    // 0/1 for a bool
+  pnh.setParam("gtm_threshold", "mean");  // text choice
   pnh.setParam("image_transport", "compressed");
   pnh.setParam("database", "maps/lab.db");
-  pnh.setParam("join_threshold", 0.1);          // not exact in binary: must survive the text form
+  pnh.setParam("join_threshold", 0.1);  // not exact in binary: must survive the text form
   pnh.setParam("recompute_threshold", 0.1);
   const Params p = readParams(pnh);
   EXPECT_EQ(p.features.mser_max_variation, 1.0);

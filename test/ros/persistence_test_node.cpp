@@ -14,13 +14,13 @@
 
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
-#include <rosgraph_msgs/Log.h>
 #include <rosbag/view.h>
+#include <rosgraph_msgs/Log.h>
 #include <sensor_msgs/Image.h>
 
+#include "../support/raw_sql.h"
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
-#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
 using omni_topo_slam::FrameIndex;
@@ -91,7 +91,8 @@ bool connect(const ros::Publisher& pub, const EventLog& events)
  * result) if half never arrived. The caller checks the exit status.
  */
 std::vector<omni_topo_slam::PlaceEvent> publishAllAndSignalAtHalf(NodeProcess& node,
-                                                                   const std::vector<sensor_msgs::Image>& images, int sig)
+                                                                  const std::vector<sensor_msgs::Image>& images,
+                                                                  int sig)
 {
   const int n = static_cast<int>(images.size());
   ros::NodeHandle nh;
@@ -355,7 +356,8 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   // later place id by one, hence the comparison through a matching of places, not by id.
   const int agreeing = framesInMatchingPlaces(resumed, uninterrupted);
   std::cout << "killed after " << received.size() << " events, " << restored_frames
-            << " frames in the database; places " << resumed.places.size() << " resumed, " << uninterrupted.places.size() << " uninterrupted; frames in "
+            << " frames in the database; places " << resumed.places.size() << " resumed, "
+            << uninterrupted.places.size() << " uninterrupted; frames in "
             << "corresponding places " << agreeing << "/" << n << std::endl;
   EXPECT_LE(std::abs(static_cast<int>(resumed.places.size()) - static_cast<int>(uninterrupted.places.size())), 1);
   EXPECT_GE(agreeing, 0.9 * n);
@@ -434,8 +436,8 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
       wrong << " " << std::lround(nearest);
   }
   std::cout << "session 1: " << lap[0].size() << " frames, session 2: " << lap[1].size() << " frames; places "
-            << map.places.size() << "; session-2 frames in session-1 places " << joined << ", within 10 m "
-            << correct << "; the others' nearest session-1 member (m):" << wrong.str() << std::endl;
+            << map.places.size() << "; session-2 frames in session-1 places " << joined << ", within 10 m " << correct
+            << "; the others' nearest session-1 member (m):" << wrong.str() << std::endl;
   // Measured: 93 session-2 frames joined session-1 places, 77 of them (83 %) within 10 m, the
   // others mostly 11-25 m away (places are long stretches of the route; a few are false loop
   // closures). One node on both laps in one session gives the same figures (91 and 75, 82 %,
@@ -531,7 +533,8 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
 
     // A clear error naming the database, the frame and the cause.
     EXPECT_TRUE(rosout.waitFor("/" + name, rosgraph_msgs::Log::ERROR,
-                               { db, "frame " + std::to_string(first_unsaved) + " is not stored", "disk is full" }, 10.0))
+                               { db, "frame " + std::to_string(first_unsaved) + " is not stored", "disk is full" },
+                               10.0))
         << rosout.all();
 
     // A save to another path holds the whole map in memory.
@@ -553,8 +556,9 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   EXPECT_TRUE(integrityOk(elsewhere));
   EXPECT_EQ(storedAssignment(elsewhere), assignment(map));
   // Every place's picture too, those of the places the full database lacks included.
-  EXPECT_EQ(rawSql(elsewhere, "SELECT COUNT(*) FROM places JOIN thumbnails ON thumbnails.frame = places.representative"),
-            rawSql(elsewhere, "SELECT COUNT(*) FROM places"));
+  EXPECT_EQ(
+      rawSql(elsewhere, "SELECT COUNT(*) FROM places JOIN thumbnails ON thumbnails.frame = places.representative"),
+      rawSql(elsewhere, "SELECT COUNT(*) FROM places"));
 
   // Both files load as maps: a node continues the database (no bound now) where it stopped.
   const std::size_t stored_frames = storedAssignment(db).size();

@@ -9,10 +9,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../support/raw_sql.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
-#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
 using omni_topo_slam::test_support::rawSql;
@@ -96,9 +96,9 @@ TEST(PlaceImages, EveryPlaceShowsItsRepresentativeFromTheDatabaseAfterARestartAn
   {
     NodeProcess node("places_db", kImageTopic, {}, home.file("db.log"), home.path());
     ASSERT_TRUE(node.waitUntilUp()) << readText(home.file("db.log"));
-    ASSERT_EQ(playScenes("/places_db", kImageTopic, { kFirstSeed, kFirstSeed + 1, kFirstSeed + 2, kFirstSeed + 3 }, 0)
-                  .size(),
-              4u);
+    ASSERT_EQ(
+        playScenes("/places_db", kImageTopic, { kFirstSeed, kFirstSeed + 1, kFirstSeed + 2, kFirstSeed + 3 }, 0).size(),
+        4u);
     map = getMap(node);
     ASSERT_EQ(map.places.size(), 4u) << "four unrelated scenes should make four places";
     for (const auto& place : map.places)

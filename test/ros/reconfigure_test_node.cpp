@@ -33,9 +33,9 @@ constexpr const char* kNodelet = "/reconfigure_nodelet";
 constexpr const char* kManager = "/reconfigure_manager";
 
 /// The parameters cfg/TopoSlam.cfg makes live.
-const std::set<std::string> kLive = { "join_threshold", "recompute_threshold", "loop_consistency",
-                                      "jump_margin",    "loop_min_coverage",   "member_anchor",
-                                      "established_gap", "process_every_n",    "max_rate_hz" };
+const std::set<std::string> kLive = { "join_threshold",  "recompute_threshold", "loop_consistency",
+                                      "jump_margin",     "loop_min_coverage",   "member_anchor",
+                                      "established_gap", "process_every_n",     "max_rate_hz" };
 
 /** @brief A number parameter as the registry declares it. */
 struct Registered
@@ -73,7 +73,8 @@ double valueOf(const dynamic_reconfigure::Config& config, const std::string& nam
 
 /// Calls `node`/set_parameters with these values (none: reads the config) and returns the
 /// config the node answers with.
-dynamic_reconfigure::Config reconfigure(const std::string& node, const std::vector<std::pair<std::string, double>>& doubles,
+dynamic_reconfigure::Config reconfigure(const std::string& node,
+                                        const std::vector<std::pair<std::string, double>>& doubles,
                                         const std::vector<std::pair<std::string, int>>& ints = {})
 {
   dynamic_reconfigure::Reconfigure srv;
@@ -151,8 +152,8 @@ public:
   explicit Player(const std::string& node)
     : pub_(nh_.advertise<sensor_msgs::Image>(kImageTopic, 10)), events_(nh_, node + "/place")
   {
-    connected_ = spinUntil([&] { return pub_.getNumSubscribers() > 0 && events_.publishers() > 0; },
-                           std::chrono::seconds(20));
+    connected_ =
+        spinUntil([&] { return pub_.getNumSubscribers() > 0 && events_.publishers() > 0; }, std::chrono::seconds(20));
   }
   bool connected() const { return connected_; }
   /// Publishes the next image (frame index = images published so far); with `expect_event`
@@ -289,8 +290,8 @@ TEST(Reconfigure, TheNodeletServesTheRegistrysParametersFromItsOwnValues)
   EXPECT_TRUE(nh.getParam(node + "/join_threshold", stored));
   EXPECT_EQ(stored, 0.3);
   // A nodelet logs under its manager's name.
-  EXPECT_TRUE(rosout.waitFor(kManager, rosgraph_msgs::Log::INFO, { "join_threshold 0.25 -> 0.3", "loop_consistency 2 -> 3" },
-                             10.0))
+  EXPECT_TRUE(rosout.waitFor(kManager, rosgraph_msgs::Log::INFO,
+                             { "join_threshold 0.25 -> 0.3", "loop_consistency 2 -> 3" }, 10.0))
       << rosout.all();
   // Read back: the values stay.
   config = reconfigure(node, {});

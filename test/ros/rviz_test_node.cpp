@@ -115,7 +115,8 @@ TEST(PlaceFrame, WithoutTfTheFixedFrameExistsAndThePlaceFrameSitsAtTheCurrentPla
   visualization_msgs::MarkerArray markers;
   ros::Subscriber markers_sub = nh.subscribe<visualization_msgs::MarkerArray>(
       std::string(kNode) + "/markers", 10, [&](const visualization_msgs::MarkerArray::ConstPtr& m) { markers = *m; });
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
+  ASSERT_TRUE(
+      spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
   // Four unrelated scenes: four places, the last one current (far from the spiral's origin).
   std_msgs::Header header;
   header.stamp = ros::Time(50.0);
@@ -149,7 +150,8 @@ TEST(PlaceFrame, WithoutTfTheFixedFrameExistsAndThePlaceFrameSitsAtTheCurrentPla
         if (!buffer.canTransform(fixed, place_frame, ros::Time(0)))
           return false;
         t = buffer.lookupTransform(fixed, place_frame, ros::Time(0));
-        return std::abs(t.transform.translation.x - drawn.x) < 1e-6 && std::abs(t.transform.translation.y - drawn.y) < 1e-6;
+        return std::abs(t.transform.translation.x - drawn.x) < 1e-6 &&
+               std::abs(t.transform.translation.y - drawn.y) < 1e-6;
       },
       std::chrono::seconds(10)))
       << "place frame at " << t.transform.translation.x << ", " << t.transform.translation.y << "; current place "

@@ -16,11 +16,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <functional>
 #include <map>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -28,11 +28,11 @@
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <ros/service.h>
 #include <rosgraph_msgs/Log.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <ros/ros.h>
-#include <ros/service.h>
 
 #include "omni_topo_slam/core/types.h"
 #include "omni_topo_slam/ros/conversions.h"
@@ -276,7 +276,8 @@ public:
     {
       if (m.name != node || m.level != level)
         continue;
-      if (std::all_of(words.begin(), words.end(), [&](const std::string& w) { return m.msg.find(w) != std::string::npos; }))
+      if (std::all_of(words.begin(), words.end(),
+                      [&](const std::string& w) { return m.msg.find(w) != std::string::npos; }))
         ++n;
     }
     return n;
@@ -300,8 +301,7 @@ private:
 class EventLog
 {
 public:
-  EventLog(ros::NodeHandle& nh, const std::string& topic)
-    : sub_(nh.subscribe(topic, 1000, &EventLog::callback, this))
+  EventLog(ros::NodeHandle& nh, const std::string& topic) : sub_(nh.subscribe(topic, 1000, &EventLog::callback, this))
   {
   }
   /// Waits for an event of frame `frame` (true) or the timeout (false).
@@ -333,9 +333,9 @@ private:
  * adding a test failure when the node does not connect or an event does not come.
  */
 inline std::vector<omni_topo_slam::PlaceEvent> playScenes(const std::string& node, const std::string& topic,
-                                                           const std::vector<unsigned>& seeds,
-                                                           omni_topo_slam::FrameIndex first, double t0 = 100.0,
-                                                           double period_s = 1.0, int width = 512, int height = 155)
+                                                          const std::vector<unsigned>& seeds,
+                                                          omni_topo_slam::FrameIndex first, double t0 = 100.0,
+                                                          double period_s = 1.0, int width = 512, int height = 155)
 {
   ros::NodeHandle nh;
   ros::Publisher pub = nh.advertise<sensor_msgs::Image>(topic, 10);

@@ -8,17 +8,17 @@
 
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
-#include <opencv2/imgcodecs.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <tf2/utils.h>
+#include <opencv2/imgcodecs.hpp>
 
+#include "../support/raw_sql.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
 #include "test_support.h"
-#include "../support/raw_sql.h"
 
 using namespace omni_topo_slam_test;
 using omni_topo_slam::test_support::rawSql;
@@ -69,9 +69,10 @@ const Bag& bag()
   b.path = b.dir->file("campus.bag");
   b.gt_csv = b.dir->file("gt.csv");
   // The `--opt=value` form on purpose.
-  const ToolRun made = runCaptured(*b.dir, "make_synthetic_bag",
-                                   { "--world=campus", "--laps=1", "--width=512", "--height=155",
-                                     "--frames=" + std::to_string(kFrames), "--out=" + b.path, "--gt-csv=" + b.gt_csv });
+  const ToolRun made =
+      runCaptured(*b.dir, "make_synthetic_bag",
+                  { "--world=campus", "--laps=1", "--width=512", "--height=155", "--frames=" + std::to_string(kFrames),
+                    "--out=" + b.path, "--gt-csv=" + b.gt_csv });
   if (made.status != 0)
   {
     b.error = "make_synthetic_bag failed: " + made.err;
@@ -119,8 +120,10 @@ TEST(Tools, EveryToolPrintsTheSameHelpAndRefusesABadCommandLineWithExitStatus2)
     }
   }
   // Integers are integers.
-  for (const auto& [tool, option] : std::vector<std::pair<std::string, std::string>>{
-           { "make_synthetic_bag", "--laps=2.5" }, { "topo_slam_offline", "--max-frames=1e3" }, { "query_place", "--frame=x" } })
+  for (const auto& [tool, option] :
+       std::vector<std::pair<std::string, std::string>>{ { "make_synthetic_bag", "--laps=2.5" },
+                                                         { "topo_slam_offline", "--max-frames=1e3" },
+                                                         { "query_place", "--frame=x" } })
   {
     const ToolRun run = runCaptured(dir, tool, { option });
     EXPECT_EQ(run.status, 2) << tool << " " << option;
@@ -159,7 +162,8 @@ TEST(Tools, TheOfflineMapOfABagTakesItsPosesFromTheBagsTf)
             rawSql(db, "SELECT COUNT(*) FROM places"));
 
   // Without the frames: no poses, and a hint that the bag has tf.
-  const ToolRun plain = runCaptured(*b.dir, "topo_slam_offline", { "--bag", b.path, "--out-map", b.dir->file("plain.json") });
+  const ToolRun plain =
+      runCaptured(*b.dir, "topo_slam_offline", { "--bag", b.path, "--out-map", b.dir->file("plain.json") });
   ASSERT_EQ(plain.status, 0) << plain.err;
   EXPECT_NE(plain.err.find("give --map-frame and --base-frame"), std::string::npos) << plain.err;
   for (const auto& f : omni_topo_slam::readMapJson(b.dir->file("plain.json")).frames)
@@ -170,17 +174,17 @@ TEST(Tools, EvaluateMapScoresADatabaseAsItScoresTheSameMapsJson)
 {
   const Bag& b = bag();
   ASSERT_EQ(b.error, "");
-  const ToolRun offline = runCaptured(*b.dir, "topo_slam_offline",
-                                      { "--bag=" + b.path, "--out-map=" + b.dir->file("eval.json"),
-                                        "--db=" + b.dir->file("eval.db") });
+  const ToolRun offline =
+      runCaptured(*b.dir, "topo_slam_offline",
+                  { "--bag=" + b.path, "--out-map=" + b.dir->file("eval.json"), "--db=" + b.dir->file("eval.db") });
   ASSERT_EQ(offline.status, 0) << offline.err;
-  const ToolRun from_json = runCaptured(*b.dir, "evaluate_map",
-                                        { "--map=" + b.dir->file("eval.json"), "--gt=" + b.gt_csv,
-                                          "--out=" + b.dir->file("from_json.json") });
+  const ToolRun from_json = runCaptured(
+      *b.dir, "evaluate_map",
+      { "--map=" + b.dir->file("eval.json"), "--gt=" + b.gt_csv, "--out=" + b.dir->file("from_json.json") });
   ASSERT_EQ(from_json.status, 0) << from_json.err;
-  const ToolRun from_db = runCaptured(*b.dir, "evaluate_map",
-                                      { "--map=" + b.dir->file("eval.db"), "--gt=" + b.gt_csv,
-                                        "--out=" + b.dir->file("from_db.json") });
+  const ToolRun from_db =
+      runCaptured(*b.dir, "evaluate_map",
+                  { "--map=" + b.dir->file("eval.db"), "--gt=" + b.gt_csv, "--out=" + b.dir->file("from_db.json") });
   ASSERT_EQ(from_db.status, 0) << from_db.err;
   const std::string metrics = readText(b.dir->file("from_json.json"));
   EXPECT_NE(metrics.find("revisit_precision"), std::string::npos) << metrics;
@@ -198,8 +202,8 @@ TEST(Tools, QueryPlaceReadsRawAndCompressedBagsAndImageFiles)
     ros::NodeHandle nh;
     ros::Publisher pub = nh.advertise<sensor_msgs::Image>(topic, 10);
     EventLog events(nh, node.service("place"));
-    ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; },
-                          std::chrono::seconds(20)));
+    ASSERT_TRUE(
+        spinUntil([&] { return pub.getNumSubscribers() > 0 && events.publishers() > 0; }, std::chrono::seconds(20)));
     for (int i = 0; i < kFrames; ++i)
     {
       pub.publish(b.images[i]);
@@ -237,14 +241,17 @@ TEST(Tools, QueryPlaceReadsRawAndCompressedBagsAndImageFiles)
 
   const std::string node_arg = "--node=/tools_slam";
   for (const std::vector<std::string>& args :
-       { std::vector<std::string>{ "--bag=" + b.path, "--frame=" + std::to_string(kQueried), node_arg, "--max-results=3" },
+       { std::vector<std::string>{ "--bag=" + b.path, "--frame=" + std::to_string(kQueried), node_arg,
+                                   "--max-results=3" },
          std::vector<std::string>{ "--bag=" + compressed_bag, "--topic=/camera/image_raw/compressed",
                                    "--frame=" + std::to_string(kQueried), node_arg, "--max-results=3" },
          std::vector<std::string>{ "--image=" + file, node_arg, "--max-results=3" } })
   {
     const ToolRun run = runCaptured(*b.dir, "query_place", args);
     EXPECT_EQ(run.status, 0) << args[0] << ": " << run.err;
-    EXPECT_NE(run.out.find(expected.str()), std::string::npos) << args[0] << ":\n" << run.out << "expected\n" << expected.str();
+    EXPECT_NE(run.out.find(expected.str()), std::string::npos) << args[0] << ":\n"
+                                                               << run.out << "expected\n"
+                                                               << expected.str();
   }
   // A frame the bag does not have: a runtime error naming it.
   const ToolRun missing = runCaptured(*b.dir, "query_place", { "--bag=" + b.path, "--frame=999", node_arg });

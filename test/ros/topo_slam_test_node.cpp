@@ -50,13 +50,13 @@ struct PlayedBag
   std::vector<sensor_msgs::Image> images;
   std::vector<nav_msgs::Odometry> odometry;
   std::vector<omni_topo_slam::PlaceEvent> events;
-  omni_topo_slam::TopologicalMapMsg map;         ///< get_map after the last frame
-  omni_topo_slam::TopologicalMapMsg latched;     ///< the last ~map message
-  visualization_msgs::MarkerArray markers;       ///< the last ~markers message
+  omni_topo_slam::TopologicalMapMsg map;      ///< get_map after the last frame
+  omni_topo_slam::TopologicalMapMsg latched;  ///< the last ~map message
+  visualization_msgs::MarkerArray markers;    ///< the last ~markers message
   int debug_images = 0;
   sensor_msgs::Image last_debug;
   std::vector<diagnostic_msgs::DiagnosticStatus> diagnostics;
-  std::string error;                             ///< set if the run itself failed
+  std::string error;  ///< set if the run itself failed
 };
 
 PlayedBag& run()
@@ -111,11 +111,11 @@ void playBag()
       service("map"), 10, [&r](const omni_topo_slam::TopologicalMapMsg::ConstPtr& m) { r.latched = *m; });
   ros::Subscriber markers_sub = nh.subscribe<visualization_msgs::MarkerArray>(
       service("markers"), 10, [&r](const visualization_msgs::MarkerArray::ConstPtr& m) { r.markers = *m; });
-  ros::Subscriber debug_sub = nh.subscribe<sensor_msgs::Image>(service("debug_image"), 10,
-                                                               [&r](const sensor_msgs::Image::ConstPtr& m) {
-                                                                 ++r.debug_images;
-                                                                 r.last_debug = *m;
-                                                               });
+  ros::Subscriber debug_sub =
+      nh.subscribe<sensor_msgs::Image>(service("debug_image"), 10, [&r](const sensor_msgs::Image::ConstPtr& m) {
+        ++r.debug_images;
+        r.last_debug = *m;
+      });
   ros::Subscriber diagnostics_sub = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
       "/diagnostics", 10, [&r](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
         for (const auto& s : m->status)
@@ -151,9 +151,9 @@ void playBag()
   spinUntil([&] { return r.latched.frames_processed == kFrames; }, std::chrono::seconds(10));
   spinUntil(
       [&] {
-        return std::count_if(r.markers.markers.begin(), r.markers.markers.end(),
-                             [](const auto& m) { return m.ns == "places"; }) ==
-               static_cast<long>(r.latched.places.size());
+        return std::count_if(r.markers.markers.begin(), r.markers.markers.end(), [](const auto& m) {
+                 return m.ns == "places";
+               }) == static_cast<long>(r.latched.places.size());
       },
       std::chrono::seconds(5));
   spinUntil([&] { return !r.diagnostics.empty(); }, std::chrono::seconds(5));
@@ -186,9 +186,9 @@ const nav_msgs::Odometry& odometryAt(const ros::Time& stamp)
 constexpr const char* kOwnImageTopic = "/own/image_raw";
 std::unique_ptr<NodeProcess> ownNode(const std::string& name)
 {
-  auto node = std::make_unique<NodeProcess>(
-      name, kOwnImageTopic, std::vector<std::string>{ "database:=", "allow_any_path:=true" },
-      run().dir->file(name + ".log"));
+  auto node = std::make_unique<NodeProcess>(name, kOwnImageTopic,
+                                            std::vector<std::string>{ "database:=", "allow_any_path:=true" },
+                                            run().dir->file(name + ".log"));
   if (!node->waitUntilUp())
   {
     ADD_FAILURE() << name << " did not come up: " << readText(run().dir->file(name + ".log"));
@@ -351,7 +351,8 @@ TEST_F(TopoSlamNode, QueryWithABagFrameReturnsItsPlaceAndLeavesTheMap)
   const PlayedBag& r = run();
   // The representatives of the three largest places.
   std::vector<omni_topo_slam::PlaceMsg> places = r.map.places;
-  std::sort(places.begin(), places.end(), [](const auto& a, const auto& b) { return a.members.size() > b.members.size(); });
+  std::sort(places.begin(), places.end(),
+            [](const auto& a, const auto& b) { return a.members.size() > b.members.size(); });
   places.resize(std::min<std::size_t>(3, places.size()));
   for (const auto& place : places)
   {
@@ -378,8 +379,8 @@ TEST_F(TopoSlamNode, TheOfflineToolBuildsTheSameMapFromTheBag)
   const PlayedBag& r = run();
   ASSERT_FALSE(r.config.empty());
   const std::string json = r.dir->file("offline.json");
-  ASSERT_EQ(runTool("topo_slam_offline", { "--bag", r.bag, "--topic", kImageTopic, "--config", r.config, "--out-map",
-                                           json, "--quiet" }),
+  ASSERT_EQ(runTool("topo_slam_offline",
+                    { "--bag", r.bag, "--topic", kImageTopic, "--config", r.config, "--out-map", json, "--quiet" }),
             0);
   const omni_topo_slam::MapSnapshot offline = omni_topo_slam::readMapJson(json);
   ASSERT_EQ(offline.frames.size(), static_cast<std::size_t>(kFrames));
@@ -421,8 +422,8 @@ TEST_F(TopoSlamNode, BadServiceArgumentsFailWithAReasonAndChangeNothing)
   EXPECT_FALSE(label.response.success);
   EXPECT_NE(label.response.message.find("9999"), std::string::npos) << label.response.message;
 
-  for (const std::string& path : { std::string(), r.dir->path(), r.dir->file("missing/map.json"),
-                                   r.dir->file("map.txt") })
+  for (const std::string& path :
+       { std::string(), r.dir->path(), r.dir->file("missing/map.json"), r.dir->file("map.txt") })
   {
     omni_topo_slam::SaveMap save;
     save.request.path = path;
@@ -563,8 +564,9 @@ TEST_F(TopoSlamNode, DiagnosticsReportTheFramesDroppedWhenTheInputIsTooFast)
               if (kv.key.rfind("frames ", 0) == 0)
                 counters[kv.key] = std::stol(kv.value);
       });
-  ASSERT_TRUE(spinUntil([&] { return image_pub.getNumSubscribers() > 0 && events.publishers() > 0 && !counters.empty(); },
-                        std::chrono::seconds(15)));
+  ASSERT_TRUE(
+      spinUntil([&] { return image_pub.getNumSubscribers() > 0 && events.publishers() > 0 && !counters.empty(); },
+                std::chrono::seconds(15)));
   const auto before = counters;
   for (int i = 0; i < kBurst; ++i)
   {

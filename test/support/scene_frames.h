@@ -42,7 +42,8 @@ inline cv::Mat makeScene(unsigned seed)
     if (rng.uniform(0, 2) == 0)
       cv::rectangle(img, r, colour, cv::FILLED);
     else
-      cv::ellipse(img, cv::RotatedRect(cv::Point2f(r.x + w / 2.f, r.y + h / 2.f), cv::Size2f(w, h), rng.uniform(0.f, 180.f)),
+      cv::ellipse(img,
+                  cv::RotatedRect(cv::Point2f(r.x + w / 2.f, r.y + h / 2.f), cv::Size2f(w, h), rng.uniform(0.f, 180.f)),
                   colour, cv::FILLED);
   }
   return img;
@@ -99,19 +100,20 @@ inline FrameInput frameInput(const Step& step, FrameIndex frame)
   in.frame = frame;
   // Every fifth frame has no pose (no tf): both cases must survive storage.
   if (frame % 5 != 4)
-    in.pose = Pose2D{ 0.5 * static_cast<double>(frame), -0.25 * static_cast<double>(frame), 0.01 * static_cast<double>(frame) };
+    in.pose = Pose2D{ 0.5 * static_cast<double>(frame), -0.25 * static_cast<double>(frame),
+                      0.01 * static_cast<double>(frame) };
   return in;
 }
 
 inline Params testParams()
 {
   Params p;
-  p.features.width = 0;             // small images: features at full resolution
-  p.segmentation.enabled = false;   // one region per image (regions are tested on hand-made features)
-  p.features.max_features = 150;    // quick matching; still clear places (C of 0.2-0.35 within one)
-  p.features.mask_bottom = 0.0;     // the scenes are photos, not a robot's view with ground below
-  p.features.equalize_clip = 0.0;   // plain equalisation, as the scenes were designed with
-  p.map.max_member_features = 3;    // members are evicted (released) within a few frames
+  p.features.width = 0;            // small images: features at full resolution
+  p.segmentation.enabled = false;  // one region per image (regions are tested on hand-made features)
+  p.features.max_features = 150;   // quick matching; still clear places (C of 0.2-0.35 within one)
+  p.features.mask_bottom = 0.0;    // the scenes are photos, not a robot's view with ground below
+  p.features.equalize_clip = 0.0;  // plain equalisation, as the scenes were designed with
+  p.map.max_member_features = 3;   // members are evicted (released) within a few frames
   // Loops close on the first frame that sees them: the evidence streak of a pending jump is not
   // stored, so only then does a restored pipeline decide every next frame as the original.
   p.map.loop_consistency = 1;

@@ -35,7 +35,7 @@ struct MapState
   std::map<PlaceId, std::vector<FrameIndex>> kept;
   std::map<PlaceId, MemberSimilarities> sims;  ///< per place, C among its kept members
   FeatureMap features;                         ///< the features of every kept member
-  int session = 0;  ///< the last mapping session (a session may have opened no place)
+  int session = 0;                             ///< the last mapping session (a session may have opened no place)
 };
 
 /** @brief What the pipeline measured for one frame beyond its record (FrameResult's counts). */

@@ -23,32 +23,33 @@ namespace omni_topo_slam
 /** @brief MSER detection and SIFT description. */
 struct FeatureParams
 {
-  int width = 1024;                   ///< features are extracted on a copy this wide (px; 0 = input size)
-  int mser_delta = 5;                 ///< MSER stability step (grey levels)
-  int mser_min_area = 30;             ///< smallest MSER (px, at the feature scale)
-  double mser_max_area = 0.015;       ///< largest MSER as a fraction of the image area
-  double mser_max_variation = 0.25;   ///< MSER maximal relative area variation
-  double noise_floor = 0.8;           ///< MSER steps stay >= this x the flattest areas' noise, equalisation gain included (0 = off)
-  int fine_delta = 3;                 ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
-  int fine_min_area = 10;             ///< smallest region of the second pass (px, at the feature scale)
-  int fine_below = 150;               ///< the second pass runs when the first keeps fewer features than this
-  double fine_texture = 0.55;         ///< frames with less than this share of structured blocks get only the finer pass
-  int max_features = 1500;            ///< keep at most this many (largest first); 0 = all
-  bool equalize = true;               ///< histogram-equalise the grey image before MSER (lighting)
-  double equalize_clip = 2.0;         ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
-  double mask_bottom = 0.3;           ///< bottom fraction of the rows without features (ground, robot body)
-  bool affine_patches = true;         ///< describe each region on its affine-normalised patch (else an upright circle)
+  int width = 1024;                  ///< features are extracted on a copy this wide (px; 0 = input size)
+  int mser_delta = 5;                ///< MSER stability step (grey levels)
+  int mser_min_area = 30;            ///< smallest MSER (px, at the feature scale)
+  double mser_max_area = 0.015;      ///< largest MSER as a fraction of the image area
+  double mser_max_variation = 0.25;  ///< MSER maximal relative area variation
+  double noise_floor =
+      0.8;             ///< MSER steps stay >= this x the flattest areas' noise, equalisation gain included (0 = off)
+  int fine_delta = 3;  ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
+  int fine_min_area = 10;      ///< smallest region of the second pass (px, at the feature scale)
+  int fine_below = 150;        ///< the second pass runs when the first keeps fewer features than this
+  double fine_texture = 0.55;  ///< frames with less than this share of structured blocks get only the finer pass
+  int max_features = 1500;     ///< keep at most this many (largest first); 0 = all
+  bool equalize = true;        ///< histogram-equalise the grey image before MSER (lighting)
+  double equalize_clip = 2.0;  ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
+  double mask_bottom = 0.3;    ///< bottom fraction of the rows without features (ground, robot body)
+  bool affine_patches = true;  ///< describe each region on its affine-normalised patch (else an upright circle)
 };
 
 /** @brief Descriptor matching through the FLANN KD-tree. */
 struct MatchParams
 {
-  double max_distance = 250.0;        ///< largest L2 distance of a tentative match (SIFT units)
-  double ratio = 0.8;                 ///< Lowe ratio: best < ratio * second best (1 = off)
-  int kdtree_trees = 4;               ///< randomised KD-trees in the index
-  int kdtree_checks = 64;             ///< leaves visited per query
-  int rank_checks = 64;               ///< leaves visited per query of the place index (ranking candidates)
-  int rank_views = 4;                 ///< views per place in the place index (its representative and the members that bound it)
+  double max_distance = 250.0;  ///< largest L2 distance of a tentative match (SIFT units)
+  double ratio = 0.8;           ///< Lowe ratio: best < ratio * second best (1 = off)
+  int kdtree_trees = 4;         ///< randomised KD-trees in the index
+  int kdtree_checks = 64;       ///< leaves visited per query
+  int rank_checks = 64;         ///< leaves visited per query of the place index (ranking candidates)
+  int rank_views = 4;  ///< views per place in the place index (its representative and the members that bound it)
 };
 
 /** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
@@ -60,35 +61,37 @@ struct MapParams
   int max_member_features = 12;       ///< members per place whose features are kept for R updates
   int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
   int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
-  int loop_consistency = 2;           ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
-  int member_checks = 3;              ///< members bounding the current place (its views) compared when its R fails (0 = R only)
-  double member_anchor = 0.5;         ///< joining through a member needs C(I, R) >= this * join_threshold
-  double established_gap = 15.0;      ///< s: a matching rival last seen this long before the current place opened wins
-  double jump_margin = 1.25;          ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
-  double loop_min_coverage = 0.5;     ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
-  bool absorb_duplicates = true;      ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
-  bool wrap = true;                   ///< panoramas wrap in x (circular geometry everywhere)
+  int loop_consistency = 2;  ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
+  int member_checks = 3;     ///< members bounding the current place (its views) compared when its R fails (0 = R only)
+  double member_anchor = 0.5;     ///< joining through a member needs C(I, R) >= this * join_threshold
+  double established_gap = 15.0;  ///< s: a matching rival last seen this long before the current place opened wins
+  double jump_margin = 1.25;      ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
+  double loop_min_coverage =
+      0.5;  ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
+  bool absorb_duplicates =
+      true;          ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
+  bool wrap = true;  ///< panoramas wrap in x (circular geometry everywhere)
 };
 
 /** @brief How frames reach the pipeline and where the map is kept. */
 struct RuntimeParams
 {
   std::string image_transport = "raw";  ///< "raw" (sensor_msgs/Image) or "compressed" (<image>/compressed)
-  int process_every_n = 1;            ///< process one frame in n (1 = every frame)
-  double max_rate_hz = 0.0;           ///< Hz: frames closer in stamp to the last processed one are skipped (0 = all)
-  int queue_size = 5;                 ///< frames waiting for the worker; the oldest is dropped
-  std::string map_frame = "";         ///< tf frame of poses ("" = no tf lookups)
-  std::string base_frame = "";        ///< robot frame looked up in map_frame
-  double tf_timeout = 0.1;            ///< s to wait for a transform at a frame's stamp
+  int process_every_n = 1;              ///< process one frame in n (1 = every frame)
+  double max_rate_hz = 0.0;             ///< Hz: frames closer in stamp to the last processed one are skipped (0 = all)
+  int queue_size = 5;                   ///< frames waiting for the worker; the oldest is dropped
+  std::string map_frame = "";           ///< tf frame of poses ("" = no tf lookups)
+  std::string base_frame = "";          ///< robot frame looked up in map_frame
+  double tf_timeout = 0.1;              ///< s to wait for a transform at a frame's stamp
   std::string place_frame = "topo_slam_place";  ///< tf frame broadcast at the current place ("" = none)
-  std::string mode = "mapping";       ///< "mapping" or "localization" (frames only recognised, map unchanged)
+  std::string mode = "mapping";                 ///< "mapping" or "localization" (frames only recognised, map unchanged)
   std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< SQLite map file ("" = memory only)
-  bool new_map = false;               ///< start a new map: an existing database is moved aside first
-  bool read_only = false;             ///< localise on the database without writing it
-  double database_max_mb = 0.0;       ///< MB (10^6 bytes) the database may grow to (0 = no bound)
+  bool new_map = false;                                 ///< start a new map: an existing database is moved aside first
+  bool read_only = false;                               ///< localise on the database without writing it
+  double database_max_mb = 0.0;                         ///< MB (10^6 bytes) the database may grow to (0 = no bound)
   std::string map_folder = "$ROS_HOME/omni_topo_slam";  ///< the only folder ~save_map / ~load_map use
-  bool allow_any_path = false;        ///< ~save_map / ~load_map may use paths outside map_folder
-  int thumbnail_width = 320;          ///< px: width of the JPEG thumbnail of each kept member (0 = none)
+  bool allow_any_path = false;                          ///< ~save_map / ~load_map may use paths outside map_folder
+  int thumbnail_width = 320;             ///< px: width of the JPEG thumbnail of each kept member (0 = none)
   double diagnostics_min_rate_hz = 1.0;  ///< Hz: a slower input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_rate_hz = 0.0;  ///< Hz: a faster input is WARN on /diagnostics (0 = no bound)
   double diagnostics_max_delay = 2.0;    ///< s from a frame's stamp to its processing beyond which /diagnostics WARN
@@ -109,9 +112,9 @@ struct Params
 /** @brief Static description of one parameter. */
 struct ParamInfo
 {
-  const char* key;   ///< flat name: YAML key and ROS private parameter name
-  const char* unit;  ///< unit or "" for plain numbers, "bool", "text"
-  const char* doc;   ///< one line of meaning
+  const char* key;                                        ///< flat name: YAML key and ROS private parameter name
+  const char* unit;                                       ///< unit or "" for plain numbers, "bool", "text"
+  const char* doc;                                        ///< one line of meaning
   double min = -std::numeric_limits<double>::infinity();  ///< numbers: smallest allowed
   double max = std::numeric_limits<double>::infinity();   ///< numbers: largest allowed
   std::vector<std::string> choices = {};                  ///< texts: allowed values (empty = any)
@@ -126,14 +129,13 @@ void visitParams(P& p, Visitor&& visit)
 {
   constexpr double inf = std::numeric_limits<double>::infinity();
   // Features
-  visit(ParamInfo{ "feature_width", "px", "features are extracted on the frame resized to this width (0 = as is)",
-                   0, 16384 },
+  visit(ParamInfo{ "feature_width", "px", "features are extracted on the frame resized to this width (0 = as is)", 0,
+                   16384 },
         p.features.width);
   visit(ParamInfo{ "mser_delta", "grey levels", "MSER stability step", 1, 255 }, p.features.mser_delta);
   visit(ParamInfo{ "mser_min_area", "px", "smallest MSER region at the feature scale", 1, 1e6 },
         p.features.mser_min_area);
-  visit(ParamInfo{ "mser_max_area", "fraction", "largest MSER region as a fraction of the image area",
-                   1e-5, 1.0 },
+  visit(ParamInfo{ "mser_max_area", "fraction", "largest MSER region as a fraction of the image area", 1e-5, 1.0 },
         p.features.mser_max_area);
   visit(ParamInfo{ "mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
         p.features.mser_max_variation);
@@ -146,20 +148,22 @@ void visitParams(P& p, Visitor&& visit)
                    "MSER stability step of a second, finer pass on frames with few features (0 = no second pass)", 0,
                    255 },
         p.features.fine_delta);
-  visit(ParamInfo{ "mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale", 1, 1e6 },
-        p.features.fine_min_area);
+  visit(
+      ParamInfo{ "mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale", 1, 1e6 },
+      p.features.fine_min_area);
   visit(ParamInfo{ "mser_fine_below", "count",
                    "the second pass runs when the first keeps fewer features than this (0 = never)", 0, 1e6 },
         p.features.fine_below);
-  visit(ParamInfo{ "mser_fine_texture", "fraction",
-                   "frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass "
-                   "(0 = always the first pass first)",
-                   0.0, 1.0 },
-        p.features.fine_texture);
+  visit(
+      ParamInfo{
+          "mser_fine_texture", "fraction",
+          "frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass "
+          "(0 = always the first pass first)",
+          0.0, 1.0 },
+      p.features.fine_texture);
   visit(ParamInfo{ "max_features", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
         p.features.max_features);
-  visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" },
-        p.features.equalize);
+  visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" }, p.features.equalize);
   visit(ParamInfo{ "feature_equalize_clip", "ratio",
                    "contrast limit of the equalisation, bounds the gain on dark frames (0 = unlimited)", 0.0, 100.0 },
         p.features.equalize_clip);
@@ -172,7 +176,8 @@ void visitParams(P& p, Visitor&& visit)
   // Segmentation (JSEG)
   visit(ParamInfo{ "segmentation_enabled", "bool", "group features by JSEG colour-texture region" },
         p.segmentation.enabled);
-  visit(ParamInfo{ "segmentation_scale", "ratio", "JSEG runs on the frame resized by this (of feature_width, for a wider frame)", 0.05, 1.0 },
+  visit(ParamInfo{ "segmentation_scale", "ratio",
+                   "JSEG runs on the frame resized by this (of feature_width, for a wider frame)", 0.05, 1.0 },
         p.segmentation.scale);
   visit(ParamInfo{ "jseg_quantize_threshold", "squared LUV distance",
                    "colour-quantisation merge threshold (0 = automatic)", 0, 600 },
@@ -184,35 +189,47 @@ void visitParams(P& p, Visitor&& visit)
         p.segmentation.num_scales);
   visit(ParamInfo{ "jseg_peer_group_window", "px", "peer-group filter window (0 = off, else 3, 5 or 7)", 0, 7 },
         p.segmentation.peer_group_window);
-  visit(ParamInfo{ "jseg_merge_threshold", "histogram distance",
-                   "adjacent regions closer than this are merged", 0.0, 1.5 },
+  visit(ParamInfo{ "jseg_merge_threshold", "histogram distance", "adjacent regions closer than this are merged", 0.0,
+                   1.5 },
         p.segmentation.merge_threshold);
   // Matching
   visit(ParamInfo{ "match_max_distance", "SIFT L2", "largest descriptor distance of a tentative match", 1, 2000 },
         p.matching.max_distance);
   visit(ParamInfo{ "match_ratio", "ratio", "Lowe ratio test (1 = off)", 0.1, 1.0 }, p.matching.ratio);
-  visit(ParamInfo{ "kdtree_trees", "count", "randomised KD-trees in the FLANN index", 1, 32 },
-        p.matching.kdtree_trees);
-  visit(ParamInfo{ "kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 },
-        p.matching.kdtree_checks);
-  visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1, 4096 },
+  visit(ParamInfo{ "kdtree_trees", "count", "randomised KD-trees in the FLANN index", 1, 32 }, p.matching.kdtree_trees);
+  visit(ParamInfo{ "kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 }, p.matching.kdtree_checks);
+  visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1,
+                   4096 },
         p.matching.rank_checks);
-  visit(ParamInfo{ "rank_views", "count",
-                   "views per place in the index that ranks candidate places: the representative and the members that bound the place",
-                   1, 100 },
-        p.matching.rank_views);
+  visit(
+      ParamInfo{
+          "rank_views", "count",
+          "views per place in the index that ranks candidate places: the representative and the members that bound the place",
+          1, 100 },
+      p.matching.rank_views);
   // GTM
-  visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" },
-        p.gtm.enabled);
+  visit(ParamInfo{ "gtm_enabled", "bool", "remove outlier matches with Graph Transformation Matching" }, p.gtm.enabled);
   visit(ParamInfo{ "gtm_k", "count", "neighbours per vertex of the GTM K-NN graphs", 1, 50 }, p.gtm.k);
-  visit(ParamInfo{ "gtm_threshold", "text", "GTM distance threshold: median or mean of pair distances",
-                   -inf, inf, { "median", "mean" } },
+  visit(ParamInfo{ "gtm_threshold",
+                   "text",
+                   "GTM distance threshold: median or mean of pair distances",
+                   -inf,
+                   inf,
+                   { "median", "mean" } },
         p.gtm.threshold);
-  visit(ParamInfo{ "gtm_adjacency", "text", "GTM K-NN graph: directed (GTM paper) or undirected",
-                   -inf, inf, { "directed", "undirected" } },
+  visit(ParamInfo{ "gtm_adjacency",
+                   "text",
+                   "GTM K-NN graph: directed (GTM paper) or undirected",
+                   -inf,
+                   inf,
+                   { "directed", "undirected" } },
         p.gtm.adjacency);
-  visit(ParamInfo{ "gtm_grouping", "text", "GTM graphs: one per region of the frame, or one over all matches",
-                   -inf, inf, { "region", "all" } },
+  visit(ParamInfo{ "gtm_grouping",
+                   "text",
+                   "GTM graphs: one per region of the frame, or one over all matches",
+                   -inf,
+                   inf,
+                   { "region", "all" } },
         p.gtm.grouping);
   visit(ParamInfo{ "gtm_min_matches", "count", "region groups with fewer matches are dropped", 0, 1e6 },
         p.gtm.min_matches);
@@ -222,11 +239,11 @@ void visitParams(P& p, Visitor&& visit)
         p.verify.enabled);
   visit(ParamInfo{ "verify_azimuth_tolerance", "deg", "azimuth residual a verified match may have", 0.1, 90.0 },
         p.verify.azimuth_tolerance);
-  visit(ParamInfo{ "verify_vertical_tolerance", "fraction",
-                   "share of the image height a verified match's row may move", 0.001, 1.0 },
+  visit(ParamInfo{ "verify_vertical_tolerance", "fraction", "share of the image height a verified match's row may move",
+                   0.001, 1.0 },
         p.verify.vertical_tolerance);
-  visit(ParamInfo{ "verify_max_parallax", "deg",
-                   "largest azimuth parallax of the translation term (0 = a pure shift)", 0.0, 90.0 },
+  visit(ParamInfo{ "verify_max_parallax", "deg", "largest azimuth parallax of the translation term (0 = a pure shift)",
+                   0.0, 90.0 },
         p.verify.max_parallax);
   visit(ParamInfo{ "verify_before_gtm", "bool", "verify the tentative matches before GTM (else GTM's survivors)" },
         p.verify.before_gtm);
@@ -238,9 +255,9 @@ void visitParams(P& p, Visitor&& visit)
   // Map
   visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
         p.map.join_threshold);
-  visit(ParamInfo{ "recompute_threshold", "similarity",
-                   "recompute the representative when this <= C <= N_R", 0.0, 1.0 },
-        p.map.recompute_threshold);
+  visit(
+      ParamInfo{ "recompute_threshold", "similarity", "recompute the representative when this <= C <= N_R", 0.0, 1.0 },
+      p.map.recompute_threshold);
   visit(ParamInfo{ "min_features", "count", "frames with fewer features stay in the current place", 0, 1e6 },
         p.map.min_features);
   visit(ParamInfo{ "max_member_features", "count", "members per place kept for representative updates", 1, 10000 },
@@ -250,40 +267,53 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "revisit_candidates", "count",
                    "other places verified even when the current place matches (0 = only when it fails)", 0, 1e6 },
         p.map.revisit_candidates);
-  visit(ParamInfo{ "loop_consistency", "count",
-                   "consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once)",
-                   1, 100 },
-        p.map.loop_consistency);
-  visit(ParamInfo{ "member_checks", "count",
-                   "members that bound the current place (its views) compared when its representative fails (0 = representative only)",
-                   0, 10000 },
-        p.map.member_checks);
+  visit(
+      ParamInfo{
+          "loop_consistency", "count",
+          "consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once)",
+          1, 100 },
+      p.map.loop_consistency);
+  visit(
+      ParamInfo{
+          "member_checks", "count",
+          "members that bound the current place (its views) compared when its representative fails (0 = representative only)",
+          0, 10000 },
+      p.map.member_checks);
   visit(ParamInfo{ "member_anchor", "ratio",
                    "joining the current place through a member needs C(frame, representative) >= this * join_threshold",
                    0.0, 1.0 },
         p.map.member_anchor);
-  visit(ParamInfo{ "established_gap", "s",
-                   "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
-                   0.0, 1e6 },
-        p.map.established_gap);
-  visit(ParamInfo{ "jump_margin", "ratio",
-                   "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
-                   1.0, 100.0 },
-        p.map.jump_margin);
-  visit(ParamInfo{ "loop_min_coverage", "fraction",
-                   "a jump to a place that is not a neighbour (and a \"where am I\" answer) needs verified matches in this "
-                   "share of the frame's textured 30-degree azimuth sectors (0 = off)",
-                   0.0, 1.0 },
-        p.map.loop_min_coverage);
+  visit(
+      ParamInfo{
+          "established_gap", "s",
+          "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
+          0.0, 1e6 },
+      p.map.established_gap);
+  visit(
+      ParamInfo{
+          "jump_margin", "ratio",
+          "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
+          1.0, 100.0 },
+      p.map.jump_margin);
+  visit(
+      ParamInfo{
+          "loop_min_coverage", "fraction",
+          "a jump to a place that is not a neighbour (and a \"where am I\" answer) needs verified matches in this "
+          "share of the frame's textured 30-degree azimuth sectors (0 = off)",
+          0.0, 1.0 },
+      p.map.loop_min_coverage);
   visit(ParamInfo{ "absorb_duplicates", "bool",
                    "merge a place opened on this visit into the established place a frame finds it duplicates" },
         p.map.absorb_duplicates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
-  visit(ParamInfo{ "image_transport", "text",
+  visit(ParamInfo{ "image_transport",
+                   "text",
                    "input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on "
                    "image/compressed (formerly 'transport', still read)",
-                   -inf, inf, { "raw", "compressed" } },
+                   -inf,
+                   inf,
+                   { "raw", "compressed" } },
         p.runtime.image_transport);
   visit(ParamInfo{ "process_every_n", "count", "process one frame in n", 1, 1e6 }, p.runtime.process_every_n);
   visit(ParamInfo{ "max_rate_hz", "Hz",
@@ -294,17 +324,19 @@ void visitParams(P& p, Visitor&& visit)
         p.runtime.queue_size);
   visit(ParamInfo{ "map_frame", "text", "tf frame of place poses (empty = no tf)" }, p.runtime.map_frame);
   visit(ParamInfo{ "base_frame", "text", "robot frame looked up in map_frame" }, p.runtime.base_frame);
-  visit(ParamInfo{ "tf_timeout", "s", "wait for a transform at a frame's stamp", 0.0, 10.0 },
-        p.runtime.tf_timeout);
+  visit(ParamInfo{ "tf_timeout", "s", "wait for a transform at a frame's stamp", 0.0, 10.0 }, p.runtime.tf_timeout);
   visit(ParamInfo{ "place_frame", "text",
                    "tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' "
                    "without tf, for rviz to follow (empty = none)" },
         p.runtime.place_frame);
-  visit(ParamInfo{ "mode", "text",
+  visit(ParamInfo{ "mode",
+                   "text",
                    "mapping: frames build the map; localization: each frame is only recognised (best place, or "
                    "unknown below join_threshold) on the map of the database, which is opened read-only; ~set_mode "
                    "switches",
-                   -inf, inf, { "mapping", "localization" } },
+                   -inf,
+                   inf,
+                   { "mapping", "localization" } },
         p.runtime.mode);
   visit(ParamInfo{ "database", "text",
                    "SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros "
@@ -322,16 +354,19 @@ void visitParams(P& p, Visitor&& visit)
                    "~save_map and ~load_map read and write only in this folder (relative paths are taken in it); "
                    "$ROS_HOME and ~ as for database" },
         p.runtime.map_folder);
-  visit(ParamInfo{ "allow_any_path", "bool",
-                   "~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)" },
-        p.runtime.allow_any_path);
+  visit(
+      ParamInfo{
+          "allow_any_path", "bool",
+          "~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)" },
+      p.runtime.allow_any_path);
   visit(ParamInfo{ "thumbnail_width", "px",
                    "each kept member (every representative) is stored with a JPEG picture this wide, for "
                    "~get_place_image (0 = no pictures)",
                    0, 4096 },
         p.runtime.thumbnail_width);
   visit(ParamInfo{ "diagnostics_min_rate_hz", "Hz",
-                   "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0, 1000.0 },
+                   "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0,
+                   1000.0 },
         p.runtime.diagnostics_min_rate_hz);
   visit(ParamInfo{ "diagnostics_max_rate_hz", "Hz",
                    "/diagnostics is WARN while images arrive faster than this (0 = no bound)", 0.0, 1e6 },

@@ -30,27 +30,27 @@ namespace omni_topo_slam
 /** @brief One image handed to the pipeline. */
 struct FrameInput
 {
-  cv::Mat image;                 ///< CV_8UC3 (BGR) or CV_8UC1
-  double stamp = 0.0;            ///< s
-  FrameIndex frame = -1;         ///< index in the input stream
-  std::optional<Pose2D> pose;    ///< pose at the stamp, if known
+  cv::Mat image;               ///< CV_8UC3 (BGR) or CV_8UC1
+  double stamp = 0.0;          ///< s
+  FrameIndex frame = -1;       ///< index in the input stream
+  std::optional<Pose2D> pose;  ///< pose at the stamp, if known
 };
 
 /** @brief Everything decided and measured for one frame. */
 struct FrameResult
 {
-  bool accepted = false;         ///< false: the frame was rejected (see `error`), map unchanged
-  std::string error;             ///< why the frame was rejected
-  FrameRecord record;            ///< the frame as stored in the map
+  bool accepted = false;  ///< false: the frame was rejected (see `error`), map unchanged
+  std::string error;      ///< why the frame was rejected
+  FrameRecord record;     ///< the frame as stored in the map
   MapDecision decision;
   int num_regions = 0;
   int num_features = 0;
-  int num_tentative = 0;         ///< tentative matches with the chosen representative
-  int num_inliers = 0;           ///< GTM and verification survivors with the chosen representative
+  int num_tentative = 0;  ///< tentative matches with the chosen representative
+  int num_inliers = 0;    ///< GTM and verification survivors with the chosen representative
   /// Heading of the frame relative to decision.base_frame, the representative or member it was
   /// compared with (rad, see PanoramicFit::heading); NaN for a new place or when unknown.
   double heading = std::numeric_limits<double>::quiet_NaN();
-  StageTimes times;              ///< ms per stage: segmentation, mser, descriptors, matching, map
+  StageTimes times;  ///< ms per stage: segmentation, mser, descriptors, matching, map
 };
 
 /** @brief A place ranked for a query image. */
@@ -79,7 +79,7 @@ struct FrameDetails
   cv::Mat1i labels;
   FeatureSet features;
   FrameIndex base_frame = -1;
-  Similarity match;              ///< matches with base_frame
+  Similarity match;  ///< matches with base_frame
 };
 
 /** @brief The per-frame method over a growing map. One writer thread. */

@@ -39,8 +39,8 @@ namespace omni_topo_slam
 /** @brief Where and how a session keeps its map. */
 struct SessionOptions
 {
-  std::string database;          ///< the map database (a path, used as it is); "" = memory only
-  bool read_only = false;        ///< never write the database; it must exist
+  std::string database;    ///< the map database (a path, used as it is); "" = memory only
+  bool read_only = false;  ///< never write the database; it must exist
   /// Localisation first: the database must exist and is opened read-only until startMapping().
   bool localization = false;
   double database_max_mb = 0.0;  ///< bound of the database file (MB; 0 = none but the disk's)
@@ -86,13 +86,13 @@ struct SessionLoad
 /** @brief What closing the database did (MapSession::close). */
 struct SessionClose
 {
-  bool had_database = false;         ///< a database was open
+  bool had_database = false;          ///< a database was open
   std::int64_t caught_up_frames = 0;  ///< frames the last catch-up stored (0: none were missing)
   /// The database still lacks frames: why ("" if it holds the whole map).
   std::string catch_up_error;
-  std::int64_t unsaved_frames = 0;   ///< frames it lacks then
-  FrameIndex first_unsaved = -1;     ///< the first of them
-  std::string close_error;           ///< the database could not be closed cleanly ("" if it was)
+  std::int64_t unsaved_frames = 0;  ///< frames it lacks then
+  FrameIndex first_unsaved = -1;    ///< the first of them
+  std::string close_error;          ///< the database could not be closed cleanly ("" if it was)
 };
 
 /** @brief The pipeline, its database and the persistence policy (see the file comment). */
@@ -217,7 +217,7 @@ private:
   bool continued_ = false;
   std::string source_;
   bool source_read_only_ = false;
-  bool mode_read_only_ = false;  ///< store_ is read-only for localisation, not because of read_only
+  bool mode_read_only_ = false;               ///< store_ is read-only for localisation, not because of read_only
   std::vector<std::string> read_only_files_;  ///< every file opened read-only: save() never replaces them
 };
 

@@ -60,7 +60,6 @@ struct DetectorEvaluation
  * frame the ground truth lacks are not scored (counted apart).
  */
 DetectorEvaluation evaluateLoopClosures(const std::vector<LoopClosureLine>& lines,
-                                        const std::vector<GroundTruthFrame>& truth,
-                                        const EvalParams& params = {});
+                                        const std::vector<GroundTruthFrame>& truth, const EvalParams& params = {});
 
 }  // namespace omni_topo_slam

@@ -19,10 +19,10 @@ namespace omni_topo_slam
 /** @brief How the map picture is laid out. */
 struct MapPlotOptions
 {
-  int plot_width = 1200;   ///< most px across the map area; > 0
-  int plot_height = 1000;  ///< most px down the map area (it takes the route's aspect ratio); > 0
-  double radius = 5.0;     ///< R (m): an edge whose places have no members within 2R is a false link
-  std::string title;       ///< drawn at the top
+  int plot_width = 1200;            ///< most px across the map area; > 0
+  int plot_height = 1000;           ///< most px down the map area (it takes the route's aspect ratio); > 0
+  double radius = 5.0;              ///< R (m): an edge whose places have no members within 2R is a false link
+  std::string title;                ///< drawn at the top
   std::vector<std::string> legend;  ///< key figures, one per line, listed in the legend panel
 
   /// @throws std::invalid_argument naming the parameter and its allowed range.

@@ -52,8 +52,8 @@ constexpr int kAllLaps = -1;
 /** @brief The two scales of the metrics. */
 struct EvalParams
 {
-  double radius = 5.0;   ///< R (m): frames closer than this show the same place; > 0
-  double min_gap = 30.0; ///< T (s): a revisit comes at least this long after the earlier visit; >= 0
+  double radius = 5.0;    ///< R (m): frames closer than this show the same place; > 0
+  double min_gap = 30.0;  ///< T (s): a revisit comes at least this long after the earlier visit; >= 0
 
   /// @throws std::invalid_argument naming the parameter and its allowed range.
   void validate() const;
@@ -82,12 +82,12 @@ struct MapScore
   std::size_t new_nodes = 0;       ///< nodes whose earliest scored member is in scope
   std::size_t num_places = 0;      ///< cells of the greedy R-cover of the scope's route
   RevisitCounts revisits;
-  std::size_t shared_pairs = 0;        ///< frame pairs sharing a node
-  std::size_t shared_pairs_close = 0;  ///< of those, pairs within 2R
-  std::size_t near_pairs = 0;          ///< frame pairs within R
-  std::size_t near_pairs_shared = 0;   ///< of those, pairs sharing a node
-  std::size_t num_edges = 0;           ///< judged edges
-  std::size_t correct_edges = 0;       ///< of those, edges whose nodes have members within 2R
+  std::size_t shared_pairs = 0;           ///< frame pairs sharing a node
+  std::size_t shared_pairs_close = 0;     ///< of those, pairs within 2R
+  std::size_t near_pairs = 0;             ///< frame pairs within R
+  std::size_t near_pairs_shared = 0;      ///< of those, pairs sharing a node
+  std::size_t num_edges = 0;              ///< judged edges
+  std::size_t correct_edges = 0;          ///< of those, edges whose nodes have members within 2R
   std::size_t loop_closures = 0;          ///< frames the map flagged loop_closure
   std::size_t correct_loop_closures = 0;  ///< of those, correct predicted revisits
 
@@ -106,7 +106,7 @@ struct MapEvaluation
 {
   EvalParams params;
   MapScore overall;
-  std::vector<MapScore> per_lap;              ///< ascending lap; empty when no lap is known
+  std::vector<MapScore> per_lap;                ///< ascending lap; empty when no lap is known
   std::size_t frames_without_ground_truth = 0;  ///< map frames that could not be scored
 };
 

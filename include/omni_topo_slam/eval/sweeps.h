@@ -27,15 +27,15 @@ struct PrPoint
 /** @brief A precision-recall curve from a threshold sweep. */
 struct PrCurve
 {
-  std::string name;                  ///< what was swept, for legends
-  std::size_t ground_truth = 0;      ///< ground-truth revisits (the recall denominator)
-  std::vector<PrPoint> points;       ///< one per distinct score, thresholds descending
+  std::string name;              ///< what was swept, for legends
+  std::size_t ground_truth = 0;  ///< ground-truth revisits (the recall denominator)
+  std::vector<PrPoint> points;   ///< one per distinct score, thresholds descending
   /// Best recall of a point with precision 1: 0 if the first point already holds a wrong
   /// prediction, NaN if there is no ground-truth revisit.
   double recall_at_full_precision = 0.0;
   double threshold_at_full_precision = std::numeric_limits<double>::quiet_NaN();  ///< NaN if none
-  double max_f1 = 0.0;                                                     ///< best F1 of a point
-  double threshold_at_max_f1 = std::numeric_limits<double>::quiet_NaN();  ///< NaN if no point
+  double max_f1 = 0.0;                                                            ///< best F1 of a point
+  double threshold_at_max_f1 = std::numeric_limits<double>::quiet_NaN();          ///< NaN if no point
 };
 
 /**
@@ -57,7 +57,7 @@ PrCurve sweepMapSimilarity(const MapSnapshot& map, const std::vector<GroundTruth
  * @brief The detector's precision-recall curve over its score: at threshold t only lines with
  * score >= t count. Lines without a score are kept at every threshold.
  */
-PrCurve sweepLoopClosureScores(const std::vector<LoopClosureLine>& lines,
-                               const std::vector<GroundTruthFrame>& truth, const EvalParams& params = {});
+PrCurve sweepLoopClosureScores(const std::vector<LoopClosureLine>& lines, const std::vector<GroundTruthFrame>& truth,
+                               const EvalParams& params = {});
 
 }  // namespace omni_topo_slam

@@ -11,9 +11,9 @@
 
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Transform.h>
-#include <opencv2/core.hpp>
 #include <ros/time.h>
 #include <std_msgs/Header.h>
+#include <opencv2/core.hpp>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/core/pipeline.h"

@@ -26,10 +26,10 @@ namespace omni_topo_slam_ros
 /** @brief One converted image waiting for the worker. */
 struct QueuedFrame
 {
-  omni_topo_slam::FrameInput input;               ///< image, stamp, frame index (pose: looked up later)
-  std_msgs::Header header;                        ///< the image message's header
-  std::chrono::steady_clock::time_point received; ///< arrival, for the latency figure
-  std::uint64_t generation = 0;                   ///< map generation at arrival (see TopoSlamRos)
+  omni_topo_slam::FrameInput input;                ///< image, stamp, frame index (pose: looked up later)
+  std_msgs::Header header;                         ///< the image message's header
+  std::chrono::steady_clock::time_point received;  ///< arrival, for the latency figure
+  std::uint64_t generation = 0;                    ///< map generation at arrival (see TopoSlamRos)
 };
 
 /** @brief A bounded FIFO that drops its oldest entry when full. Thread-safe. */

@@ -15,10 +15,10 @@
 #include <cstdint>
 #include <string>
 
-#include <opencv2/core.hpp>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Header.h>
+#include <opencv2/core.hpp>
 
 namespace omni_topo_slam_ros
 {

@@ -49,7 +49,6 @@
 #include <thread>
 #include <vector>
 
-#include <boost/thread/recursive_mutex.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <image_transport/image_transport.h>
@@ -60,6 +59,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
+#include <boost/thread/recursive_mutex.hpp>
 
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/session.h"
@@ -169,7 +169,7 @@ private:
   /// Loaded at start. The live ones change only in reconfigure(): params_.map under map_mutex_,
   /// runtime.process_every_n and runtime.max_rate_hz under input_mutex_.
   omni_topo_slam::Params params_;
-  std::string map_folder_;  ///< ~map_folder, expanded: where the map services may read and write
+  std::string map_folder_;   ///< ~map_folder, expanded: where the map services may read and write
   std::string image_topic_;  ///< resolved input topic, for messages
 
   // The map: pipeline and database in one session, guarded by map_mutex_ (worker and services).
@@ -180,7 +180,7 @@ private:
   std::atomic<bool> localizing_{ false };
   omni_topo_slam::PlaceId localized_place_ = omni_topo_slam::kNoPlace;  ///< the last frame's, kNoPlace: unknown
   double localized_similarity_ = 0.0;
-  std::uint64_t map_version_ = 0;                    ///< bumped on every change (orders map publishing)
+  std::uint64_t map_version_ = 0;  ///< bumped on every change (orders map publishing)
 
   // Input state.
   std::atomic<FrameIndex> next_frame_{ 0 };
@@ -206,8 +206,8 @@ private:
   std::atomic<std::int64_t> processed_{ 0 };
   std::atomic<std::int64_t> rejected_{ 0 };
   std::atomic<std::int64_t> dropped_{ 0 };
-  LogThrottle warnings_;  ///< per-kind throttling of every repeating warning
-  std::mutex figures_mutex_;  ///< guards the fields below
+  LogThrottle warnings_;              ///< per-kind throttling of every repeating warning
+  std::mutex figures_mutex_;          ///< guards the fields below
   std::deque<double> latency_ms_;     ///< arrival to publication, recent frames
   std::deque<double> processing_ms_;  ///< pipeline time, recent frames
   std::int64_t dropped_at_last_diagnostics_ = 0;

@@ -9,9 +9,9 @@
 
 #include <geometry_msgs/Point.h>
 #include <geometry_msgs/TransformStamped.h>
-#include <opencv2/core.hpp>
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <opencv2/core.hpp>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/core/pipeline.h"

@@ -67,16 +67,14 @@ private:
 // ---- wall materials: fill a rectangle of the canvas ----------------------------------------
 
 /** @brief Running-bond brickwork with per-brick tone variation. */
-void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar,
-               cv::RNG& rng);
+void brickwork(Canvas& c, const cv::Rect2d& area, const cv::Scalar& brick, const cv::Scalar& mortar, cv::RNG& rng);
 /** @brief Smooth plaster with weathering blotches and rain streaks. */
 void plaster(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, cv::RNG& rng);
 /** @brief Precast concrete panels with seams and per-panel tone. */
-void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, double panel_w,
-                    double panel_h, cv::RNG& rng);
-/** @brief Vertical timber boards from a wood photo, tinted. */
-void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood, const cv::Scalar& tint,
+void concretePanels(Canvas& c, const cv::Rect2d& area, const cv::Scalar& colour, double panel_w, double panel_h,
                     cv::RNG& rng);
+/** @brief Vertical timber boards from a wood photo, tinted. */
+void timberCladding(Canvas& c, const cv::Rect2d& area, const cv::Mat& wood, const cv::Scalar& tint, cv::RNG& rng);
 /**
  * @brief Adds the fine detail (high-pass luminance) of a photo to the whole canvas, scaled by
  * `strength` (grey levels per unit of detail), so painted surfaces look photographed.
@@ -103,8 +101,8 @@ struct WindowLook
 };
 
 /** @brief A window [u0, u0 + w] x [z0, z0 + h]; the glass reflects a crop of `sky_photo`. */
-void window(Canvas& c, double u0, double z0, double w, double h, const WindowLook& look,
-            const cv::Mat& sky_photo, cv::RNG& rng);
+void window(Canvas& c, double u0, double z0, double w, double h, const WindowLook& look, const cv::Mat& sky_photo,
+            cv::RNG& rng);
 /** @brief A glazed double door with a frame and push bars, standing on z = 0. */
 void glassDoor(Canvas& c, double u0, double w, double h, const cv::Scalar& frame, const cv::Mat& sky_photo,
                cv::RNG& rng);
@@ -127,8 +125,7 @@ void extinguisher(Canvas& c, double u_centre);
 // ---- tiling textures (wrap in both directions) ---------------------------------------------
 
 /** @brief A seamless tile from a photo crop (mirror-tiled), `size_m` metres square. */
-cv::Mat photoTile(const cv::Mat& photo, const cv::Rect2d& crop, double size_m, double ppm,
-                  const cv::Scalar& tint);
+cv::Mat photoTile(const cv::Mat& photo, const cv::Rect2d& crop, double size_m, double ppm, const cv::Scalar& tint);
 /** @brief Asphalt: fine grey grain with speckles and faint patches. */
 cv::Mat asphalt(double size_m, double ppm, double brightness, cv::RNG& rng);
 /** @brief Square paving slabs with joints. */
@@ -136,8 +133,7 @@ cv::Mat paving(double size_m, double slab_m, double ppm, const cv::Scalar& colou
 /** @brief Road paint (white or yellow), slightly worn. */
 cv::Mat roadPaint(double size_m, double ppm, const cv::Scalar& colour, cv::RNG& rng);
 /** @brief Floor tiles with grout lines and alternating tones. */
-cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b,
-                   cv::RNG& rng);
+cv::Mat floorTiles(double size_m, double tile_m, double ppm, const cv::Scalar& a, const cv::Scalar& b, cv::RNG& rng);
 /** @brief Suspended ceiling tiles, `lights` true adds one light panel per repeat. */
 cv::Mat ceilingTiles(double size_u, double size_v, double ppm, bool lights, cv::RNG& rng);
 /** @brief Dark, nearly featureless concrete (the tunnel). */
@@ -152,17 +148,16 @@ cv::Mat sky(int width, int height, const cv::Mat& foliage, cv::RNG& rng);
 // ---- sprites (BGRA, transparent background) ---------------------------------------------------
 
 /** @brief A deciduous tree: trunk and a lumpy crown of foliage from a photo. */
-cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage, const cv::Mat& bark,
-             cv::RNG& rng);
+cv::Mat tree(double width_m, double height_m, double ppm, const cv::Mat& foliage, const cv::Mat& bark, cv::RNG& rng);
 /** @brief A walking person about 1.75 m tall, clothes textured from photos. */
-cv::Mat person(double width_m, double height_m, double ppm, const cv::Mat& top_photo,
-               const cv::Mat& bottom_photo, cv::RNG& rng);
+cv::Mat person(double width_m, double height_m, double ppm, const cv::Mat& top_photo, const cv::Mat& bottom_photo,
+               cv::RNG& rng);
 /** @brief A street lamp post. */
 cv::Mat lampPost(double width_m, double height_m, double ppm);
 
 /** @brief The side of a parked car (body colour, windows, wheels), as a BGR facade. */
-cv::Mat carSide(double length_m, double height_m, double ppm, const cv::Scalar& body,
-                const cv::Mat& sky_photo, cv::RNG& rng);
+cv::Mat carSide(double length_m, double height_m, double ppm, const cv::Scalar& body, const cv::Mat& sky_photo,
+                cv::RNG& rng);
 /** @brief The front or rear of a car. */
 cv::Mat carEnd(double width_m, double height_m, double ppm, const cv::Scalar& body, bool front);
 

@@ -37,18 +37,18 @@ namespace synth
 /** @brief What to generate. */
 struct SynthOptions
 {
-  std::string world = "campus";                  ///< one of worldNames()
-  std::uint64_t seed = 1;                        ///< varies details, walkers, noise, later laps' lighting
-  int laps = 3;                                  ///< >= 1
-  int width = 2048;                              ///< panorama width (px), even, 16..16384
-  int height = 618;                              ///< panorama height (px), 8..8192
-  std::int64_t max_frames = 0;                   ///< cap on the number of frames, 0 = all
-  double rate_hz = 5.0;                          ///< frame rate (Hz), (0, 100]
+  std::string world = "campus";  ///< one of worldNames()
+  std::uint64_t seed = 1;        ///< varies details, walkers, noise, later laps' lighting
+  int laps = 3;                  ///< >= 1
+  int width = 2048;              ///< panorama width (px), even, 16..16384
+  int height = 618;              ///< panorama height (px), 8..8192
+  std::int64_t max_frames = 0;   ///< cap on the number of frames, 0 = all
+  double rate_hz = 5.0;          ///< frame rate (Hz), (0, 100]
   /// Folder of photographs; empty = the world's own (worldPhotos(): mate-backgrounds for campus
   /// and corridors, lomiri-wallpapers-16.04 for the museum).
   std::string texture_dir;
-  double noise_sigma = 2.0;                      ///< sensor noise (grey levels), [0, 50]
-  bool occluders = true;                         ///< walking people
+  double noise_sigma = 2.0;  ///< sensor noise (grey levels), [0, 50]
+  bool occluders = true;     ///< walking people
 
   /** @throws std::invalid_argument naming the first bad field and its allowed range. */
   void validate() const;
@@ -85,8 +85,7 @@ public:
    */
   cv::Mat renderFrame(std::size_t i) const;
   /** @brief Any pose/time/lighting, with the given flags (no noise unless asked, no sensor model). */
-  cv::Mat renderPanorama(const Pose2D& pose, double time, const Lighting& lighting,
-                         const RenderFlags& flags) const;
+  cv::Mat renderPanorama(const Pose2D& pose, double time, const Lighting& lighting, const RenderFlags& flags) const;
 
   /** @brief The lighting of a lap (lap 0: Lighting{}). */
   Lighting lapLighting(int lap) const;

@@ -156,7 +156,7 @@ struct World
   std::vector<Billboard> billboards;
   std::vector<CeilingRegion> ceilings;
   GroundLayer ground;
-  int sky_texture = -1;  ///< -1: no sky (indoors); u = azimuth, v = 90 deg - elevation
+  int sky_texture = -1;                          ///< -1: no sky (indoors); u = azimuth, v = 90 deg - elevation
   cv::Vec3f haze_colour{ 215.f, 205.f, 195.f };  ///< BGR the far distance fades to
   double haze_distance = 0.0;                    ///< e-folding distance of the haze (m), 0 = none
 

@@ -50,14 +50,14 @@ public:
    * @brief Adds the walls of a closed polygon listed counter-clockwise (fronts face outwards;
    * list it clockwise for fronts facing inwards), one texture per side (u restarts per side).
    */
-  void polygon(const std::vector<cv::Point2d>& corners, double z0, double z1,
-               const std::vector<int>& side_textures, bool sunlit = true);
+  void polygon(const std::vector<cv::Point2d>& corners, double z0, double z1, const std::vector<int>& side_textures,
+               bool sunlit = true);
 
   /** @brief A static camera-facing sprite standing at p. */
   void sprite(const cv::Point2d& p, double width, double height, int texture);
   /** @brief A walker pacing p0 <-> p1 at `speed` m/s, `phase` metres along at time 0. */
-  void walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase, double width,
-              double height, int texture);
+  void walker(const cv::Point2d& p0, const cv::Point2d& p1, double speed, double phase, double width, double height,
+              int texture);
 
   /**
    * @brief Adds copies of the walls added since `first_wall` rotated by 180 degrees about

@@ -59,7 +59,7 @@ struct Blob
   cv::Point2d centre;
   double diameter;  ///< equivalent diameter 4 (l1 l2)^(1/4)
   int area;
-  cv::Matx22d cov;  ///< second moments of the region (px^2), pixel area included
+  cv::Matx22d cov;        ///< second moments of the region (px^2), pixel area included
   double major_variance;  ///< cov's larger eigenvalue l1
 };
 
@@ -153,8 +153,7 @@ cv::KeyPoint keypointOf(const Blob& blob)
   const double level = std::max(0.0, std::log2(size / 2.0 / kSiftSigma));
   const int octave = static_cast<int>(std::floor(level));
   const int layer = std::clamp(static_cast<int>(std::lround((level - octave) * 3.0)), 0, 2);
-  cv::KeyPoint kp(cv::Point2f(static_cast<float>(blob.centre.x), static_cast<float>(blob.centre.y)), size,
-                  0.f);
+  cv::KeyPoint kp(cv::Point2f(static_cast<float>(blob.centre.x), static_cast<float>(blob.centre.y)), size, 0.f);
   kp.octave = octave | (layer << 8);
   kp.response = static_cast<float>(blob.area);
   return kp;
@@ -193,7 +192,8 @@ cv::Mat describeAffinePatches(const cv::Mat& padded, const std::vector<Blob>& bl
     // x_image = centre + warp * (u - patch centre): the unit-variance circle of the patch scaled
     // to a region of variance (kPatchDiameter / 4)^2 maps onto the region's ellipse.
     warps[i] = sqrtCovariance(blobs[i].cov) * (4.0 / kPatchDiameter);
-    const double stretch = 4.0 / kPatchDiameter * std::sqrt(blobs[i].major_variance);  // the warp's largest singular value
+    const double stretch =
+        4.0 / kPatchDiameter * std::sqrt(blobs[i].major_variance);  // the warp's largest singular value
     levels[i] = std::max(0, static_cast<int>(std::floor(std::log2(std::max(1.0, stretch)))));
     top_level = std::max(top_level, levels[i]);
   }
@@ -219,8 +219,9 @@ cv::Mat describeAffinePatches(const cv::Mat& padded, const std::vector<Blob>& bl
     cv::Mat cell = mosaic(cv::Rect(col * kPatchSide, row * kPatchSide, kPatchSide, kPatchSide));
     cv::warpAffine(pyramid[static_cast<std::size_t>(levels[i])], cell, cv::Mat(patch_to_image), cell.size(),
                    cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-    cv::KeyPoint kp(cv::Point2f(static_cast<float>(col * kPatchSide + half), static_cast<float>(row * kPatchSide + half)),
-                    static_cast<float>(kSiftSizeFactor * kPatchDiameter), 0.f);
+    cv::KeyPoint kp(
+        cv::Point2f(static_cast<float>(col * kPatchSide + half), static_cast<float>(row * kPatchSide + half)),
+        static_cast<float>(kSiftSizeFactor * kPatchDiameter), 0.f);
     kp.octave = 0 | (1 << 8);  // octave 0, layer 1 (blur 2.0 px)
     keypoints.push_back(kp);
   }
@@ -240,8 +241,8 @@ struct BlockStatistics
 BlockStatistics blockStatistics(const cv::Mat& grey)
 {
   CV_Assert(grey.type() == CV_8UC1);
-  const int side =
-      std::max(kMinNoiseBlock, static_cast<int>(std::lround(static_cast<double>(kNoiseBlock) * grey.cols / kNoiseBlockWidth)));
+  const int side = std::max(
+      kMinNoiseBlock, static_cast<int>(std::lround(static_cast<double>(kNoiseBlock) * grey.cols / kNoiseBlockWidth)));
   const int bw = grey.cols / side, bh = grey.rows / side;
   std::vector<double> sigmas;
   sigmas.reserve(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh));
@@ -379,9 +380,9 @@ cv::Mat FeatureExtractor::equalise(const cv::Mat& grey, double max_gain, double&
     return grey;
   const ClippedEqualisation eq(grey);
   // OpenCV's clip limit in counts per bin (at least 1); without a clip limit no bin is clipped.
-  const int user_limit = params_.equalize_clip > 0.0 ?
-                             std::max(static_cast<int>(params_.equalize_clip * eq.total / kLevels), 1) :
-                             eq.total;
+  const int user_limit = params_.equalize_clip > 0.0
+                             ? std::max(static_cast<int>(params_.equalize_clip * eq.total / kLevels), 1)
+                             : eq.total;
   gain = eq.gain(user_limit);
   cv::Mat out;
   if (gain <= max_gain)
@@ -433,18 +434,18 @@ FeatureSet FeatureExtractor::extract(const cv::Mat& image, StageTimes* times) co
   else
     grey = image;
   // Work at params_.width (never upscaled); coordinates are mapped back at the end.
-  const double scale = params_.width > 0 && params_.width < image.cols ? static_cast<double>(params_.width) / image.cols : 1.0;
+  const double scale =
+      params_.width > 0 && params_.width < image.cols ? static_cast<double>(params_.width) / image.cols : 1.0;
   if (scale < 1.0)
-    cv::resize(grey, grey, cv::Size(params_.width, std::max(1, static_cast<int>(std::lround(image.rows * scale)))), 0, 0,
-               cv::INTER_AREA);
+    cv::resize(grey, grey, cv::Size(params_.width, std::max(1, static_cast<int>(std::lround(image.rows * scale)))), 0,
+               0, cv::INTER_AREA);
   // The masked bottom rows (ground, robot body) are cut off: no feature there, and they take no
   // part in the equalisation either.
   const int rows = std::max(1, static_cast<int>(std::lround(grey.rows * (1.0 - params_.mask_bottom))));
   if (rows < grey.rows)
     grey = grey.rowRange(0, rows).clone();
   const int width = grey.cols;
-  const int max_area = std::max(params_.mser_min_area + 1,
-                                static_cast<int>(params_.mser_max_area * grey.total()));
+  const int max_area = std::max(params_.mser_min_area + 1, static_cast<int>(params_.mser_max_area * grey.total()));
   // Pad so that any region up to max_area that crosses the seam is whole in the padded image.
   const int pad = wrap_ ? std::min(width, static_cast<int>(std::ceil(std::sqrt(max_area))) + 8) : 0;
 

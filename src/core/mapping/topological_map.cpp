@@ -135,7 +135,8 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     {
       std::vector<FrameIndex> bounds = views(current_, static_cast<std::size_t>(params_.member_checks) + 1);
       bounds.erase(bounds.begin());  // R, compared already
-      const std::vector<PairSimilarity> cs = bounds.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bounds);
+      const std::vector<PairSimilarity> cs =
+          bounds.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bounds);
       for (std::size_t i = 0; i < bounds.size(); ++i)
       {
         const double c = cs[i].value;
@@ -177,7 +178,8 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
     {
       to_verify.push_back(pending_place_);
       bases.push_back(places_.at(pending_place_).record.representative);
-      ranked.erase(std::remove_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == pending_place_; }),
+      ranked.erase(std::remove_if(ranked.begin(), ranked.end(),
+                                  [this](const Candidate& c) { return c.place == pending_place_; }),
                    ranked.end());
       ++limit;
     }
@@ -192,7 +194,8 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
       to_verify.push_back(ranked[i].place);
       bases.push_back(view_kept ? ranked[i].view : it->second.record.representative);
     }
-    const std::vector<PairSimilarity> rs = bases.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bases);
+    const std::vector<PairSimilarity> rs =
+        bases.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bases);
     // The best rival, and the best neighbour of the current place among them: a neighbour that
     // matches is kept unless a jump beats it by more than jump_margin (a graph prior: along the
     // route the next place is a neighbour; a look-alike elsewhere is not).
@@ -219,7 +222,8 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
         neighbour_base = bases[i];
       }
     }
-    if (neighbour != kNoPlace && neighbour != rival && neighbour_s >= tau && rival_s <= params_.jump_margin * neighbour_s)
+    if (neighbour != kNoPlace && neighbour != rival && neighbour_s >= tau &&
+        rival_s <= params_.jump_margin * neighbour_s)
     {
       rival = neighbour;
       rival_s = neighbour_s;
@@ -229,7 +233,8 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   // A rival wins only if it matches and is strictly more similar than the current place. A place
   // opened while a jump was pending is the pending frames' ordinary decision, not evidence
   // against the jump: its representative is a frame of a moment ago, which any frame matches.
-  const bool detour = pending && current_ != kNoPlace && places_.at(current_).record.members.front() >= pending_since_ &&
+  const bool detour = pending && current_ != kNoPlace &&
+                      places_.at(current_).record.members.front() >= pending_since_ &&
                       (rival == pending_place_ || adjacent(pending_place_, rival));
   // On a revisit, the place the robot opened a moment ago is always the most similar (its
   // representative was taken just behind), so "strictly more similar" would lock the robot
@@ -400,8 +405,10 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
   // Valgren's update over the kept members: C(I, j) for each, then R = argmax_i min_j C(i, j).
   const FrameIndex rep = place.record.representative;
   std::vector<FrameIndex> members;
-  std::copy_if(place.kept.begin(), place.kept.end(), std::back_inserter(members), [rep](FrameIndex j) { return j != rep; });
-  const std::vector<PairSimilarity> cs = members.empty() ? std::vector<PairSimilarity>{} : similarity(record.frame, members);
+  std::copy_if(place.kept.begin(), place.kept.end(), std::back_inserter(members),
+               [rep](FrameIndex j) { return j != rep; });
+  const std::vector<PairSimilarity> cs =
+      members.empty() ? std::vector<PairSimilarity>{} : similarity(record.frame, members);
   place.sim[ordered(record.frame, rep)] = s;
   for (std::size_t i = 0; i < members.size(); ++i)
     place.sim[ordered(record.frame, members[i])] = cs[i].value;

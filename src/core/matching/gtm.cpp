@@ -91,8 +91,7 @@ struct PointSet
 
   int size() const { return static_cast<int>(x.size()); }
 
-  void assign(const std::vector<cv::Point2f>& points, const std::vector<int>& subset,
-              double wrap_width)
+  void assign(const std::vector<cv::Point2f>& points, const std::vector<int>& subset, double wrap_width)
   {
     wrap = static_cast<float>(wrap_width);
     const int n = static_cast<int>(subset.size());
@@ -285,8 +284,8 @@ struct CellGrid
       if (r + 1 <= ox_max)
         gap = std::min(gap, x0 + static_cast<float>(cx + r + 1) * cell_w - xi);
       if (wrap && (-r - 1 >= ox_min || r + 1 <= ox_max))
-        gap = std::min({gap, x0 + static_cast<float>(cx + ox_max + 1) * cell_w - xi,
-                        xi - (x0 + static_cast<float>(cx + ox_min) * cell_w)});
+        gap = std::min({ gap, x0 + static_cast<float>(cx + ox_max + 1) * cell_w - xi,
+                         xi - (x0 + static_cast<float>(cx + ox_min) * cell_w) });
       if (-r - 1 >= oy_min)
         gap = std::min(gap, yi - (y0 + static_cast<float>(cy - r) * cell_h));
       if (r + 1 <= oy_max)
@@ -346,18 +345,16 @@ struct KnnGraph
 void throwIfBadParams(const GtmParams& params)
 {
   if (params.k < 1 || params.k > kGtmMaxK)
-    throw std::invalid_argument(
-        concat("GtmParams.k = ", params.k, " must be in [1, ", kGtmMaxK, "]"));
+    throw std::invalid_argument(concat("GtmParams.k = ", params.k, " must be in [1, ", kGtmMaxK, "]"));
   if (params.min_matches < 0)
-    throw std::invalid_argument(
-        concat("GtmParams.min_matches = ", params.min_matches, " must be >= 0"));
+    throw std::invalid_argument(concat("GtmParams.min_matches = ", params.min_matches, " must be >= 0"));
 }
 
 void throwIfBadWrap(double wrap_width, const char* name)
 {
   if (!std::isfinite(wrap_width) || wrap_width < 0.0)
-    throw std::invalid_argument(concat("gtmFilter: ", name, " = ", wrap_width,
-                                       " must be finite and >= 0 (0 = planar)"));
+    throw std::invalid_argument(
+        concat("gtmFilter: ", name, " = ", wrap_width, " must be finite and >= 0 (0 = planar)"));
 }
 
 }  // namespace
@@ -379,17 +376,17 @@ void GtmTrace::clear()
 struct GraphTransformationMatcher::Workspace
 {
   bool undirected = false;
-  int n = 0;                             ///< vertices (valid correspondences)
+  int n = 0;  ///< vertices (valid correspondences)
   std::array<PointSet, 2> points;
   std::array<KnnGraph, 2> graphs;
-  std::vector<int> original;             ///< vertex -> caller's index
+  std::vector<int> original;  ///< vertex -> caller's index
   std::vector<char> alive;
-  std::vector<int> col;                  ///< residual column sums
-  std::vector<float> row;                ///< one row of distances
-  std::vector<int> row_bins;             ///< their histogram bins
-  std::vector<std::size_t> histogram;    ///< pairwise squared distances per bin
-  std::vector<float> in_bin;             ///< the distances in the median's bin
-  std::array<CellGrid, 2> grids;         ///< nearest-neighbour grids per image
+  std::vector<int> col;                ///< residual column sums
+  std::vector<float> row;              ///< one row of distances
+  std::vector<int> row_bins;           ///< their histogram bins
+  std::vector<std::size_t> histogram;  ///< pairwise squared distances per bin
+  std::vector<float> in_bin;           ///< the distances in the median's bin
+  std::array<CellGrid, 2> grids;       ///< nearest-neighbour grids per image
 
   // ---- eta -------------------------------------------------------------------------------------
 
@@ -400,9 +397,7 @@ struct GraphTransformationMatcher::Workspace
     const PointSet& pts = points[g];
     const float max_d2 = pts.maxSquaredDistance();
     const float bin_scale = max_d2 > 0.f ? static_cast<float>(kHistogramBins) / max_d2 : 0.f;
-    const auto bin_of = [bin_scale](float d2) {
-      return static_cast<int>(std::min(d2 * bin_scale, kLastBin));
-    };
+    const auto bin_of = [bin_scale](float d2) { return static_cast<int>(std::min(d2 * bin_scale, kLastBin)); };
     histogram.assign(kHistogramBins, 0);
     float* d = row.data();
     int* bins = row_bins.data();
@@ -645,18 +640,15 @@ GraphTransformationMatcher::GraphTransformationMatcher(const GtmParams& params)
 }
 
 GraphTransformationMatcher::~GraphTransformationMatcher() = default;
-GraphTransformationMatcher::GraphTransformationMatcher(GraphTransformationMatcher&&) noexcept =
-    default;
-GraphTransformationMatcher&
-GraphTransformationMatcher::operator=(GraphTransformationMatcher&&) noexcept = default;
+GraphTransformationMatcher::GraphTransformationMatcher(GraphTransformationMatcher&&) noexcept = default;
+GraphTransformationMatcher& GraphTransformationMatcher::operator=(GraphTransformationMatcher&&) noexcept = default;
 
 std::vector<int> GraphTransformationMatcher::filter(const std::vector<cv::Point2f>& p,
-                                                    const std::vector<cv::Point2f>& q,
-                                                    double wrap_width_p, double wrap_width_q)
+                                                    const std::vector<cv::Point2f>& q, double wrap_width_p,
+                                                    double wrap_width_q)
 {
   if (p.size() != q.size())
-    throw std::invalid_argument(
-        concat("gtmFilter: p.size() = ", p.size(), " != q.size() = ", q.size()));
+    throw std::invalid_argument(concat("gtmFilter: p.size() = ", p.size(), " != q.size() = ", q.size()));
   throwIfBadWrap(wrap_width_p, "wrap_width_p");
   throwIfBadWrap(wrap_width_q, "wrap_width_q");
   trace_.clear();

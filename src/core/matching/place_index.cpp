@@ -184,7 +184,8 @@ std::vector<RankedView> PlaceIndex::rank(const FeatureSet& query, std::size_t ma
   }
   for (const auto& entry : best)
     ranked.push_back(entry.second);
-  std::stable_sort(ranked.begin(), ranked.end(), [](const RankedView& a, const RankedView& b) { return a.score > b.score; });
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const RankedView& a, const RankedView& b) { return a.score > b.score; });
   if (max_places > 0 && ranked.size() > max_places)
     ranked.resize(max_places);
   return ranked;

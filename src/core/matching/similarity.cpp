@@ -8,8 +8,7 @@
 
 namespace omni_topo_slam
 {
-IndexedFeatures::IndexedFeatures(FeatureSet set, const MatchParams& params)
-  : features_(std::move(set)), params_(params)
+IndexedFeatures::IndexedFeatures(FeatureSet set, const MatchParams& params) : features_(std::move(set)), params_(params)
 {
   if (features_.regions.size() != features_.keypoints.size() ||
       static_cast<int>(features_.keypoints.size()) != features_.descriptors.rows)
@@ -88,9 +87,8 @@ std::vector<Correspondence> SimilarityMeasure::gtm(const std::vector<Corresponde
   return survivors;
 }
 
-std::vector<Correspondence> SimilarityMeasure::verify(const std::vector<Correspondence>& matches,
-                                                      const FeatureSet& cur, const FeatureSet& ref,
-                                                      Similarity& result) const
+std::vector<Correspondence> SimilarityMeasure::verify(const std::vector<Correspondence>& matches, const FeatureSet& cur,
+                                                      const FeatureSet& ref, Similarity& result) const
 {
   // The model is that of a 360-degree panorama: without the wrap there is nothing to verify.
   if (!verify_.enabled || !wrap_ || matches.empty())

@@ -79,7 +79,7 @@ PeerGroup findPeerGroup(const float* d, int k, int half_window)
     }
   const int n = last - first;
   if (n < 2)
-    return {first, last};
+    return { first, last };
 
   static const std::array<float, kMaxPeerPoints + 1> inv = [] {
     std::array<float, kMaxPeerPoints + 1> t{};
@@ -103,8 +103,8 @@ PeerGroup findPeerGroup(const float* d, int k, int half_window)
     const float s_left = prefix[m], s_right = prefix[n] - prefix[m];
     const float a1 = s_left * inv[m];
     const float a2 = s_right * inv[n - m];
-    const float scatter = std::max(0.f, prefix_sq[m] - s_left * a1) +
-                          std::max(0.f, prefix_sq[n] - prefix_sq[m] - s_right * a2);
+    const float scatter =
+        std::max(0.f, prefix_sq[m] - s_left * a1) + std::max(0.f, prefix_sq[n] - prefix_sq[m] - s_right * a2);
     criterion[m] = (a2 - a1) * (a2 - a1) / scatter;
   }
   float best = 0.f;
@@ -115,7 +115,7 @@ PeerGroup findPeerGroup(const float* d, int k, int half_window)
       best = criterion[m];
       best_cut = first + m;
     }
-  return {first, best_cut};
+  return { first, best_cut };
 }
 
 /// CIE lightness L*(Y) (Y relative to white, in [0, 1]), interpolated in a table of
@@ -151,9 +151,9 @@ struct ColorCell
   std::int32_t key = 0;
   std::int64_t count = 0;
   std::array<std::int64_t, 3> sum{};           ///< sum of fixed-point colours
-  std::int64_t weight = 0;                      ///< sum of integer weights
-  std::array<std::int64_t, 3> weighted_sum{};   ///< sum of weight * fixed-point colour
-  cv::Vec3d mean;                               ///< mean colour of the cell's pixels (LUV)
+  std::int64_t weight = 0;                     ///< sum of integer weights
+  std::array<std::int64_t, 3> weighted_sum{};  ///< sum of weight * fixed-point colour
+  cv::Vec3d mean;                              ///< mean colour of the cell's pixels (LUV)
 };
 
 /// Colours are accumulated in fixed point (1/kColorFixedOne LUV units) so that sums are exact.
@@ -366,8 +366,7 @@ private:
     }
     std::vector<int> order(k);
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return distortion[a] > distortion[b]; });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return distortion[a] > distortion[b]; });
     std::vector<char> do_split(k, 0);
     for (int i = 0; i < std::min<int>(budget, static_cast<int>(k)); ++i)
       do_split[order[i]] = 1;
@@ -480,8 +479,8 @@ namespace
  * a complete window (the common case) has a fixed trip count.
  */
 template <int Window>
-void peerGroupFilterRows(const cv::Mat3f& luv, bool wrap, int row_begin, int row_end,
-                         const std::vector<float>& gauss, cv::Mat3f& smoothed, cv::Mat1f& radius)
+void peerGroupFilterRows(const cv::Mat3f& luv, bool wrap, int row_begin, int row_end, const std::vector<float>& gauss,
+                         cv::Mat3f& smoothed, cv::Mat1f& radius)
 {
   constexpr int kHalf = Window / 2;
   constexpr int kFull = Window * Window;
@@ -583,12 +582,10 @@ void peerGroupFilterRows(const cv::Mat3f& luv, bool wrap, int row_begin, int row
 
 }  // namespace
 
-void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smoothed,
-                     cv::Mat1f& radius)
+void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smoothed, cv::Mat1f& radius)
 {
   if (window < 3 || window > kMaxPeerWindow || window % 2 == 0)
-    throw std::invalid_argument("peerGroupFilter: window must be 3, 5 or 7, got " +
-                                std::to_string(window));
+    throw std::invalid_argument("peerGroupFilter: window must be 3, 5 or 7, got " + std::to_string(window));
   smoothed.create(luv.size());
   radius.create(luv.size());
   // Spatial Gaussian weight of each window position (row-major).
@@ -596,8 +593,7 @@ void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smo
   std::vector<float> gauss;
   for (int dy = -half; dy <= half; ++dy)
     for (int dx = -half; dx <= half; ++dx)
-      gauss.push_back(static_cast<float>(
-          std::exp(-(dx * dx + dy * dy) / (2.0 * kPeerGaussSigma * kPeerGaussSigma))));
+      gauss.push_back(static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * kPeerGaussSigma * kPeerGaussSigma))));
   cv::parallel_for_(cv::Range(0, luv.rows), [&](const cv::Range& range) {
     switch (window)
     {
@@ -617,11 +613,11 @@ void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smo
 ColorQuantizer::ColorQuantizer(const QuantizerParams& params) : params_(params)
 {
   if (!(params_.threshold >= 0.0 && params_.threshold <= kMaxQuantizeThreshold))
-    throw std::invalid_argument(concat("quantize_threshold must be 0 (automatic) or in (0, ",
-                                       kMaxQuantizeThreshold, "], got ", params_.threshold));
+    throw std::invalid_argument(concat("quantize_threshold must be 0 (automatic) or in (0, ", kMaxQuantizeThreshold,
+                                       "], got ", params_.threshold));
   if (params_.max_classes < kMinClassesLimit || params_.max_classes > kMaxClassesLimit)
-    throw std::invalid_argument(concat("max_classes must be in [", kMinClassesLimit, ", ",
-                                       kMaxClassesLimit, "], got ", params_.max_classes));
+    throw std::invalid_argument(
+        concat("max_classes must be in [", kMinClassesLimit, ", ", kMaxClassesLimit, "], got ", params_.max_classes));
   const int w = params_.peer_group_window;
   if (!(w == 0 || w == 3 || w == 5 || w == 7))
     throw std::invalid_argument(concat("peer_group_window must be 0 (off), 3, 5 or 7, got ", w));
@@ -650,8 +646,8 @@ ColorQuantization ColorQuantizer::quantize(const cv::Mat& bgr) const
         lightness_sum += roundToInt(row[x][0] * kMeanFixedOne);
     }
     const double mean_lightness = static_cast<double>(lightness_sum) / kMeanFixedOne / static_cast<double>(num_pixels);
-    result.exposure_gain = std::clamp(kReferenceLightness / std::max(mean_lightness, 1e-3),
-                                      kMinExposureGain, kMaxExposureGain);
+    result.exposure_gain =
+        std::clamp(kReferenceLightness / std::max(mean_lightness, 1e-3), kMinExposureGain, kMaxExposureGain);
     const float g = static_cast<float>(result.exposure_gain);
     for (int y = 0; y < height; ++y)
     {
@@ -686,13 +682,11 @@ ColorQuantization ColorQuantizer::quantize(const cv::Mat& bgr) const
   // N0 = beta * T_avg, but at least kMinInitialClusters: a smooth image of a few flat colours has
   // T_avg ~ 0 and still needs one cluster per colour (the merge step removes the surplus).
   result.initial_clusters = std::clamp(
-      std::max(static_cast<int>(std::lround(kClustersPerPeerRadius * result.mean_peer_radius)),
-               kMinInitialClusters),
+      std::max(static_cast<int>(std::lround(kClustersPerPeerRadius * result.mean_peer_radius)), kMinInitialClusters),
       kMinClassesLimit, params_.max_classes);
-  result.threshold = params_.threshold > 0.0
-                         ? params_.threshold
-                         : std::clamp(std::pow(kAutoThresholdRadii * result.mean_peer_radius, 2.0),
-                                      kAutoThresholdMin, kAutoThresholdMax);
+  result.threshold = params_.threshold > 0.0 ? params_.threshold
+                                             : std::clamp(std::pow(kAutoThresholdRadii * result.mean_peer_radius, 2.0),
+                                                          kAutoThresholdMin, kAutoThresholdMax);
 
   // Colour histogram: every pixel falls into a cell; the cells carry exact integer sums.
   std::vector<ColorCell> cells;
@@ -743,7 +737,8 @@ ColorQuantization ColorQuantizer::quantize(const cv::Mat& bgr) const
     rank[order[i]] = static_cast<int>(i);
     sorted[i] = cells[order[i]];
     for (int a = 0; a < 3; ++a)
-      sorted[i].mean[a] = static_cast<double>(sorted[i].sum[a]) / (kColorFixedOne * static_cast<double>(sorted[i].count));
+      sorted[i].mean[a] =
+          static_cast<double>(sorted[i].sum[a]) / (kColorFixedOne * static_cast<double>(sorted[i].count));
   }
   cells.swap(sorted);
 

@@ -21,8 +21,7 @@ cv::Mat1b boundaryMask(const cv::Mat1i& labels, bool wrap)
     std::uint8_t* out = mask.ptr<std::uint8_t>(y);
     for (int x = 0; x < width; ++x)
     {
-      const bool right_differs =
-          x + 1 < width ? row[x + 1] != row[x] : (wrap && width > 1 && row[0] != row[x]);
+      const bool right_differs = x + 1 < width ? row[x + 1] != row[x] : (wrap && width > 1 && row[0] != row[x]);
       if (right_differs || (below && below[x] != row[x]))
         out[x] = 255;
     }
@@ -30,8 +29,8 @@ cv::Mat1b boundaryMask(const cv::Mat1i& labels, bool wrap)
   return mask;
 }
 
-cv::Mat drawSegmentation(const cv::Mat& image, const cv::Mat1i& labels, const cv::Scalar& colour,
-                         int thickness, bool wrap)
+cv::Mat drawSegmentation(const cv::Mat& image, const cv::Mat1i& labels, const cv::Scalar& colour, int thickness,
+                         bool wrap)
 {
   if (image.size() != labels.size())
     throw std::invalid_argument("drawSegmentation: image and labels differ in size");
@@ -54,8 +53,7 @@ cv::Mat drawSegmentation(const cv::Mat& image, const cv::Mat1i& labels, const cv
   }
   cv::Mat1b mask = boundaryMask(labels, wrap);
   if (thickness > 1)
-    cv::dilate(mask, mask,
-               cv::getStructuringElement(cv::MORPH_RECT, cv::Size(thickness, thickness)));
+    cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(thickness, thickness)));
   canvas.setTo(colour, mask);
   return canvas;
 }

@@ -19,14 +19,17 @@ namespace
 {
 constexpr int kWindowRows = 2 * kJWindowRadius + 1;
 /// Half width (in lattice steps) of each row of the 69-point disc, top to bottom.
-constexpr std::array<int, kWindowRows> kRowHalfWidth = {2, 3, 4, 4, 4, 4, 4, 3, 2};
+constexpr std::array<int, kWindowRows> kRowHalfWidth = { 2, 3, 4, 4, 4, 4, 4, 3, 2 };
 /// Scatters are kept in fixed point with this many fractional bits.
 constexpr int kScatterFracBits = 24;
 /// Lattice coordinates are re-based this often so that 32-bit moments cannot overflow.
 constexpr int kRebaseInterval = 1024;
 
 /// Sum of i^2 for i = -h..h.
-constexpr int sumOfSquares(int h) { return h * (h + 1) * (2 * h + 1) / 3; }
+constexpr int sumOfSquares(int h)
+{
+  return h * (h + 1) * (2 * h + 1) / 3;
+}
 
 /// 2^kScatterFracBits / n for n = 0..kJWindowPoints (index 0 unused).
 const std::array<double, kJWindowPoints + 1>& inverseCounts()
@@ -54,8 +57,7 @@ struct Moments
  * n^2 times the variance (translation invariant); one correctly rounded multiplication by the
  * tabulated 2^k/n makes the result a fixed function of the point set.
  */
-inline std::int64_t fixedScatter(std::int64_t n, std::int64_t sx, std::int64_t sy, std::int64_t q,
-                                 const double* inv)
+inline std::int64_t fixedScatter(std::int64_t n, std::int64_t sx, std::int64_t sy, std::int64_t q, const double* inv)
 {
   if (n <= 1)
     return 0;
@@ -85,8 +87,7 @@ inline std::int32_t toFixedJ(std::int64_t total_scatter, std::int64_t within)
 class PhaseRows
 {
 public:
-  PhaseRows(const cv::Mat1b& class_map, int step, bool wrap, std::uint8_t outside)
-    : width_(class_map.cols), step_(step)
+  PhaseRows(const cv::Mat1b& class_map, int step, bool wrap, std::uint8_t outside) : width_(class_map.cols), step_(step)
   {
     const int height = class_map.rows;
     const int phases = std::min(step, width_);
@@ -139,11 +140,11 @@ class WindowSweep
 public:
   /// `outside` is the extra class index of positions beyond a non-wrapping border; it never counts.
   explicit WindowSweep(int outside)
-    : outside_(outside),
-      moments_(outside + 1),
-      scatter_(outside + 1, 0),
-      touched_flag_(outside + 1, 0),
-      inv_(inverseCounts().data())
+    : outside_(outside)
+    , moments_(outside + 1)
+    , scatter_(outside + 1, 0)
+    , touched_flag_(outside + 1, 0)
+    , inv_(inverseCounts().data())
   {
   }
 
@@ -152,8 +153,8 @@ public:
    * inside the image (pointing at lattice position 0), with half widths `half[k]` and y offsets
    * `dy[k]`; with `any_outside` some positions hold the `outside` class.
    */
-  void sweep(const std::uint8_t* const* rows, const int* half, const int* dy, int num_rows,
-             int num_centres, bool any_outside, std::int32_t* out, int out_step)
+  void sweep(const std::uint8_t* const* rows, const int* half, const int* dy, int num_rows, int num_centres,
+             bool any_outside, std::int32_t* out, int out_step)
   {
     std::fill(moments_.begin(), moments_.end(), Moments{});
     std::fill(scatter_.begin(), scatter_.end(), 0);
@@ -182,8 +183,8 @@ public:
       {
         const Moments& o = moments_[outside_];
         const std::int64_t cx = u - base;
-        total_scatter = fixedScatter(all_n - o.n, all_n * cx - o.sx, all_sy - o.sy,
-                                     all_n * cx * cx + all_q0 - o.q, inv_);
+        total_scatter =
+            fixedScatter(all_n - o.n, all_n * cx - o.sx, all_sy - o.sy, all_n * cx * cx + all_q0 - o.q, inv_);
       }
       out[static_cast<std::ptrdiff_t>(u) * out_step] = toFixedJ(total_scatter, within_);
       if (++u == num_centres)
@@ -235,9 +236,9 @@ private:
   void shift(int c, int h, int x)
   {
     Moments& m = moments_[c];
-    const int width = 2 * h + 1;   // x_in - x_out
+    const int width = 2 * h + 1;  // x_in - x_out
     m.sx += width;
-    m.q += width * (2 * x - 1);    // x_in^2 - x_out^2 = (x_in - x_out)(x_in + x_out)
+    m.q += width * (2 * x - 1);  // x_in^2 - x_out^2 = (x_in - x_out)(x_in + x_out)
     touch(c);
   }
   /// Branch-free append of c to the touched list (once per commit).
@@ -325,8 +326,7 @@ cv::Mat1i computeJImageFixed(const cv::Mat1b& class_map, int step, bool wrap)
           ++num_rows;
         }
         // Without wrap the first and last centres of a row see positions beyond the borders.
-        sweep.sweep(rows.data(), half.data(), dy.data(), num_rows, phase_rows.centres(p), !wrap,
-                    out + p, step);
+        sweep.sweep(rows.data(), half.data(), dy.data(), num_rows, phase_rows.centres(p), !wrap, out + p, step);
       }
     }
   });

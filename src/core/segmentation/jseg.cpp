@@ -33,8 +33,8 @@ QuantizerParams quantizerParams(const JsegParams& p)
 }
 
 /// J-images (only the scales growing reads), growing and merging; times go into `times`.
-RegionMap spatialSegmentation(const cv::Mat1b& class_map, const GrowthParams& growth,
-                              double merge_threshold, StageTimes& times)
+RegionMap spatialSegmentation(const cv::Mat1b& class_map, const GrowthParams& growth, double merge_threshold,
+                              StageTimes& times)
 {
   std::vector<cv::Mat1i> jimages(growth.start_scale);
   {
@@ -60,11 +60,11 @@ JsegSegmenter::JsegSegmenter(const JsegParams& params) : params_(params)
   if (!(params_.scale > 0.0 && params_.scale <= 1.0))
     throw std::invalid_argument(concat("jseg scale must be in (0, 1], got ", params_.scale));
   if (params_.num_scales < 0 || params_.num_scales > kMaxJsegScales)
-    throw std::invalid_argument(concat("jseg num_scales must be in [0, ", kMaxJsegScales,
-                                       "] (0 = automatic), got ", params_.num_scales));
+    throw std::invalid_argument(
+        concat("jseg num_scales must be in [0, ", kMaxJsegScales, "] (0 = automatic), got ", params_.num_scales));
   if (!(params_.merge_threshold >= 0.0 && params_.merge_threshold <= kMaxMergeThreshold))
-    throw std::invalid_argument(concat("jseg merge_threshold must be in [0, ", kMaxMergeThreshold,
-                                       "], got ", params_.merge_threshold));
+    throw std::invalid_argument(
+        concat("jseg merge_threshold must be in [0, ", kMaxMergeThreshold, "], got ", params_.merge_threshold));
   // The quantiser checks quantize_threshold, max_classes and peer_group_window.
   ColorQuantizer check(quantizerParams(params_));
   (void)check;
@@ -98,8 +98,7 @@ GrowthParams JsegSegmenter::growthParams(const cv::Size& working_size) const
   // The valley table is for square images of the starting scale's region size; a wider image
   // (a panorama) gets proportionally larger valleys.
   const double region_side = static_cast<double>(kJsegRegionSizeScale1 << (growth.start_scale - 1));
-  growth.valley_size_factor =
-      std::max(1.0, static_cast<double>(working_size.area()) / (region_side * region_side));
+  growth.valley_size_factor = std::max(1.0, static_cast<double>(working_size.area()) / (region_side * region_side));
   return growth;
 }
 
@@ -108,8 +107,8 @@ Segmentation JsegSegmenter::segmentClassMap(const cv::Mat1b& class_map) const
   Segmentation result;
   if (class_map.empty())
     return result;
-  const RegionMap regions = spatialSegmentation(class_map, growthParams(class_map.size()),
-                                                params_.merge_threshold, result.times);
+  const RegionMap regions =
+      spatialSegmentation(class_map, growthParams(class_map.size()), params_.merge_threshold, result.times);
   result.labels = regions.labels;
   result.num_regions = regions.num_regions;
   return result;
@@ -165,8 +164,8 @@ Segmentation JsegSegmenter::segment(const cv::Mat& image) const
     StageTimer timer(result.times, "quantize");
     quantization = ColorQuantizer(quantizerParams(params_)).quantize(working);
   }
-  const RegionMap regions = spatialSegmentation(
-      quantization.class_map, growthParams(working.size()), params_.merge_threshold, result.times);
+  const RegionMap regions =
+      spatialSegmentation(quantization.class_map, growthParams(working.size()), params_.merge_threshold, result.times);
   {
     StageTimer timer(result.times, "upsample");
     if (regions.labels.size() == image.size())

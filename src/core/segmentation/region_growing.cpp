@@ -101,8 +101,7 @@ public:
    * share the same group[p]: one raster pass joining each pixel with its left and upper
    * neighbours and, at the last column, with the first column of its row.
    */
-  void components(const std::vector<std::uint8_t>& active, const std::vector<int>& group,
-                  UnionFind& uf) const
+  void components(const std::vector<std::uint8_t>& active, const std::vector<int>& group, UnionFind& uf) const
   {
     uf.reset(size());
     for (int y = 0; y < height_; ++y)
@@ -191,8 +190,8 @@ public:
    * Refines the regions `labels` (0..num_regions-1) at one scale. Returns the new number of
    * regions; `labels` is overwritten.
    */
-  int refine(std::vector<int>& labels, int num_regions, const int* j_scale, const int* j_next,
-             const int* j_finest, int min_valley)
+  int refine(std::vector<int>& labels, int num_regions, const int* j_scale, const int* j_next, const int* j_finest,
+             int min_valley)
   {
     const int n = grid_.size();
     const std::vector<int>& parent = labels;
@@ -384,8 +383,8 @@ private:
       }
     // J < sum / count, compared exactly as J * count < sum.
     for (int p = 0; p < n; ++p)
-      active_[p] = new_label_[p] == kUnassigned &&
-                   static_cast<std::int64_t>(jimage[p]) * count[parent[p]] < sum[parent[p]];
+      active_[p] =
+          new_label_[p] == kUnassigned && static_cast<std::int64_t>(jimage[p]) * count[parent[p]] < sum[parent[p]];
     absorbComponents(parent, /*enclosed_only=*/false);
   }
 
@@ -395,8 +394,8 @@ private:
     const int width = grid_.width();
     std::vector<FloodEntry> heap_storage;
     heap_storage.reserve(grid_.size() / 8);
-    std::priority_queue<FloodEntry, std::vector<FloodEntry>, std::greater<FloodEntry>> queue(
-        std::greater<FloodEntry>(), std::move(heap_storage));
+    std::priority_queue<FloodEntry, std::vector<FloodEntry>, std::greater<FloodEntry>> queue(std::greater<FloodEntry>(),
+                                                                                             std::move(heap_storage));
     std::fill(active_.begin(), active_.end(), 0);  // here: "queued"
     for (int y = 0; y < grid_.height(); ++y)
       for (int x = 0; x < width; ++x)
@@ -405,9 +404,8 @@ private:
         if (new_label_[p] != kUnassigned)
           continue;
         bool touches = false;
-        grid_.forEachNeighbour(x, y, p, [&](int q) {
-          touches |= parent[q] == parent[p] && new_label_[q] != kUnassigned;
-        });
+        grid_.forEachNeighbour(x, y, p,
+                               [&](int q) { touches |= parent[q] == parent[p] && new_label_[q] != kUnassigned; });
         if (touches)
         {
           queue.push(floodEntry(jimage[p], 1, p));
@@ -511,10 +509,8 @@ RegionMap growRegions(const std::vector<cv::Mat1i>& jimages, const GrowthParams&
   {
     const int* j_scale = jimages[s - 1].ptr<int>();
     const int* j_next = jimages[std::max(s - 2, 0)].ptr<int>();
-    const int min_valley = std::max(
-        1, static_cast<int>(std::lround(minValleySize(s) * params.valley_size_factor)));
-    num_regions = refiner.refine(labels, num_regions, j_scale, j_next, jimages[0].ptr<int>(),
-                                 min_valley);
+    const int min_valley = std::max(1, static_cast<int>(std::lround(minValleySize(s) * params.valley_size_factor)));
+    num_regions = refiner.refine(labels, num_regions, j_scale, j_next, jimages[0].ptr<int>(), min_valley);
   }
 
   // Number the labels in raster order of first appearance.

@@ -109,8 +109,7 @@ public:
     {
       const MergeCandidate c = heap.top();
       heap.pop();
-      if (!alive_[c.a] || !alive_[c.b] || version_[c.a] != c.version_a ||
-          version_[c.b] != c.version_b)
+      if (!alive_[c.a] || !alive_[c.b] || version_[c.a] != c.version_a || version_[c.b] != c.version_b)
         continue;  // stale: one of the regions changed since
       // Merge b into a (a < b keeps the surviving index deterministic).
       const int a = c.a;
@@ -123,10 +122,9 @@ public:
         histogram_[static_cast<std::size_t>(a) * num_classes_ + k] +=
             histogram_[static_cast<std::size_t>(b) * num_classes_ + k];
       std::vector<int> merged;
-      std::set_union(neighbours_[a].begin(), neighbours_[a].end(), neighbours_[b].begin(),
-                     neighbours_[b].end(), std::back_inserter(merged));
-      merged.erase(std::remove_if(merged.begin(), merged.end(), [&](int v) { return v == a || v == b; }),
-                   merged.end());
+      std::set_union(neighbours_[a].begin(), neighbours_[a].end(), neighbours_[b].begin(), neighbours_[b].end(),
+                     std::back_inserter(merged));
+      merged.erase(std::remove_if(merged.begin(), merged.end(), [&](int v) { return v == a || v == b; }), merged.end());
       neighbours_[a] = std::move(merged);
       neighbours_[b].clear();
       for (const int v : neighbours_[a])
@@ -164,7 +162,7 @@ private:
   {
     const double d = distance(a, b);
     if (d < threshold)
-      heap.push({d, a, b, version_[a], version_[b]});
+      heap.push({ d, a, b, version_[a], version_[b] });
   }
 
   int num_classes_ = 0;
@@ -178,8 +176,7 @@ private:
 
 }  // namespace
 
-RegionMap mergeRegions(const RegionMap& regions, const cv::Mat1b& class_map, double threshold,
-                       bool wrap)
+RegionMap mergeRegions(const RegionMap& regions, const cv::Mat1b& class_map, double threshold, bool wrap)
 {
   if (regions.labels.size() != class_map.size())
     throw std::invalid_argument("mergeRegions: label map and class map differ in size");

@@ -85,7 +85,8 @@ void writeFileAtomically(const std::string& path, const std::string& content)
     throw std::runtime_error(systemError(what, path, error));
   };
 
-  struct stat existing{};
+  struct stat existing
+  {};
   const mode_t mode = ::stat(path.c_str(), &existing) == 0 ? (existing.st_mode & 07777) : kNewFileMode;
   if (::fchmod(fd, mode) != 0)
     fail("cannot set the permissions of the temporary file for", errno);

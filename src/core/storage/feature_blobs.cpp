@@ -95,7 +95,8 @@ EncodedFeatures encodeFeatures(const FeatureSet& set)
 bool consistent(const FeatureBlobs& b)
 {
   const auto n = static_cast<std::size_t>(std::max<std::int64_t>(b.count, 0));
-  return b.count >= 0 && (b.descriptor_bytes == kDescriptorBytesUint8 || b.descriptor_bytes == kDescriptorBytesFloat32) &&
+  return b.count >= 0 &&
+         (b.descriptor_bytes == kDescriptorBytesUint8 || b.descriptor_bytes == kDescriptorBytesFloat32) &&
          b.keypoints_size == n * kKeypointValues * sizeof(float) && b.regions_size == n * sizeof(std::int32_t) &&
          b.descriptors_size == n * kDescriptorLength * static_cast<std::size_t>(b.descriptor_bytes) &&
          n <= static_cast<std::size_t>(std::numeric_limits<int>::max());

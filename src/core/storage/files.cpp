@@ -24,7 +24,8 @@ std::string parentFolder(const std::string& path)
 
 bool pathExists(const std::string& path)
 {
-  struct stat st{};
+  struct stat st
+  {};
   return ::stat(path.c_str(), &st) == 0;
 }
 
@@ -35,14 +36,16 @@ std::string lowerExtension(const std::string& path)
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
     return "";
   std::string ext = path.substr(dot);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 
 void requireFolder(const std::string& path, const char* who)
 {
   const std::string folder = parentFolder(path);
-  struct stat st{};
+  struct stat st
+  {};
   if (::stat(folder.c_str(), &st) != 0)
     throw std::runtime_error(concat(who, " '", path, "': the folder '", folder, "' does not exist"));
   if (!S_ISDIR(st.st_mode))

@@ -101,11 +101,11 @@ void checkConsistency(const MapSnapshot& map)
       if (frame == frames.end())
         throw formatError(nodeName(node) + ": member " + std::to_string(member) + " is not in \"frames\"");
       if (frame->second->node != node.id)
-        throw formatError(nodeName(node) + ": member " + std::to_string(member) + " is recorded in \"frames\" as node " +
-                          std::to_string(frame->second->node));
+        throw formatError(nodeName(node) + ": member " + std::to_string(member) +
+                          " is recorded in \"frames\" as node " + std::to_string(frame->second->node));
       if (!owner.emplace(member, node.id).second)
-        throw formatError("frame " + std::to_string(member) + " is a member of node " +
-                          std::to_string(owner[member]) + " and of node " + std::to_string(node.id));
+        throw formatError("frame " + std::to_string(member) + " is a member of node " + std::to_string(owner[member]) +
+                          " and of node " + std::to_string(node.id));
     }
   }
 
@@ -187,8 +187,8 @@ std::string dumpCompact(const OrderedJson& j)
 }
 
 /// Appends `"key": [` + one element per line + `]` (elements already serialised).
-void appendArray(std::string& out, const std::string& key, const std::vector<std::string>& items,
-                 std::size_t per_line, bool last)
+void appendArray(std::string& out, const std::string& key, const std::vector<std::string>& items, std::size_t per_line,
+                 bool last)
 {
   out += " \"" + key + "\": [";
   for (std::size_t i = 0; i < items.size(); ++i)
@@ -395,7 +395,8 @@ std::string mapToJson(const MapSnapshot& map)
   traversals.reserve(map.edges.size());
   for (const EdgeRecord& edge : map.edges)
   {
-    edges.push_back("[" + std::to_string(std::min(edge.a, edge.b)) + ", " + std::to_string(std::max(edge.a, edge.b)) + "]");
+    edges.push_back("[" + std::to_string(std::min(edge.a, edge.b)) + ", " + std::to_string(std::max(edge.a, edge.b)) +
+                    "]");
     traversals.push_back(std::to_string(edge.traversals));
   }
   frames.reserve(map.frames.size());
@@ -403,7 +404,8 @@ std::string mapToJson(const MapSnapshot& map)
     frames.push_back(dumpCompact(frameToJson(frame)));
 
   // One node / frame per line keeps big maps readable and diffable.
-  std::string out = "{\"format\": \"" + std::string(kFormatTag) + "\", \"version\": " + std::to_string(kFormatVersion) + ",\n";
+  std::string out =
+      "{\"format\": \"" + std::string(kFormatTag) + "\", \"version\": " + std::to_string(kFormatVersion) + ",\n";
   appendArray(out, "nodes", nodes, 1, false);
   appendArray(out, "edges", edges, kEdgesPerLine, false);
   appendArray(out, "edge_traversals", traversals, kEdgesPerLine, false);
@@ -452,8 +454,7 @@ MapSnapshot mapFromJson(const std::string& text)
     map.frames.push_back(frameFromJson(frames[i], "\"frames\"[" + std::to_string(i) + "]"));
 
   // Establish the snapshot's ordering contract whatever order the file used.
-  std::sort(map.nodes.begin(), map.nodes.end(),
-            [](const PlaceRecord& l, const PlaceRecord& r) { return l.id < r.id; });
+  std::sort(map.nodes.begin(), map.nodes.end(), [](const PlaceRecord& l, const PlaceRecord& r) { return l.id < r.id; });
   for (PlaceRecord& node : map.nodes)
   {
     std::sort(node.members.begin(), node.members.end());

@@ -71,9 +71,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "omni_topo_slam/core/log.h"
 #include "feature_blobs.h"
 #include "files.h"
+#include "omni_topo_slam/core/log.h"
 #include "sqlite.h"
 
 namespace omni_topo_slam
@@ -153,8 +153,7 @@ constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
 constexpr const char* kUpsertMeta =
     "INSERT INTO meta(key, value) VALUES(?, ?) ON CONFLICT(key) DO UPDATE SET value = excluded.value";
 constexpr const char* kNextPlaceIdKey = "next_place_id";
-constexpr const char* kMovePlaceFrames =
-    "UPDATE frames SET place = ?, similarity = MIN(similarity, ?) WHERE place = ?";
+constexpr const char* kMovePlaceFrames = "UPDATE frames SET place = ?, similarity = MIN(similarity, ?) WHERE place = ?";
 constexpr const char* kDeletePlaceRow = "DELETE FROM places WHERE id = ?";
 constexpr const char* kDeletePlaceEdges = "DELETE FROM edges WHERE a = ? OR b = ?";
 constexpr const char* kInsertFrame =
@@ -211,7 +210,8 @@ MapStore::MapStore(const std::string& path, bool read_only, const MatchParams& m
 {
   if (path_.empty())
     throw std::runtime_error("map database: the path is empty");
-  struct stat st{};
+  struct stat st
+  {};
   const bool existed = ::stat(path_.c_str(), &st) == 0;
   if (existed && S_ISDIR(st.st_mode))
     fail(path_, "it is a directory, not a file");
@@ -347,12 +347,13 @@ void MapStore::checkHeader(bool& fresh)
   const std::uint32_t pages = bigEndian32(header + kPageCountOffset);
   const bool count_valid =
       bigEndian32(header + kValidForOffset) == bigEndian32(header + kChangeCounterOffset) && pages > 0;
-  struct stat wal{};
+  struct stat wal
+  {};
   const bool log_pending = ::stat((path_ + "-wal").c_str(), &wal) == 0 && wal.st_size > 0;
   const auto expected = static_cast<sqlite3_int64>(pages) * page_size;
   if (count_valid && !log_pending && size < expected)
-    fail(path_, concat("it is truncated: its header describes ", pages, " pages of ", page_size, " bytes (",
-                       expected, " bytes) but the file holds ", size, " bytes"));
+    fail(path_, concat("it is truncated: its header describes ", pages, " pages of ", page_size, " bytes (", expected,
+                       " bytes) but the file holds ", size, " bytes"));
 }
 
 void MapStore::checkIdentity(bool& has_schema)
@@ -390,8 +391,8 @@ void MapStore::checkIdentity(bool& has_schema)
   };
   const auto application = metaValue("application");
   if (application != std::optional<std::string>(kApplicationName))
-    fail(path_, concat("it is not an omni_topo_slam map (meta 'application' is '", application.value_or("<none>"),
-                       "')"));
+    fail(path_,
+         concat("it is not an omni_topo_slam map (meta 'application' is '", application.value_or("<none>"), "')"));
   const auto schema = metaValue("schema_version");
   if (schema != std::optional<std::string>(std::to_string(kSchemaVersion)))
     fail(path_, concat("it was written by schema version ", schema.value_or("<none>"), "; this build reads version ",
@@ -401,9 +402,9 @@ void MapStore::checkIdentity(bool& has_schema)
 void MapStore::createSchema()
 {
   exec(kSchema);
-  for (const auto& [key, value] : { std::pair<std::string, std::string>{ "application", kApplicationName },
-                                    std::pair<std::string, std::string>{ "schema_version",
-                                                                         std::to_string(kSchemaVersion) } })
+  for (const auto& [key, value] :
+       { std::pair<std::string, std::string>{ "application", kApplicationName },
+         std::pair<std::string, std::string>{ "schema_version", std::to_string(kSchemaVersion) } })
   {
     Query q = statements_->use(kInsertMeta);
     q.bind(key).bind(value).run();
@@ -588,8 +589,8 @@ void MapStore::writePlace(const PlaceRecord& r, const std::vector<FrameIndex>& k
       continue;
     const auto it = features.find(f);
     if (it == features.end())
-      throw std::invalid_argument(concat("MapStore: the map state has no features of frame ", f, ", a kept member of place ",
-                                         id));
+      throw std::invalid_argument(
+          concat("MapStore: the map state has no features of frame ", f, ", a kept member of place ", id));
     writeFeatures(f, it->second->features());
   }
 }
@@ -724,8 +725,9 @@ void MapStore::writeAll(const MapState& state, const Thumbnails* thumbnails)
 void MapStore::replaceContent(const MapState& state, const Thumbnails* thumbnails)
 {
   const MapSnapshot& map = state.snapshot;
-  exec("DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
-       "DELETE FROM features");
+  exec(
+      "DELETE FROM frames; DELETE FROM places; DELETE FROM edges; DELETE FROM kept; DELETE FROM sims; "
+      "DELETE FROM features");
   if (map.frames.empty() && map.nodes.empty())
   {
     exec("DELETE FROM sessions");
@@ -843,7 +845,8 @@ StoredMap MapStore::load() const
     Query q = statements_->use(kSelectEdges);
     while (q.step())
     {
-      EdgeRecord e{ narrowed<PlaceId>(path_, q.integer(0), "edges.a"), narrowed<PlaceId>(path_, q.integer(1), "edges.b"),
+      EdgeRecord e{ narrowed<PlaceId>(path_, q.integer(0), "edges.a"),
+                    narrowed<PlaceId>(path_, q.integer(1), "edges.b"),
                     narrowed<int>(path_, q.integer(2), "edges.traversals") };
       if (!places.count(e.a) || !places.count(e.b) || e.traversals < 1)
         inconsistent(path_, concat("edge (", e.a, ", ", e.b, ") joins a missing place or has no traversal"));
@@ -877,7 +880,8 @@ StoredMap MapStore::load() const
   for (const auto& [id, place] : places)
   {
     const auto it = out.kept.find(id);
-    if (it == out.kept.end() || std::find(it->second.begin(), it->second.end(), place.representative) == it->second.end())
+    if (it == out.kept.end() ||
+        std::find(it->second.begin(), it->second.end(), place.representative) == it->second.end())
       inconsistent(path_, concat("place ", id, " does not keep its representative ", place.representative));
     kept_frames.insert(it->second.begin(), it->second.end());
   }
@@ -908,8 +912,8 @@ StoredMap MapStore::load() const
       if (!kept_frames.count(frame))
       {
         // Harmless (nothing refers to it) but never written by this store: say so, skip it.
-        log(LogLevel::Warn, concat("map database '", path_, "': ignoring the features of frame ", frame,
-                                   ", which no place keeps"));
+        log(LogLevel::Warn,
+            concat("map database '", path_, "': ignoring the features of frame ", frame, ", which no place keeps"));
         continue;
       }
       // The image size is checked before it is narrowed to int or multiplied (Size::area).
@@ -1001,6 +1005,5 @@ Thumbnails MapStore::thumbnails() const
   }
   return out;
 }
-
 
 }  // namespace omni_topo_slam

@@ -11,10 +11,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "files.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/core/storage/map_store.h"
-#include "files.h"
 
 namespace omni_topo_slam
 {
@@ -47,13 +47,15 @@ void saveMapFile(const MapState& state, const std::string& path, const Thumbnail
     return;
   }
   if (ext != ".db")
-    throw std::runtime_error(concat("saveMapFile: '", path, "' has ", ext.empty() ? "no extension" : "the extension '" + ext + "'",
+    throw std::runtime_error(concat("saveMapFile: '", path, "' has ",
+                                    ext.empty() ? "no extension" : "the extension '" + ext + "'",
                                     ": use .db (the complete map, with features) or .json (interchange, no features)"));
   requireFolder(path, "saveMapFile");
   const std::string folder = parentFolder(path);
   if (::access(folder.c_str(), W_OK) != 0)
     throw std::runtime_error(concat("saveMapFile: '", path, "': the folder '", folder, "' is not writable"));
-  struct stat st{};
+  struct stat st
+  {};
   const bool target_exists = ::stat(path.c_str(), &st) == 0;
   if (target_exists && S_ISDIR(st.st_mode))
     throw std::runtime_error(concat("saveMapFile: '", path, "' is a directory"));
@@ -85,7 +87,8 @@ void saveMapFile(const MapState& state, const std::string& path, const Thumbnail
       ::chmod(temp.c_str(), st.st_mode & 07777);  // the replacement keeps the file's permissions
     syncToDisk(temp, false);
     if (std::rename(temp.c_str(), path.c_str()) != 0)
-      throw std::runtime_error(concat("saveMapFile: cannot rename '", temp, "' to '", path, "': ", std::strerror(errno)));
+      throw std::runtime_error(
+          concat("saveMapFile: cannot rename '", temp, "' to '", path, "': ", std::strerror(errno)));
   }
   catch (...)
   {

@@ -120,7 +120,8 @@ public:
   std::string text(int column) const
   {
     const auto* p = sqlite3_column_text(statement_, column);
-    return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
+    return p ? std::string(reinterpret_cast<const char*>(p),
+                           static_cast<std::size_t>(sqlite3_column_bytes(statement_, column)))
              : std::string();
   }
   /// The bytes of a BLOB column (valid until the next step); size 0 for an empty one.

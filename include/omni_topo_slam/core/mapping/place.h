@@ -19,9 +19,9 @@ using MemberSimilarities = std::map<std::pair<FrameIndex, FrameIndex>, double>;
 /** @brief One place with the state Valgren's update needs. */
 struct Place
 {
-  PlaceRecord record;                ///< id, members, representative, N_R, label, pose, session
-  std::vector<FrameIndex> kept;      ///< members whose features are kept (includes R)
-  MemberSimilarities sim;            ///< C among kept members
+  PlaceRecord record;            ///< id, members, representative, N_R, label, pose, session
+  std::vector<FrameIndex> kept;  ///< members whose features are kept (includes R)
+  MemberSimilarities sim;        ///< C among kept members
 };
 
 }  // namespace omni_topo_slam

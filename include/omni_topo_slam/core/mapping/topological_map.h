@@ -70,9 +70,9 @@ struct MapDecision
   /// C(frame, R(place)), whichever frame of the place decided (1 for a new place, 0 if low
   /// confidence): how well the frame matches the place's centre, its confidence as a revisit.
   double similarity = 0.0;
-  FrameIndex base_frame = -1;      ///< the representative (or member) compared to reach the decision
-  int num_compared = 0;            ///< representatives and members compared in steps 1-2
-  int num_member_updates = 0;      ///< extra comparisons for the representative update
+  FrameIndex base_frame = -1;  ///< the representative (or member) compared to reach the decision
+  int num_compared = 0;        ///< representatives and members compared in steps 1-2
+  int num_member_updates = 0;  ///< extra comparisons for the representative update
   /// Representatives that changed: (place, new representative frame). New places included.
   std::vector<std::pair<PlaceId, FrameIndex>> representative_changes;
   /// Frames whose features the map no longer needs (evicted or superseded).
@@ -106,7 +106,8 @@ public:
   /// every comparison of that step (step 1's representative, then the current place's bounding
   /// members, step 2's candidates, a representative update's members), so a caller can compute a
   /// batch in parallel; `bases` is never empty and holds no frame twice.
-  using SimilarityFn = std::function<std::vector<PairSimilarity>(FrameIndex query, const std::vector<FrameIndex>& bases)>;
+  using SimilarityFn =
+      std::function<std::vector<PairSimilarity>(FrameIndex query, const std::vector<FrameIndex>& bases)>;
   /// The places to compare in step 2, best first, each with the view to compare; called when
   /// step 2 runs. An empty function (or an empty result) means every place, by representative.
   using CandidateFn = std::function<std::vector<Candidate>()>;
@@ -182,8 +183,7 @@ private:
   /// Whether a and b are the same place or joined by an edge (false if either is kNoPlace).
   bool adjacent(PlaceId a, PlaceId b) const;
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
-  void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-            MapDecision& decision);
+  void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity, MapDecision& decision);
   void addEdge(PlaceId a, PlaceId b);
   /// Re-derives R and N_R from the kept members' similarities.
   static void updateRepresentative(Place& place);

@@ -92,12 +92,12 @@ constexpr int kGtmNoNeighbour = -1;
 /** @brief Parameters of GTM. */
 struct GtmParams
 {
-  bool enabled = true;                          ///< false: every correspondence survives
-  int k = 5;                                    ///< neighbours per vertex, in [1, kGtmMaxK]
+  bool enabled = true;  ///< false: every correspondence survives
+  int k = 5;            ///< neighbours per vertex, in [1, kGtmMaxK]
   GtmThreshold threshold = GtmThreshold::Median;
   GtmAdjacency adjacency = GtmAdjacency::Undirected;
-  GtmGrouping grouping = GtmGrouping::Region;   ///< used by SimilarityMeasure, not by the filter
-  int min_matches = 10;                         ///< smaller groups are dropped (>= 0)
+  GtmGrouping grouping = GtmGrouping::Region;  ///< used by SimilarityMeasure, not by the filter
+  int min_matches = 10;                        ///< smaller groups are dropped (>= 0)
 };
 
 /**
@@ -145,8 +145,8 @@ public:
    * @return indices into p/q of the surviving correspondences, ascending
    * @throws std::invalid_argument if p.size() != q.size() or a wrap width is negative or not finite
    */
-  std::vector<int> filter(const std::vector<cv::Point2f>& p, const std::vector<cv::Point2f>& q,
-                          double wrap_width_p, double wrap_width_q);
+  std::vector<int> filter(const std::vector<cv::Point2f>& p, const std::vector<cv::Point2f>& q, double wrap_width_p,
+                          double wrap_width_q);
 
   /// @brief The trace of the last filter() call.
   const GtmTrace& trace() const { return trace_; }

@@ -61,10 +61,10 @@ struct PanoramicFit
   /// the current view is turned counter-clockwise (to the left), for panoramas whose x runs
   /// clockwise (left to right, the usual unwrapping). NaN when nothing was fitted.
   double heading = std::numeric_limits<double>::quiet_NaN();
-  double parallax = 0.0;     ///< rad: fitted amplitude A of the translation term
+  double parallax = 0.0;  ///< rad: fitted amplitude A of the translation term
   /// log10 of the number of false alarms of the inlier count (0 when nothing was fitted).
   double log10_nfa = 0.0;
-  int candidates = 0;        ///< correspondences that passed the vertical test
+  int candidates = 0;  ///< correspondences that passed the vertical test
 };
 
 /**

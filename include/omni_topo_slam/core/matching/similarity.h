@@ -48,17 +48,17 @@ void dropUnassigned(FeatureSet& set);
 /** @brief The outcome of comparing two images. */
 struct Similarity
 {
-  double value = 0.0;                  ///< C in [0, 1]: inliers / min(NP_current, NP_base)
-  int tentative = 0;                   ///< matches after kNN, threshold and one-to-one
-  int gtm_inliers = 0;                 ///< matches surviving GTM
-  int inliers = 0;                     ///< matches surviving GTM and the panoramic verification
+  double value = 0.0;   ///< C in [0, 1]: inliers / min(NP_current, NP_base)
+  int tentative = 0;    ///< matches after kNN, threshold and one-to-one
+  int gtm_inliers = 0;  ///< matches surviving GTM
+  int inliers = 0;      ///< matches surviving GTM and the panoramic verification
   /// Relative heading of the current image to the base (rad, see PanoramicFit::heading); NaN
   /// when the verification did not run or had nothing to fit.
   double heading = std::numeric_limits<double>::quiet_NaN();
-  double log10_nfa = 0.0;              ///< significance of the verified inliers (PanoramicFit)
+  double log10_nfa = 0.0;  ///< significance of the verified inliers (PanoramicFit)
   /// azimuthCoverage of the verified inliers in the current image (NaN when not verified).
   double coverage = std::numeric_limits<double>::quiet_NaN();
-  std::vector<Correspondence> matches; ///< the surviving matches (query = current, train = base)
+  std::vector<Correspondence> matches;  ///< the surviving matches (query = current, train = base)
 };
 
 /** @brief Computes C(current, base). Thread-safe (const). */

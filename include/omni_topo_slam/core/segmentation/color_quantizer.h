@@ -72,9 +72,9 @@ struct QuantizerParams
   /// ((kAutoThresholdRadii * T_avg)^2 clamped to [250, 600]), else (0, 600]; higher -> fewer
   /// classes.
   double threshold = 0.0;
-  int max_classes = 32;        ///< upper bound on N0 and thus on the classes, [2, 64]
-  int peer_group_window = 3;   ///< PGF window: 0 (no filtering), 3, 5 or 7
-  bool wrap = true;            ///< x wraps in the PGF window (panorama)
+  int max_classes = 32;       ///< upper bound on N0 and thus on the classes, [2, 64]
+  int peer_group_window = 3;  ///< PGF window: 0 (no filtering), 3, 5 or 7
+  bool wrap = true;           ///< x wraps in the PGF window (panorama)
 };
 
 /// Automatic threshold: centroids closer than this many mean peer-group radii merge, i.e.
@@ -87,13 +87,13 @@ constexpr double kAutoThresholdMax = 600.0;
 /** @brief The result of quantising one image. */
 struct ColorQuantization
 {
-  cv::Mat1b class_map;              ///< class per pixel, 0..num_classes-1
+  cv::Mat1b class_map;  ///< class per pixel, 0..num_classes-1
   int num_classes = 0;
-  std::vector<cv::Vec3d> palette;   ///< class centroids in exposure-normalised CIE L*u*v*
-  int initial_clusters = 0;         ///< N0 (clusters before merging)
-  double mean_peer_radius = 0.0;    ///< T_avg of the peer group filter (LUV units)
-  double threshold = 0.0;           ///< merge threshold used (squared LUV distance)
-  double exposure_gain = 1.0;       ///< LUV scale applied by the exposure normalisation
+  std::vector<cv::Vec3d> palette;  ///< class centroids in exposure-normalised CIE L*u*v*
+  int initial_clusters = 0;        ///< N0 (clusters before merging)
+  double mean_peer_radius = 0.0;   ///< T_avg of the peer group filter (LUV units)
+  double threshold = 0.0;          ///< merge threshold used (squared LUV distance)
+  double exposure_gain = 1.0;      ///< LUV scale applied by the exposure normalisation
 };
 
 /**
@@ -110,8 +110,7 @@ cv::Mat3f bgrToLuv(const cv::Mat& bgr);
  * @param smoothed output, the peer-group means
  * @param radius output, the peer-group radius T per pixel (LUV units)
  */
-void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smoothed,
-                     cv::Mat1f& radius);
+void peerGroupFilter(const cv::Mat3f& luv, int window, bool wrap, cv::Mat3f& smoothed, cv::Mat1f& radius);
 
 /** @brief Quantises colour images into a class map. Thread-safe (const). */
 class ColorQuantizer

@@ -24,7 +24,6 @@ cv::Mat1b boundaryMask(const cv::Mat1i& labels, bool wrap = true);
  * @throws std::invalid_argument on size or type mismatch
  */
 cv::Mat drawSegmentation(const cv::Mat& image, const cv::Mat1i& labels,
-                         const cv::Scalar& colour = cv::Scalar(0, 0, 255), int thickness = 1,
-                         bool wrap = true);
+                         const cv::Scalar& colour = cv::Scalar(0, 0, 255), int thickness = 1, bool wrap = true);
 
 }  // namespace omni_topo_slam

@@ -40,9 +40,15 @@ constexpr std::int32_t kJFixedOne = 1 << 16;
 constexpr int kMaxClassCount = 256;
 
 /// Lattice step d = 2^(scale-1) of JSEG scale `scale` (1-based).
-inline int jImageStep(int scale) { return 1 << (scale - 1); }
+inline int jImageStep(int scale)
+{
+  return 1 << (scale - 1);
+}
 /// Window size in pixels of JSEG scale `scale`: 9, 17, 33, 65, ...
-inline int jImageWindowSize(int scale) { return 2 * kJWindowRadius * jImageStep(scale) + 1; }
+inline int jImageWindowSize(int scale)
+{
+  return 2 * kJWindowRadius * jImageStep(scale) + 1;
+}
 
 /**
  * @brief J-image in fixed point (J * kJFixedOne, clamped to INT32_MAX) of a class map.

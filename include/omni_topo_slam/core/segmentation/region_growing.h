@@ -37,12 +37,15 @@
 namespace omni_topo_slam
 {
 /// The valley thresholds mu + a*sigma tried at every scale.
-constexpr std::array<double, 6> kValleyThresholdFactors = {-0.6, -0.4, -0.2, 0.0, 0.2, 0.4};
+constexpr std::array<double, 6> kValleyThresholdFactors = { -0.6, -0.4, -0.2, 0.0, 0.2, 0.4 };
 /// Minimum valley size (px) at scale 1; it grows by 4 per scale (32, 128, 512, 2048).
 constexpr int kMinValleySizeScale1 = 32;
 
 /// Minimum valley size in pixels at JSEG scale `scale` (1-based) of the working image.
-inline int minValleySize(int scale) { return kMinValleySizeScale1 << (2 * (scale - 1)); }
+inline int minValleySize(int scale)
+{
+  return kMinValleySizeScale1 << (2 * (scale - 1));
+}
 
 /** @brief A label map with labels 0..num_regions-1. */
 struct RegionMap

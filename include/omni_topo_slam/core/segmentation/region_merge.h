@@ -31,7 +31,6 @@ constexpr double kMaxHistogramDistance = 1.4142135623730951;
  * @return the merged map, labels numbered in raster order of first appearance
  * @throws std::invalid_argument on size mismatch
  */
-RegionMap mergeRegions(const RegionMap& regions, const cv::Mat1b& class_map, double threshold,
-                       bool wrap);
+RegionMap mergeRegions(const RegionMap& regions, const cv::Mat1b& class_map, double threshold, bool wrap);
 
 }  // namespace omni_topo_slam

@@ -163,7 +163,6 @@ public:
   void close();
 
 private:
-
   void open(bool& fresh);
   void checkHeader(bool& fresh);
   void checkIdentity(bool& has_schema);
@@ -195,7 +194,7 @@ private:
   sqlite3* db_ = nullptr;
   std::unique_ptr<storage::Statements> statements_;
   std::int64_t default_max_pages_ = 0;  ///< SQLite's max_page_count before setSizeLimit (0: not read yet)
-  bool has_thumbnails_ = false;  ///< the file has the thumbnails table (always, once opened for writing)
+  bool has_thumbnails_ = false;         ///< the file has the thumbnails table (always, once opened for writing)
 };
 
 /**
