@@ -1,13 +1,12 @@
 // Map JSON and ground-truth CSV: round trips, refusals with clear messages, atomic writes.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 
+#include "../support/temp_folder.h"
 #include "omni_topo_slam/core/storage/atomic_file.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/eval/ground_truth.h"
@@ -17,32 +16,7 @@ namespace omni_topo_slam
 namespace
 {
 namespace fs = std::filesystem;
-
-/// A fresh folder under the system temp dir, removed at the end of the test.
-class TempDir
-{
-public:
-  TempDir()
-  {
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    path_ = fs::temp_directory_path() /
-            ("omni_topo_test_map_json_" + std::to_string(stamp) + "_" + std::to_string(std::random_device{}()));
-    fs::create_directories(path_);
-  }
-  ~TempDir()
-  {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::size_t entries() const
-  {
-    return static_cast<std::size_t>(std::distance(fs::directory_iterator(path_), fs::directory_iterator()));
-  }
-
-private:
-  fs::path path_;
-};
+using test_support::TempFolder;
 
 void writeText(const std::string& path, const std::string& text)
 {
@@ -171,11 +145,11 @@ TEST(MapJson, RoundTripKeepsEveryField)
 
 TEST(MapJson, FileRoundTripKeepsEveryField)
 {
-  TempDir dir;
+  TempFolder dir;
   const MapSnapshot map = fullMap();
-  writeMapJson(map, dir.file("map.json"));
-  expectMapEq(map, readMapJson(dir.file("map.json")));
-  EXPECT_EQ(1u, dir.entries()) << "a temporary file was left behind";
+  writeMapJson(map, dir / "map.json");
+  expectMapEq(map, readMapJson(dir / "map.json"));
+  EXPECT_EQ(1u, dir.entries().size()) << "a temporary file was left behind";
 }
 
 TEST(MapJson, AcceptsTheMinimalFormAndNormalisesOrder)
@@ -284,8 +258,8 @@ TEST(MapJson, RefusesMembersThatAreNotFrames)
 
 TEST(MapJson, WriterRefusesAnInconsistentMapAndKeepsTheOldFile)
 {
-  TempDir dir;
-  const std::string path = dir.file("map.json");
+  TempFolder dir;
+  const std::string path = dir / "map.json";
   writeMapJson(fullMap(), path);
   const std::string before = readFile(path);
 
@@ -293,25 +267,25 @@ TEST(MapJson, WriterRefusesAnInconsistentMapAndKeepsTheOldFile)
   broken.nodes[0].members.push_back(42);  // not a frame
   EXPECT_THROW(writeMapJson(broken, path), std::runtime_error);
   EXPECT_EQ(before, readFile(path));
-  EXPECT_EQ(1u, dir.entries());
+  EXPECT_EQ(1u, dir.entries().size());
 }
 
 TEST(MapJson, FailedWriteLeavesNothingBehind)
 {
-  TempDir dir;
-  EXPECT_THROW(writeMapJson(fullMap(), dir.file("missing_folder/map.json")), std::runtime_error);
-  EXPECT_EQ(0u, dir.entries());
+  TempFolder dir;
+  EXPECT_THROW(writeMapJson(fullMap(), dir / "missing_folder/map.json"), std::runtime_error);
+  EXPECT_EQ(0u, dir.entries().size());
   // A folder in the way of the target: the rename fails, the folder survives, no temp file stays.
-  fs::create_directory(dir.file("taken"));
-  EXPECT_THROW(writeMapJson(fullMap(), dir.file("taken")), std::runtime_error);
-  EXPECT_TRUE(fs::is_directory(dir.file("taken")));
-  EXPECT_EQ(1u, dir.entries());
+  fs::create_directory(dir / "taken");
+  EXPECT_THROW(writeMapJson(fullMap(), dir / "taken"), std::runtime_error);
+  EXPECT_TRUE(fs::is_directory(dir / "taken"));
+  EXPECT_EQ(1u, dir.entries().size());
 }
 
 TEST(MapJson, ReadErrorsNameTheFile)
 {
-  TempDir dir;
-  const std::string path = dir.file("notes.txt");
+  TempFolder dir;
+  const std::string path = dir / "notes.txt";
   writeText(path, "shopping list: eggs\n");
   try
   {
@@ -322,7 +296,7 @@ TEST(MapJson, ReadErrorsNameTheFile)
   {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
-  EXPECT_THROW(readMapJson(dir.file("absent.json")), std::runtime_error);
+  EXPECT_THROW(readMapJson(dir / "absent.json"), std::runtime_error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -331,11 +305,11 @@ TEST(MapJson, ReadErrorsNameTheFile)
 
 std::string firstErrorOf(const std::string& csv_text)
 {
-  TempDir dir;
-  writeText(dir.file("gt.csv"), csv_text);
+  TempFolder dir;
+  writeText(dir / "gt.csv", csv_text);
   try
   {
-    readGroundTruthCsv(dir.file("gt.csv"));
+    readGroundTruthCsv(dir / "gt.csv");
   }
   catch (const std::runtime_error& e)
   {
@@ -346,7 +320,7 @@ std::string firstErrorOf(const std::string& csv_text)
 
 TEST(GroundTruthCsv, RoundTripIsExact)
 {
-  TempDir dir;
+  TempFolder dir;
   std::vector<GroundTruthFrame> frames;
   for (int i = 0; i < 5; ++i)
   {
@@ -357,8 +331,8 @@ TEST(GroundTruthCsv, RoundTripIsExact)
     f.lap = i < 3 ? 0 : 1;
     frames.push_back(f);
   }
-  writeGroundTruthCsv(frames, dir.file("gt.csv"));
-  const std::vector<GroundTruthFrame> read = readGroundTruthCsv(dir.file("gt.csv"));
+  writeGroundTruthCsv(frames, dir / "gt.csv");
+  const std::vector<GroundTruthFrame> read = readGroundTruthCsv(dir / "gt.csv");
   ASSERT_EQ(frames.size(), read.size());
   for (std::size_t i = 0; i < frames.size(); ++i)
   {
@@ -369,14 +343,14 @@ TEST(GroundTruthCsv, RoundTripIsExact)
     EXPECT_EQ(frames[i].pose.yaw, read[i].pose.yaw);
     EXPECT_EQ(frames[i].lap, read[i].lap);
   }
-  EXPECT_EQ("frame,stamp_sec,x,y,yaw,lap\n", readFile(dir.file("gt.csv")).substr(0, 28));
+  EXPECT_EQ("frame,stamp_sec,x,y,yaw,lap\n", readFile(dir / "gt.csv").substr(0, 28));
 }
 
 TEST(GroundTruthCsv, LapColumnIsOptionalAndColumnsMayBeReordered)
 {
-  TempDir dir;
-  writeText(dir.file("gt.csv"), "x, y, yaw, frame, stamp_sec\r\n1.5,2,0,4,10.5\r\n\r\n-1,0,0,2,10.1\r\n");
-  const std::vector<GroundTruthFrame> read = readGroundTruthCsv(dir.file("gt.csv"));
+  TempFolder dir;
+  writeText(dir / "gt.csv", "x, y, yaw, frame, stamp_sec\r\n1.5,2,0,4,10.5\r\n\r\n-1,0,0,2,10.1\r\n");
+  const std::vector<GroundTruthFrame> read = readGroundTruthCsv(dir / "gt.csv");
   ASSERT_EQ(2u, read.size());
   EXPECT_EQ(2, read[0].frame);  // sorted by frame
   EXPECT_EQ(-1.0, read[0].pose.x);

@@ -21,6 +21,7 @@
 
 #include "../support/raw_sql.h"
 #include "../support/scene_frames.h"
+#include "../support/temp_folder.h"
 #include "omni_topo_slam/core/features/mser_sift.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/session.h"
@@ -182,37 +183,6 @@ void expectSameMapState(const Pipeline& a, const Pipeline& b)
 // ---------------------------------------------------------------------------------------------
 // Files
 // ---------------------------------------------------------------------------------------------
-/** @brief A fresh folder, removed with its content at the end of the test. */
-class TempFolder
-{
-public:
-  TempFolder()
-  {
-    static int counter = 0;
-    path_ = fs::path(::testing::TempDir()) / concat("test_map_store_", ::getpid(), "_", counter++);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempFolder()
-  {
-    std::error_code ec;
-    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(path_, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-  /// Names of the entries in the folder.
-  std::set<std::string> entries() const
-  {
-    std::set<std::string> names;
-    for (const auto& e : fs::directory_iterator(path_))
-      names.insert(e.path().filename().string());
-    return names;
-  }
-
-private:
-  fs::path path_;
-};
 
 std::string readBytes(const std::string& path)
 {

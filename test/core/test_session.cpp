@@ -19,6 +19,7 @@
 
 #include "../support/raw_sql.h"
 #include "../support/scene_frames.h"
+#include "../support/temp_folder.h"
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
@@ -39,28 +40,6 @@ const std::vector<Step> kSteps = { { 0, 0 },  { 0, 5 }, { 0, 10 }, { 1, 0 },  { 
 /// The environment variables of the helper that is killed mid-run (KilledHelper below).
 constexpr const char* kKillDbVariable = "OMNI_TOPO_SESSION_KILL_DB";
 constexpr const char* kKillFramesVariable = "OMNI_TOPO_SESSION_KILL_FRAMES";
-
-/// A folder of its own, removed with everything in it.
-class TempFolder
-{
-public:
-  TempFolder()
-  {
-    std::string pattern = (fs::temp_directory_path() / "test_session_XXXXXX").string();
-    if (!::mkdtemp(pattern.data()))
-      throw std::runtime_error("cannot create a temporary folder");
-    path_ = pattern;
-  }
-  ~TempFolder()
-  {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string operator/(const std::string& name) const { return (fs::path(path_) / name).string(); }
-
-private:
-  std::string path_;
-};
 
 SessionOptions onDatabase(const std::string& path)
 {

@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../support/raw_sql.h"
+#include "../support/temp_folder.h"
 #include "omni_topo_slam/core/session.h"
 #include "omni_topo_slam/core/storage/map_store.h"
 
@@ -25,6 +26,7 @@ namespace
 {
 namespace fs = std::filesystem;
 using test_support::rawSql;
+using test_support::TempFolder;
 
 constexpr int kWidth = 512;
 constexpr int kHeight = 155;
@@ -65,28 +67,6 @@ std::vector<unsigned char> pictureOf(FrameIndex frame)
   return { 0xFF, 0xD8, static_cast<unsigned char>(frame), static_cast<unsigned char>(frame >> 8), 0xFF, 0xD9 };
 }
 
-class TempFolder
-{
-public:
-  TempFolder()
-  {
-    std::string pattern = (fs::temp_directory_path() / "thumbnails_XXXXXX").string();
-    const char* made = ::mkdtemp(pattern.data());
-    if (made == nullptr)
-      throw std::runtime_error("cannot create a temporary folder from " + pattern);
-    path_ = made;
-  }
-  ~TempFolder()
-  {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
-private:
-  fs::path path_;
-};
-
 /// Two scenes of eight frames each, turned a little from frame to frame.
 std::vector<FrameInput> frames()
 {
@@ -115,7 +95,7 @@ TEST(Thumbnails, EveryKeptMemberKeepsItsPictureAndAReleasedOneLosesIt)
 {
   TempFolder dir;
   Pipeline pipeline(testParams());
-  MapStore store(dir.file("map.db"), false, pipeline.params().matching);
+  MapStore store(dir / "map.db", false, pipeline.params().matching);
   std::set<FrameIndex> released;
   for (const FrameInput& in : frames())
   {
@@ -151,7 +131,7 @@ TEST(Thumbnails, AWholeRewriteKeepsStoredPicturesAndAddsGivenOnes)
   Pipeline pipeline(testParams());
   Thumbnails given;
   {
-    MapStore store(dir.file("live.db"), false, pipeline.params().matching);
+    MapStore store(dir / "live.db", false, pipeline.params().matching);
     for (const FrameInput& in : frames())
     {
       const FrameResult r = pipeline.process(in);
@@ -172,8 +152,8 @@ TEST(Thumbnails, AWholeRewriteKeepsStoredPicturesAndAddsGivenOnes)
   for (FrameIndex f : keptFrames(pipeline))
     all[f] = pictureOf(f);
   all[999] = pictureOf(999);  // not a kept member: not stored
-  saveMapFile(pipeline.state(), dir.file("copy.db"), &all);
-  MapStore copy(dir.file("copy.db"), true, pipeline.params().matching);
+  saveMapFile(pipeline.state(), dir / "copy.db", &all);
+  MapStore copy(dir / "copy.db", true, pipeline.params().matching);
   all.erase(999);
   EXPECT_EQ(copy.thumbnails(), all);
 }
@@ -182,7 +162,7 @@ TEST(Thumbnails, ACatchUpStoresThePicturesItIsGiven)
 {
   TempFolder dir;
   Pipeline pipeline(testParams());
-  MapStore store(dir.file("map.db"), false, pipeline.params().matching);
+  MapStore store(dir / "map.db", false, pipeline.params().matching);
   Thumbnails missed;
   const auto inputs = frames();
   for (std::size_t k = 0; k < inputs.size(); ++k)
@@ -207,7 +187,7 @@ TEST(Thumbnails, ACatchUpStoresThePicturesItIsGiven)
 TEST(Thumbnails, AFileWithoutTheTableLoadsWithNoPicturesAndGetsTheTableWhenWritten)
 {
   TempFolder dir;
-  const std::string path = dir.file("old.db");
+  const std::string path = dir / "old.db";
   Pipeline pipeline(testParams());
   {
     MapStore store(path, false, pipeline.params().matching);
