@@ -183,7 +183,7 @@ void BM_CommitFrame(benchmark::State& state)
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     state.SetIterationTime(seconds);
     ms.push_back(1e3 * seconds);
-    const Place* place = pipeline->map().place(r.decision.place);
+    const PlaceNode* place = pipeline->map().place(r.decision.place);
     with_features += place && std::find(place->kept.begin(), place->kept.end(), frame) != place->kept.end();
     ++frame;
   }

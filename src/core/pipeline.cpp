@@ -207,7 +207,7 @@ FrameResult Pipeline::process(const FrameInput& input)
   double candidates_ms = 0.0;
   double candidates_wait_ms = 0.0;
   const PlaceId previous_place = map_.currentPlace();
-  const Place* here = map_.place(previous_place);
+  const PlaceNode* here = map_.place(previous_place);
   std::future<std::vector<Candidate>> ranking;
   // (With revisit_candidates 0 the map asks for the ranking only when step 1 fails: left lazy.)
   if (!low_confidence && map_.numPlaces() > 0 && params_.map.revisit_candidates > 0)
@@ -237,7 +237,7 @@ FrameResult Pipeline::process(const FrameInput& input)
   const double decision_ms = msSince(map_start);
   const MapDecision& d = result.decision;
   // Keep the features only of frames some place still keeps.
-  const Place* place = map_.place(d.place);
+  const PlaceNode* place = map_.place(d.place);
   const bool kept = place && std::find(place->kept.begin(), place->kept.end(), input.frame) != place->kept.end();
   if (!kept)
     features_.erase(input.frame);
@@ -303,7 +303,7 @@ QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
   }
   for (const Candidate& candidate : to_check)
   {
-    const Place* place = map_.place(candidate.place);
+    const PlaceNode* place = map_.place(candidate.place);
     if (!place)
       continue;
     // The view the index found, as the map would compare it, else the representative.
@@ -315,11 +315,11 @@ QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
     const Similarity s = similarity_.compare(*ex.features, *it->second);
     // Without a current place every answer is a jump: a look-alike needs the map's coverage too.
     const bool covered = !(s.coverage < params_.map.loop_min_coverage);
-    out.ranked.push_back(RankedPlace{ candidate.place, covered ? s.value : 0.0, covered ? s.inliers : 0,
-                                      covered ? s.heading : std::numeric_limits<double>::quiet_NaN(), base });
+    out.ranked.push_back(PlaceScore{ candidate.place, covered ? s.value : 0.0, covered ? s.inliers : 0,
+                                     covered ? s.heading : std::numeric_limits<double>::quiet_NaN(), base });
   }
   std::stable_sort(out.ranked.begin(), out.ranked.end(),
-                   [](const RankedPlace& a, const RankedPlace& b) { return a.similarity > b.similarity; });
+                   [](const PlaceScore& a, const PlaceScore& b) { return a.similarity > b.similarity; });
   if (max_results > 0 && out.ranked.size() > max_results)
     out.ranked.resize(max_results);
   out.ok = true;
@@ -380,7 +380,7 @@ FrameChange Pipeline::changeOf(const FrameResult& result) const
     places.insert(representative.first);
   for (PlaceId id : places)
   {
-    const Place* place = map_.place(id);
+    const PlaceNode* place = map_.place(id);
     if (!place)
       throw std::invalid_argument(concat("Pipeline::changeOf: the map has no place ", id));
     change.places.push_back(*place);

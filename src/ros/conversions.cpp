@@ -104,17 +104,17 @@ omni_topo_slam::Pose2D poseFromTransform(const geometry_msgs::Transform& transfo
 // The map
 // ---------------------------------------------------------------------------------------------
 
-omni_topo_slam::TopologicalMapMsg mapToMsg(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
-                                           const std_msgs::Header& header)
+omni_topo_slam::TopologicalMap mapToMsg(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                        const std_msgs::Header& header)
 {
   const FrameStamps stampOf(map.frames);
 
-  omni_topo_slam::TopologicalMapMsg msg;
+  omni_topo_slam::TopologicalMap msg;
   msg.header = header;
   msg.places.reserve(map.nodes.size());
   for (const auto& node : map.nodes)
   {
-    omni_topo_slam::PlaceMsg place;
+    omni_topo_slam::Place place;
     place.id = node.id;
     place.representative = node.representative;
     place.representative_stamp = stampOf(node.representative);
@@ -146,7 +146,7 @@ omni_topo_slam::TopologicalMapMsg mapToMsg(const omni_topo_slam::MapSnapshot& ma
   return msg;
 }
 
-omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMapMsg& msg)
+omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMap& msg)
 {
   omni_topo_slam::MapSnapshot map;
   map.nodes.reserve(msg.places.size());
@@ -233,7 +233,7 @@ omni_topo_slam::PlaceEvent localizationToMsg(const omni_topo_slam::QueryResult& 
   msg.compared_frame = -1;
   if (!result.ranked.empty())
   {
-    const omni_topo_slam::RankedPlace& best = result.ranked.front();
+    const omni_topo_slam::PlaceScore& best = result.ranked.front();
     msg.similarity = best.similarity;
     msg.num_inliers = best.inliers;
     if (best.similarity >= join_threshold)
@@ -264,7 +264,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
     return;
   for (const auto& ranked : result.ranked)
   {
-    omni_topo_slam::RankedPlaceMsg msg;
+    omni_topo_slam::RankedPlace msg;
     msg.place = ranked.place;
     msg.similarity = ranked.similarity;
     msg.num_inliers = ranked.inliers;

@@ -365,7 +365,7 @@ void TopoSlamRos::openSession()
 void TopoSlamRos::advertise()
 {
   place_pub_ = pnh_.advertise<omni_topo_slam::PlaceEvent>("place", 100);
-  map_pub_ = pnh_.advertise<omni_topo_slam::TopologicalMapMsg>("map", 1, true);
+  map_pub_ = pnh_.advertise<omni_topo_slam::TopologicalMap>("map", 1, true);
   // A new rviz gets the markers at the next timer tick, not only after the next change.
   markers_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>(
       "markers", 1, [this](const ros::SingleSubscriberPublisher&) { map_dirty_ = true; });
@@ -674,8 +674,8 @@ void TopoSlamRos::continueFrameIndices()
 // Output
 // ---------------------------------------------------------------------------------------------
 
-omni_topo_slam::TopologicalMapMsg TopoSlamRos::mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
-                                                      omni_topo_slam::PlaceId current) const
+omni_topo_slam::TopologicalMap TopoSlamRos::mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
+                                                   omni_topo_slam::PlaceId current) const
 {
   std_msgs::Header header;
   header.frame_id = params_.runtime.map_frame;
@@ -686,7 +686,7 @@ omni_topo_slam::TopologicalMapMsg TopoSlamRos::mapMsg(const omni_topo_slam::MapS
 
 void TopoSlamRos::publishMap()
 {
-  omni_topo_slam::TopologicalMapMsg msg;
+  omni_topo_slam::TopologicalMap msg;
   std::uint64_t version = 0;
   visualization_msgs::MarkerArray markers;
   geometry_msgs::TransformStamped place_tf;
@@ -751,7 +751,7 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
                          " (mode localization)");
     return true;
   }
-  const omni_topo_slam::Place* place = map.place(currentPlace());
+  const omni_topo_slam::PlaceNode* place = map.place(currentPlace());
   if (!place || (map.frames().empty() && !localizing_))
   {
     res.success = false;

@@ -164,7 +164,7 @@ void expectSameMapState(const Pipeline& a, const Pipeline& b)
   ASSERT_EQ(a.map().places().size(), b.map().places().size());
   for (const auto& [id, place] : a.map().places())
   {
-    const Place* other = b.map().place(id);
+    const PlaceNode* other = b.map().place(id);
     ASSERT_NE(other, nullptr) << "place " << id;
     EXPECT_EQ(place.kept, other->kept) << "place " << id;
     EXPECT_EQ(place.sim, other->sim) << "place " << id;

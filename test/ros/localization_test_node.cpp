@@ -48,7 +48,7 @@ int storedFrames(const std::string& db)
 }
 
 /// The place holding frame `frame`, from a map message.
-int placeOfFrameIn(const omni_topo_slam::TopologicalMapMsg& map, omni_topo_slam::FrameIndex frame)
+int placeOfFrameIn(const omni_topo_slam::TopologicalMap& map, omni_topo_slam::FrameIndex frame)
 {
   return placeOfFrame(map, frame);
 }

@@ -170,14 +170,14 @@ bool integrityOk(const std::string& db)
   return rawSql(db, "PRAGMA integrity_check") == std::vector<std::vector<std::string>>{ { "ok" } };
 }
 
-omni_topo_slam::TopologicalMapMsg getMap(NodeProcess& node)
+omni_topo_slam::TopologicalMap getMap(NodeProcess& node)
 {
   omni_topo_slam::GetMap srv;
   EXPECT_TRUE(ros::service::call(node.service("get_map"), srv));
   return srv.response.map;
 }
 
-std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMapMsg& map)
+std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMap& map)
 {
   std::map<FrameIndex, int> out;
   for (const auto& place : map.places)
@@ -191,7 +191,7 @@ std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMapMsg& ma
  * number of frames they share: the same partition of the frames gives every frame, whatever the
  * place ids, and a place split in two loses the smaller part.
  */
-int framesInMatchingPlaces(const omni_topo_slam::TopologicalMapMsg& a, const omni_topo_slam::TopologicalMapMsg& b)
+int framesInMatchingPlaces(const omni_topo_slam::TopologicalMap& a, const omni_topo_slam::TopologicalMap& b)
 {
   const auto place_in_b = assignment(b);
   std::map<std::pair<int, int>, int> shared;
@@ -215,7 +215,7 @@ int framesInMatchingPlaces(const omni_topo_slam::TopologicalMapMsg& a, const omn
   return frames;
 }
 
-void expectSameMap(const omni_topo_slam::TopologicalMapMsg& a, const omni_topo_slam::TopologicalMapMsg& b)
+void expectSameMap(const omni_topo_slam::TopologicalMap& a, const omni_topo_slam::TopologicalMap& b)
 {
   EXPECT_EQ(assignment(a), assignment(b));
   ASSERT_EQ(a.places.size(), b.places.size());
@@ -244,7 +244,7 @@ TEST(Persistence, ARestartedNodeContinuesItsDatabaseAndAKilledOneLosesNothingPub
   const int half = kFrames / 2;
 
   // First run: half the frames, then a clean shutdown.
-  omni_topo_slam::TopologicalMapMsg first_map;
+  omni_topo_slam::TopologicalMap first_map;
   {
     NodeProcess node("persist_a", kImageTopic, { "database:=" + db }, dir.file("a.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("a.log"));
@@ -256,7 +256,7 @@ TEST(Persistence, ARestartedNodeContinuesItsDatabaseAndAKilledOneLosesNothingPub
   }
 
   // Second run on the same database: the same map, then the rest, numbered after it; then killed.
-  omni_topo_slam::TopologicalMapMsg second_map;
+  omni_topo_slam::TopologicalMap second_map;
   {
     NodeProcess node("persist_b", kImageTopic, { "database:=" + db }, dir.file("b.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("b.log"));
@@ -313,12 +313,12 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
 
   // Restart on the database: every frame whose event arrived is there, in the same place; at most
   // the frame in flight (committed, then killed before its event) is there without an event.
-  omni_topo_slam::TopologicalMapMsg resumed;
+  omni_topo_slam::TopologicalMap resumed;
   std::size_t restored_frames = 0;
   {
     NodeProcess node("persist_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
-    const omni_topo_slam::TopologicalMapMsg restored = getMap(node);
+    const omni_topo_slam::TopologicalMap restored = getMap(node);
     for (const auto& event : received)
       EXPECT_EQ(placeOfFrame(restored, event.frame), event.place) << "frame " << event.frame;
     const std::vector<FrameIndex> stored = framesOf(restored);
@@ -337,7 +337,7 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
   }
 
   // The same frames in one uninterrupted run, in memory only.
-  omni_topo_slam::TopologicalMapMsg uninterrupted;
+  omni_topo_slam::TopologicalMap uninterrupted;
   {
     NodeProcess node("persist_whole", kImageTopic, { "database:=" }, dir.file("whole.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("whole.log"));
@@ -390,7 +390,7 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
     node.process().signal(SIGINT);
     ASSERT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("session_1.log"));
   }
-  omni_topo_slam::TopologicalMapMsg map;
+  omni_topo_slam::TopologicalMap map;
   {
     NodeProcess node("persist_session_2", kImageTopic, { "database:=" + db }, dir.file("session_2.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("session_2.log"));
@@ -402,7 +402,7 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
   ASSERT_EQ(map.frames_processed, static_cast<std::int64_t>(shown.size()));
 
   std::set<int> sessions;
-  std::map<int, const omni_topo_slam::PlaceMsg*> place_of_id;
+  std::map<int, const omni_topo_slam::Place*> place_of_id;
   for (const auto& place : map.places)
   {
     sessions.insert(place.session);
@@ -422,7 +422,7 @@ TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
   std::ostringstream wrong;
   for (const auto& [frame, id] : assignment(map))
   {
-    const omni_topo_slam::PlaceMsg& place = *place_of_id.at(id);
+    const omni_topo_slam::Place& place = *place_of_id.at(id);
     if (frame < first_of_session_2 || place.session != 0)
       continue;
     ++joined;
@@ -510,7 +510,7 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
   // ~database_max_mb bounds the file the way a full disk does (SQLITE_FULL). The 40 frames need
   // about 32 pages of 4 KB: a bound of 19 pages fills up part way (measured: at frame 21).
   std::vector<omni_topo_slam::PlaceEvent> events;
-  omni_topo_slam::TopologicalMapMsg map;
+  omni_topo_slam::TopologicalMap map;
   ros::NodeHandle nh;
   RosoutLog rosout(nh);
   {

@@ -58,7 +58,7 @@ void label(NodeProcess& node, int place, const std::string& text)
   ASSERT_TRUE(srv.response.success) << srv.response.message;
 }
 
-omni_topo_slam::TopologicalMapMsg getMap(NodeProcess& node)
+omni_topo_slam::TopologicalMap getMap(NodeProcess& node)
 {
   omni_topo_slam::GetMap srv;
   call(node.service("get_map"), srv);
@@ -92,7 +92,7 @@ TEST(PlaceImages, EveryPlaceShowsItsRepresentativeFromTheDatabaseAfterARestartAn
   const std::string db = home.file("omni_topo_slam/map.db");
   const int width = omni_topo_slam::Params{}.runtime.thumbnail_width;
   std::vector<std::vector<unsigned char>> pictures;
-  omni_topo_slam::TopologicalMapMsg map;
+  omni_topo_slam::TopologicalMap map;
   {
     NodeProcess node("places_db", kImageTopic, {}, home.file("db.log"), home.path());
     ASSERT_TRUE(node.waitUntilUp()) << readText(home.file("db.log"));

@@ -438,7 +438,7 @@ bool call(const std::string& name, Srv& srv)
 }
 
 /// The place holding `frame` as a member in a map message, or -1.
-inline int placeOfFrame(const omni_topo_slam::TopologicalMapMsg& map, omni_topo_slam::FrameIndex frame)
+inline int placeOfFrame(const omni_topo_slam::TopologicalMap& map, omni_topo_slam::FrameIndex frame)
 {
   for (const auto& place : map.places)
     for (const auto member : place.members)
@@ -448,7 +448,7 @@ inline int placeOfFrame(const omni_topo_slam::TopologicalMapMsg& map, omni_topo_
 }
 
 /// Every frame index of a map message, ascending.
-inline std::vector<omni_topo_slam::FrameIndex> framesOf(const omni_topo_slam::TopologicalMapMsg& map)
+inline std::vector<omni_topo_slam::FrameIndex> framesOf(const omni_topo_slam::TopologicalMap& map)
 {
   std::vector<omni_topo_slam::FrameIndex> frames;
   for (const auto& place : map.places)

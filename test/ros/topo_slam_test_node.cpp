@@ -50,9 +50,9 @@ struct PlayedBag
   std::vector<sensor_msgs::Image> images;
   std::vector<nav_msgs::Odometry> odometry;
   std::vector<omni_topo_slam::PlaceEvent> events;
-  omni_topo_slam::TopologicalMapMsg map;      ///< get_map after the last frame
-  omni_topo_slam::TopologicalMapMsg latched;  ///< the last ~map message
-  visualization_msgs::MarkerArray markers;    ///< the last ~markers message
+  omni_topo_slam::TopologicalMap map;       ///< get_map after the last frame
+  omni_topo_slam::TopologicalMap latched;   ///< the last ~map message
+  visualization_msgs::MarkerArray markers;  ///< the last ~markers message
   int debug_images = 0;
   sensor_msgs::Image last_debug;
   std::vector<diagnostic_msgs::DiagnosticStatus> diagnostics;
@@ -107,8 +107,8 @@ void playBag()
   ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(kImageTopic, 10);
   ros::Publisher tf_pub = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
   EventLog events(nh, service("place"));
-  ros::Subscriber map_sub = nh.subscribe<omni_topo_slam::TopologicalMapMsg>(
-      service("map"), 10, [&r](const omni_topo_slam::TopologicalMapMsg::ConstPtr& m) { r.latched = *m; });
+  ros::Subscriber map_sub = nh.subscribe<omni_topo_slam::TopologicalMap>(
+      service("map"), 10, [&r](const omni_topo_slam::TopologicalMap::ConstPtr& m) { r.latched = *m; });
   ros::Subscriber markers_sub = nh.subscribe<visualization_msgs::MarkerArray>(
       service("markers"), 10, [&r](const visualization_msgs::MarkerArray::ConstPtr& m) { r.markers = *m; });
   ros::Subscriber debug_sub =
@@ -198,7 +198,7 @@ std::unique_ptr<NodeProcess> ownNode(const std::string& name)
 }
 
 /// The map's frame -> place assignment.
-std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMapMsg& map)
+std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMap& map)
 {
   std::map<FrameIndex, int> out;
   for (const auto& place : map.places)
@@ -350,7 +350,7 @@ TEST_F(TopoSlamNode, QueryWithABagFrameReturnsItsPlaceAndLeavesTheMap)
 {
   const PlayedBag& r = run();
   // The representatives of the three largest places.
-  std::vector<omni_topo_slam::PlaceMsg> places = r.map.places;
+  std::vector<omni_topo_slam::Place> places = r.map.places;
   std::sort(places.begin(), places.end(),
             [](const auto& a, const auto& b) { return a.members.size() > b.members.size(); });
   places.resize(std::min<std::size_t>(3, places.size()));

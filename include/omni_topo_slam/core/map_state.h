@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
-#include "omni_topo_slam/core/mapping/place.h"
+#include "omni_topo_slam/core/mapping/place_node.h"
 #include "omni_topo_slam/core/matching/similarity.h"
 
 namespace omni_topo_slam
@@ -59,7 +59,7 @@ struct FrameChange
   std::int64_t position = 0;  ///< its rank in processing order (0: the map's first frame)
   FrameCounts counts;
   /// The places it changed, by id: its own and every one whose representative changed.
-  std::vector<Place> places;
+  std::vector<PlaceNode> places;
   /// The features of those places' kept members (the frame's own among them if its place keeps it).
   FeatureMap features;
   std::vector<EdgeRecord> edges;  ///< every edge at the frame's place (a new one, or one more traversal)

@@ -18,7 +18,7 @@
 
 #include "omni_topo_slam/core/features/mser_sift.h"
 #include "omni_topo_slam/core/map_state.h"
-#include "omni_topo_slam/core/mapping/topological_map.h"
+#include "omni_topo_slam/core/mapping/place_graph.h"
 #include "omni_topo_slam/core/matching/place_index.h"
 #include "omni_topo_slam/core/matching/similarity.h"
 #include "omni_topo_slam/core/params.h"
@@ -54,7 +54,7 @@ struct FrameResult
 };
 
 /** @brief A place ranked for a query image. */
-struct RankedPlace
+struct PlaceScore
 {
   PlaceId place = kNoPlace;
   double similarity = 0.0;
@@ -68,7 +68,7 @@ struct QueryResult
 {
   bool ok = false;
   std::string error;
-  std::vector<RankedPlace> ranked;  ///< by decreasing similarity
+  std::vector<PlaceScore> ranked;  ///< by decreasing similarity
   int num_features = 0;
 };
 
@@ -103,7 +103,7 @@ public:
   /// Why an image cannot be processed, or nullopt if it can.
   std::optional<std::string> checkImage(const cv::Mat& image) const;
 
-  const TopologicalMap& map() const { return map_; }
+  const PlaceGraph& map() const { return map_; }
   MapSnapshot snapshot() const { return map_.snapshot(); }
   bool setLabel(PlaceId place, const std::string& label) { return map_.setLabel(place, label); }
   /// Clears the map and every stored feature.
@@ -171,7 +171,7 @@ private:
   JsegSegmenter segmenter_;
   FeatureExtractor extractor_;
   SimilarityMeasure similarity_;
-  TopologicalMap map_;
+  PlaceGraph map_;
   PlaceIndex place_index_;
   /// The views of each place the index holds (what indexViews last gave it).
   std::map<PlaceId, std::vector<FrameIndex>> indexed_views_;

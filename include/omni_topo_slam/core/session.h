@@ -113,7 +113,7 @@ public:
 
   // --- what the session holds
   const Pipeline& pipeline() const { return pipeline_; }
-  const TopologicalMap& map() const { return pipeline_.map(); }
+  const PlaceGraph& map() const { return pipeline_.map(); }
   /// Whether a database is open (false: memory only, or closed).
   bool hasDatabase() const { return store_ != nullptr; }
   /// The open database's path ("" if none).

@@ -49,14 +49,14 @@ omni_topo_slam::Pose2D poseFromTransform(const geometry_msgs::Transform& transfo
  * @param current place of the last processed frame (kNoPlace if none)
  * @param header stamp of the last processed frame, frame_id the map frame
  */
-omni_topo_slam::TopologicalMapMsg mapToMsg(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
-                                           const std_msgs::Header& header);
+omni_topo_slam::TopologicalMap mapToMsg(const omni_topo_slam::MapSnapshot& map, omni_topo_slam::PlaceId current,
+                                        const std_msgs::Header& header);
 /**
  * @brief TopologicalMap message -> map. Frame records are rebuilt from the members (index,
  * stamp, place); what the message does not carry (per-frame similarity, flags, poses) is left
  * at its default.
  */
-omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMapMsg& msg);
+omni_topo_slam::MapSnapshot mapFromMsg(const omni_topo_slam::TopologicalMap& msg);
 
 // ---------------------------------------------------------------------------------------------
 // Per-frame results and queries

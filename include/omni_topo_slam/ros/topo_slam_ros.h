@@ -136,8 +136,8 @@ private:
   void publishMap();
   void mapTimer(const ros::SteadyTimerEvent&);
   /// The map message of a snapshot (header: last frame's stamp, ~map_frame).
-  omni_topo_slam::TopologicalMapMsg mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
-                                           omni_topo_slam::PlaceId current) const;
+  omni_topo_slam::TopologicalMap mapMsg(const omni_topo_slam::MapSnapshot& snapshot,
+                                        omni_topo_slam::PlaceId current) const;
 
   // --- services
   bool getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request& req, omni_topo_slam::GetCurrentPlace::Response& res);

@@ -627,7 +627,7 @@ void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned
     writeNextPlaceId(change.next_place_id);
   writeFrame(record, change.position, &change.counts);
   ensureSession(change.session, record.stamp);
-  for (const Place& place : change.places)
+  for (const PlaceNode& place : change.places)
     writePlace(place.record, place.kept, place.sim, change.features, nullptr);
   // The frame's picture, if it is kept (every representative is): its place, among the changed
   // ones, then holds its features.

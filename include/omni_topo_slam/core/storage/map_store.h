@@ -36,7 +36,7 @@ class Statements;
 /** @brief One mapping session as recorded in the database. */
 struct SessionRecord
 {
-  int id = 0;                           ///< the map's session number (TopologicalMap::session())
+  int id = 0;                           ///< the map's session number (PlaceGraph::session())
   std::optional<double> started_stamp;  ///< s; absent when unknown (a map saved from memory)
 };
 

@@ -1,4 +1,4 @@
-#include "omni_topo_slam/core/mapping/topological_map.h"
+#include "omni_topo_slam/core/mapping/place_graph.h"
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +21,7 @@ std::pair<FrameIndex, FrameIndex> ordered(FrameIndex a, FrameIndex b)
  * those (typically every member that bounds no row), the most central one goes (largest sum of C
  * to the others), so the place's outer members stay; then the oldest. Needs two kept members.
  */
-FrameIndex redundantMember(const Place& place, FrameIndex keep)
+FrameIndex redundantMember(const PlaceNode& place, FrameIndex keep)
 {
   const std::vector<FrameIndex>& kept = place.kept;
   const std::size_t n = kept.size();
@@ -66,18 +66,18 @@ FrameIndex redundantMember(const Place& place, FrameIndex keep)
 }
 }  // namespace
 
-TopologicalMap::TopologicalMap(const MapParams& params) : params_(params)
+PlaceGraph::PlaceGraph(const MapParams& params) : params_(params)
 {
 }
 
-const Place* TopologicalMap::place(PlaceId id) const
+const PlaceNode* PlaceGraph::place(PlaceId id) const
 {
   const auto it = places_.find(id);
   return it == places_.end() ? nullptr : &it->second;
 }
 
-MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
-                                     const SimilarityFn& similarity)
+MapDecision PlaceGraph::addFrame(const FrameRecord& record, bool low_confidence, const CandidateFn& candidates,
+                                 const SimilarityFn& similarity)
 {
   MapDecision decision;
   FrameRecord frame = record;
@@ -85,7 +85,7 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
   if (low_confidence && current_ != kNoPlace)
   {
     // Too few features to decide anything: stay where we are, change nothing else.
-    Place& here = places_.at(current_);
+    PlaceNode& here = places_.at(current_);
     here.record.members.push_back(frame.frame);
     decision.place = current_;
     decision.low_confidence = true;
@@ -110,8 +110,8 @@ MapDecision TopologicalMap::addFrame(const FrameRecord& record, bool low_confide
   return decision;
 }
 
-void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
-                            MapDecision& decision)
+void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
+                        MapDecision& decision)
 {
   const double tau = params_.join_threshold;
   // C of this frame with one frame of the map (a batch of one).
@@ -126,7 +126,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   FrameIndex here_base = -1;
   if (current_ != kNoPlace)
   {
-    const Place& here = places_.at(current_);
+    const PlaceNode& here = places_.at(current_);
     here_rep = compareWith(here.record.representative).value;
     here_best = here_rep;
     here_base = here.record.representative;
@@ -271,7 +271,7 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   {
     // Step 3': join the rival; a place other than the current one closes a loop. Valgren's
     // update needs C(I, R) itself when a member of the rival decided.
-    Place& target = places_.at(rival);
+    PlaceNode& target = places_.at(rival);
     double rival_rep = rival_s;
     if (rival_base != target.record.representative)
     {
@@ -310,10 +310,10 @@ void TopologicalMap::decide(const FrameRecord& frame, const CandidateFn& candida
   }
 }
 
-void TopologicalMap::absorb(PlaceId from, PlaceId into, MapDecision& decision)
+void PlaceGraph::absorb(PlaceId from, PlaceId into, MapDecision& decision)
 {
-  Place& gone = places_.at(from);
-  Place& keeper = places_.at(into);
+  PlaceNode& gone = places_.at(from);
+  PlaceNode& keeper = places_.at(into);
   keeper.record.members.insert(keeper.record.members.end(), gone.record.members.begin(), gone.record.members.end());
   // The absorbed place is young: its frames are among the last ones. As revisits of the keeper
   // they are no surer than the frame that found it (its C with the keeper's representative).
@@ -345,35 +345,35 @@ void TopologicalMap::absorb(PlaceId from, PlaceId into, MapDecision& decision)
   decision.absorbed.emplace_back(from, into);
 }
 
-double TopologicalMap::stampOf(FrameIndex frame) const
+double PlaceGraph::stampOf(FrameIndex frame) const
 {
   const auto it = std::lower_bound(frames_.begin(), frames_.end(), frame,
                                    [](const FrameRecord& f, FrameIndex i) { return f.frame < i; });
   return it != frames_.end() && it->frame == frame ? it->stamp : std::numeric_limits<double>::quiet_NaN();
 }
 
-double TopologicalMap::lastVisit(PlaceId id) const
+double PlaceGraph::lastVisit(PlaceId id) const
 {
-  const Place& p = places_.at(id);
+  const PlaceNode& p = places_.at(id);
   return stampOf(*std::max_element(p.record.members.begin(), p.record.members.end()));
 }
 
-double TopologicalMap::firstStamp(PlaceId id) const
+double PlaceGraph::firstStamp(PlaceId id) const
 {
-  const Place& p = places_.at(id);
+  const PlaceNode& p = places_.at(id);
   return stampOf(*std::min_element(p.record.members.begin(), p.record.members.end()));
 }
 
-bool TopologicalMap::adjacent(PlaceId a, PlaceId b) const
+bool PlaceGraph::adjacent(PlaceId a, PlaceId b) const
 {
   if (a == kNoPlace || b == kNoPlace)
     return false;
   return a == b || edges_.count(a < b ? std::make_pair(a, b) : std::make_pair(b, a)) > 0;
 }
 
-PlaceId TopologicalMap::openPlace(const FrameRecord& record, MapDecision& decision)
+PlaceId PlaceGraph::openPlace(const FrameRecord& record, MapDecision& decision)
 {
-  Place place;
+  PlaceNode place;
   place.record.id = next_id_++;
   place.record.representative = record.frame;
   place.record.members = { record.frame };
@@ -391,8 +391,8 @@ PlaceId TopologicalMap::openPlace(const FrameRecord& record, MapDecision& decisi
   return id;
 }
 
-void TopologicalMap::join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
-                          MapDecision& decision)
+void PlaceGraph::join(PlaceNode& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
+                      MapDecision& decision)
 {
   place.record.members.push_back(record.frame);
   const bool singleton = place.kept.size() == 1;
@@ -450,7 +450,7 @@ void TopologicalMap::join(Place& place, const FrameRecord& record, double s, con
     decision.released.push_back(record.frame);
 }
 
-void TopologicalMap::updateRepresentative(Place& place)
+void PlaceGraph::updateRepresentative(PlaceNode& place)
 {
   if (place.kept.size() < 2)
   {
@@ -490,16 +490,16 @@ void TopologicalMap::updateRepresentative(Place& place)
   place.record.min_similarity = std::isfinite(best_min) ? best_min : 1.0;
 }
 
-void TopologicalMap::addEdge(PlaceId a, PlaceId b)
+void PlaceGraph::addEdge(PlaceId a, PlaceId b)
 {
   if (a == b)
     return;
   ++edges_[a < b ? std::make_pair(a, b) : std::make_pair(b, a)];
 }
 
-std::vector<FrameIndex> TopologicalMap::views(PlaceId id, std::size_t count) const
+std::vector<FrameIndex> PlaceGraph::views(PlaceId id, std::size_t count) const
 {
-  const Place* p = place(id);
+  const PlaceNode* p = place(id);
   if (!p || count == 0)
     return {};
   std::vector<FrameIndex> chosen{ p->record.representative };
@@ -528,7 +528,7 @@ std::vector<FrameIndex> TopologicalMap::views(PlaceId id, std::size_t count) con
   return chosen;
 }
 
-std::vector<FrameIndex> TopologicalMap::keptFrames() const
+std::vector<FrameIndex> PlaceGraph::keptFrames() const
 {
   std::vector<FrameIndex> frames;
   for (const auto& entry : places_)
@@ -537,7 +537,7 @@ std::vector<FrameIndex> TopologicalMap::keptFrames() const
   return frames;
 }
 
-bool TopologicalMap::setLabel(PlaceId id, const std::string& label)
+bool PlaceGraph::setLabel(PlaceId id, const std::string& label)
 {
   const auto it = places_.find(id);
   if (it == places_.end())
@@ -546,7 +546,7 @@ bool TopologicalMap::setLabel(PlaceId id, const std::string& label)
   return true;
 }
 
-void TopologicalMap::startSession()
+void PlaceGraph::startSession()
 {
   ++session_;
   current_ = kNoPlace;
@@ -555,7 +555,7 @@ void TopologicalMap::startSession()
   pending_since_ = -1;
 }
 
-MapSnapshot TopologicalMap::snapshot() const
+MapSnapshot PlaceGraph::snapshot() const
 {
   MapSnapshot snap;
   snap.nodes.reserve(places_.size());
@@ -572,15 +572,15 @@ MapSnapshot TopologicalMap::snapshot() const
   return snap;
 }
 
-void TopologicalMap::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
-                             const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
-                             int session)
+void PlaceGraph::restore(const MapSnapshot& snapshot, const std::map<PlaceId, std::vector<FrameIndex>>& kept,
+                         const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims,
+                         int session)
 {
   clear();
   session_ = session;
   for (const auto& record : snapshot.nodes)
   {
-    Place place;
+    PlaceNode place;
     place.record = record;
     const auto k = kept.find(record.id);
     place.kept = k != kept.end() ? k->second : std::vector<FrameIndex>{ record.representative };
@@ -598,7 +598,7 @@ void TopologicalMap::restore(const MapSnapshot& snapshot, const std::map<PlaceId
   current_ = frames_.empty() ? kNoPlace : frames_.back().node;
 }
 
-void TopologicalMap::clear()
+void PlaceGraph::clear()
 {
   places_.clear();
   edges_.clear();

@@ -1,5 +1,5 @@
 /**
- * @file topological_map.h
+ * @file place_graph.h
  * @brief The incremental topological map of Valgren, Lilienthal & Duckett (IROS 2006) as used by
  * Romero & Cazorla (2010), section 4.
  *
@@ -55,7 +55,7 @@
 #include <vector>
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
-#include "omni_topo_slam/core/mapping/place.h"
+#include "omni_topo_slam/core/mapping/place_node.h"
 #include "omni_topo_slam/core/params.h"
 
 namespace omni_topo_slam
@@ -98,7 +98,7 @@ struct PairSimilarity
 };
 
 /** @brief The incremental topological map. Not thread-safe: one writer. */
-class TopologicalMap
+class PlaceGraph
 {
 public:
   /// C of frame `query` (always the frame being added) with each of `bases`, frames the map
@@ -112,7 +112,7 @@ public:
   /// step 2 runs. An empty function (or an empty result) means every place, by representative.
   using CandidateFn = std::function<std::vector<Candidate>()>;
 
-  explicit TopologicalMap(const MapParams& params);
+  explicit PlaceGraph(const MapParams& params);
 
   /**
    * @brief Assigns a frame to a place (steps 1-4 above) and updates representatives.
@@ -127,8 +127,8 @@ public:
   std::size_t numPlaces() const { return places_.size(); }
   std::size_t numFrames() const { return frames_.size(); }
   PlaceId currentPlace() const { return current_; }
-  const Place* place(PlaceId id) const;
-  const std::map<PlaceId, Place>& places() const { return places_; }
+  const PlaceNode* place(PlaceId id) const;
+  const std::map<PlaceId, PlaceNode>& places() const { return places_; }
   const std::vector<FrameRecord>& frames() const { return frames_; }
   /// Edges (a < b) and their traversal counts.
   const std::map<std::pair<PlaceId, PlaceId>, int>& edges() const { return edges_; }
@@ -183,13 +183,14 @@ private:
   /// Whether a and b are the same place or joined by an edge (false if either is kNoPlace).
   bool adjacent(PlaceId a, PlaceId b) const;
   PlaceId openPlace(const FrameRecord& record, MapDecision& decision);
-  void join(Place& place, const FrameRecord& record, double s, const SimilarityFn& similarity, MapDecision& decision);
+  void join(PlaceNode& place, const FrameRecord& record, double s, const SimilarityFn& similarity,
+            MapDecision& decision);
   void addEdge(PlaceId a, PlaceId b);
   /// Re-derives R and N_R from the kept members' similarities.
-  static void updateRepresentative(Place& place);
+  static void updateRepresentative(PlaceNode& place);
 
   MapParams params_;
-  std::map<PlaceId, Place> places_;
+  std::map<PlaceId, PlaceNode> places_;
   std::map<std::pair<PlaceId, PlaceId>, int> edges_;
   std::vector<FrameRecord> frames_;
   PlaceId current_ = kNoPlace;

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "omni_topo_slam/core/mapping/topological_map.h"
+#include "omni_topo_slam/core/mapping/place_graph.h"
 
 using namespace omni_topo_slam;
 
@@ -34,10 +34,10 @@ private:
   int calls_ = 0;
 };
 
-/// The map's batched similarity (TopologicalMap::SimilarityFn) over a function of one pair that
+/// The map's batched similarity (PlaceGraph::SimilarityFn) over a function of one pair that
 /// returns C or a PairSimilarity.
 template <class PairFn>
-TopologicalMap::SimilarityFn batched(PairFn pair)
+PlaceGraph::SimilarityFn batched(PairFn pair)
 {
   return [pair](FrameIndex query, const std::vector<FrameIndex>& bases) {
     std::vector<PairSimilarity> out;
@@ -88,7 +88,7 @@ ScriptedSimilarity scriptedSequence()
   return s;
 }
 
-std::vector<FrameIndex> members(const TopologicalMap& map, PlaceId id)
+std::vector<FrameIndex> members(const PlaceGraph& map, PlaceId id)
 {
   auto m = map.place(id)->record.members;
   std::sort(m.begin(), m.end());
@@ -96,12 +96,12 @@ std::vector<FrameIndex> members(const TopologicalMap& map, PlaceId id)
 }
 }  // namespace
 
-TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
+TEST(PlaceGraph, ScriptedSequenceGivesHandComputedMap)
 {
   ScriptedSimilarity s = scriptedSequence();
   s.set(8, 6, 0.9);
   s.set(9, 6, 0.95);
-  TopologicalMap map(scriptParams());
+  PlaceGraph map(scriptParams());
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
 
   // f0: the first frame opens place 0.
@@ -183,7 +183,7 @@ TEST(TopologicalMap, ScriptedSequenceGivesHandComputedMap)
   EXPECT_DOUBLE_EQ(snap.frames[9].similarity, 0.95);
 }
 
-TEST(TopologicalMap, AsksForEachStepsComparisonsInOneBatch)
+TEST(PlaceGraph, AsksForEachStepsComparisonsInOneBatch)
 {
   // The scripted sequence above with rivals while staying: every call of the similarity names
   // frames of the map, none twice, and asks about the frame being added; step 1 and step 2 each
@@ -191,7 +191,7 @@ TEST(TopologicalMap, AsksForEachStepsComparisonsInOneBatch)
   ScriptedSimilarity s = scriptedSequence();
   MapParams p = scriptParams();
   p.revisit_candidates = 1;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   FrameIndex adding = -1;
   int batches = 0, problems = 0;
   const auto sim = [&](FrameIndex q, const std::vector<FrameIndex>& bases) {
@@ -220,12 +220,12 @@ TEST(TopologicalMap, AsksForEachStepsComparisonsInOneBatch)
   EXPECT_EQ(members(map, 2), (std::vector<FrameIndex>{ 6 }));
 }
 
-TEST(TopologicalMap, CandidatesRestrictStepTwo)
+TEST(PlaceGraph, CandidatesRestrictStepTwo)
 {
   ScriptedSimilarity s;
   s.set(1, 0, 0.0);
   s.set(2, 0, 0.9);  // frame 2 would join place 0 ...
-  TopologicalMap map(scriptParams());
+  PlaceGraph map(scriptParams());
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);  // place 1
@@ -241,7 +241,7 @@ TEST(TopologicalMap, CandidatesRestrictStepTwo)
   EXPECT_EQ(map.numPlaces(), 4u);
 }
 
-TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
+TEST(PlaceGraph, RevisitCandidatesMergeBackIntoOlderPlace)
 {
   // Place 0 = {0}, place 1 = {1} (current). Frame 2 matches place 1 (0.5) and place 0 better
   // (0.7). The paper's rule stays in place 1; with revisit_candidates = 1 the ranked rival is
@@ -256,7 +256,7 @@ TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
   {
     MapParams p = scriptParams();
     p.revisit_candidates = revisit;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     map.addFrame(frame(0), false, {}, sim);
     map.addFrame(frame(1), false, {}, sim);
     const auto d = map.addFrame(frame(2), false, ranked, sim);
@@ -282,17 +282,17 @@ TEST(TopologicalMap, RevisitCandidatesMergeBackIntoOlderPlace)
   s.set(2, 0, 0.5);
   MapParams p = scriptParams();
   p.revisit_candidates = 1;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);
   EXPECT_EQ(map.addFrame(frame(2), false, ranked, sim).place, 1);
 }
 
-TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
+TEST(PlaceGraph, KeptMembersAreBoundedAndRepresentativeKept)
 {
   MapParams p = scriptParams();
   p.max_member_features = 3;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   // Frames 0..9 all alike (0.5 each): every join recomputes (0.5 <= N_R = 0.5).
   const auto sim = batched([](FrameIndex, FrameIndex) { return 0.5; });
   std::vector<FrameIndex> released;
@@ -302,7 +302,7 @@ TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
     released.insert(released.end(), d.released.begin(), d.released.end());
   }
   ASSERT_EQ(map.numPlaces(), 1u);
-  const Place& place = *map.place(0);
+  const PlaceNode& place = *map.place(0);
   EXPECT_EQ(place.record.members.size(), 10u);
   EXPECT_EQ(place.kept.size(), 3u);
   EXPECT_NE(std::find(place.kept.begin(), place.kept.end(), place.record.representative), place.kept.end());
@@ -311,7 +311,7 @@ TEST(TopologicalMap, KeptMembersAreBoundedAndRepresentativeKept)
   EXPECT_EQ(map.keptFrames().size(), 3u);
 }
 
-TEST(TopologicalMap, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRoute)
+TEST(PlaceGraph, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRoute)
 {
   // A robot drives straight on: C(i, j) = 1 - |i - j| / 10, so C >= 0.5 within 5 frames. Valgren's
   // R = argmax_i min_j C(i, j) over a place's members sits in its middle, so a place ends about
@@ -322,7 +322,7 @@ TEST(TopologicalMap, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRout
   p.join_threshold = 0.5;
   p.recompute_threshold = 0.05;
   p.max_member_features = 4;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   const auto sim = batched([](FrameIndex a, FrameIndex b) { return std::max(0.0, 1.0 - std::abs(a - b) / 10.0); });
   for (FrameIndex i = 0; i < 60; ++i)
     map.addFrame(frame(i), false, {}, sim);
@@ -335,12 +335,12 @@ TEST(TopologicalMap, BoundedMembersStillBoundThePlaceSoItCannotCreepAlongTheRout
   }
 }
 
-TEST(TopologicalMap, NewSessionClosesLoopWithoutEdgeFromLastPlace)
+TEST(PlaceGraph, NewSessionClosesLoopWithoutEdgeFromLastPlace)
 {
   ScriptedSimilarity s;
   s.set(1, 0, 0.0);
   s.set(2, 0, 0.8);
-  TopologicalMap map(scriptParams());
+  PlaceGraph map(scriptParams());
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);
@@ -353,13 +353,13 @@ TEST(TopologicalMap, NewSessionClosesLoopWithoutEdgeFromLastPlace)
   EXPECT_EQ(map.session(), 1);
 }
 
-TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
+TEST(PlaceGraph, RestoreGivesSameSnapshotAndContinues)
 {
   ScriptedSimilarity s;
   s.set(1, 0, 0.8);
   s.set(2, 0, 0.1);
   s.set(3, 2, 0.9);
-  TopologicalMap map(scriptParams());
+  PlaceGraph map(scriptParams());
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   for (FrameIndex i = 0; i < 4; ++i)
     map.addFrame(frame(i), false, {}, sim);
@@ -371,7 +371,7 @@ TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
     kept[id] = place.kept;
     sims[id] = place.sim;
   }
-  TopologicalMap copy(scriptParams());
+  PlaceGraph copy(scriptParams());
   copy.restore(map.snapshot(), kept, sims);
   EXPECT_EQ(copy.numPlaces(), map.numPlaces());
   EXPECT_EQ(copy.place(1)->record.label, "kitchen");
@@ -388,7 +388,7 @@ TEST(TopologicalMap, RestoreGivesSameSnapshotAndContinues)
   EXPECT_EQ(copy.addFrame(frame(5), false, {}, sim).place, 2);
 }
 
-TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
+TEST(PlaceGraph, AJumpToANonNeighbourWaitsForConsecutiveFrames)
 {
   // Places 0 = {0} and 1 = {1} are joined (frame 1 opened place 1 from place 0); place 2 = {2}
   // comes next (edge 1-2). Frames 10 and 11 both match place 0 (0.8) and nothing else: from
@@ -410,7 +410,7 @@ TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
     MapParams p = scriptParams();
     p.loop_consistency = consistency;
     p.absorb_duplicates = absorb;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     for (FrameIndex f : { 0, 1, 2 })
       map.addFrame(frame(f), false, {}, sim);
     const auto d10 = map.addFrame(frame(10), false, {}, sim);
@@ -447,7 +447,7 @@ TEST(TopologicalMap, AJumpToANonNeighbourWaitsForConsecutiveFrames)
   }
 }
 
-TEST(TopologicalMap, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
+TEST(PlaceGraph, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
 {
   // Frames 10, 11, 12 each match a different old place (0, 3, 0 with 3 no neighbour of 0):
   // no two consecutive frames agree, so with loop_consistency 2 none of them jumps.
@@ -458,7 +458,7 @@ TEST(TopologicalMap, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   MapParams p = scriptParams();
   p.loop_consistency = 2;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   for (FrameIndex f : { 0, 1, 2, 3, 4 })
     map.addFrame(frame(f), false, {}, sim);  // a chain of places 0-1-2-3-4
   for (FrameIndex f : { 10, 11, 12 })
@@ -469,7 +469,7 @@ TEST(TopologicalMap, FramesThatPointAtUnrelatedPlacesNeverCloseALoop)
   }
 }
 
-TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
+TEST(PlaceGraph, AMoveToANeighbourNeedsNoConsistency)
 {
   // Place 0 = {0}, 1 = {1}: neighbours. Back in place 1, frame 2 matches place 0 better (0.9
   // against 0.4, both above 0.3): a move along an edge is taken at once, whatever
@@ -481,7 +481,7 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   MapParams p = scriptParams();
   p.loop_consistency = 5;
   p.revisit_candidates = 1;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   map.addFrame(frame(0), false, {}, sim);
   map.addFrame(frame(1), false, {}, sim);
   const auto d = map.addFrame(
@@ -494,7 +494,7 @@ TEST(TopologicalMap, AMoveToANeighbourNeedsNoConsistency)
   EXPECT_TRUE(d.loop_closure);
 }
 
-TEST(TopologicalMap, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
+TEST(PlaceGraph, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
 {
   // Places 0 = {0}, 1 = {1}, 2 = {2} in a row (edges 0-1, 1-2). Frame 3 matches place 2 (0.4)
   // and place 0 (0.9), which is not a neighbour of 2: taken only when the matches with frame 0
@@ -513,7 +513,7 @@ TEST(TopologicalMap, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
       MapParams p = scriptParams();
       p.loop_min_coverage = 0.5;
       p.revisit_candidates = 1;
-      TopologicalMap map(p);
+      PlaceGraph map(p);
       for (FrameIndex f : { 0, 1, 2 })
         ASSERT_TRUE(map.addFrame(frame(f), false, {}, sim).new_place);
       const auto ranked = [target] { return std::vector<Candidate>{ { static_cast<PlaceId>(target), -1 } }; };
@@ -525,7 +525,7 @@ TEST(TopologicalMap, AJumpNeedsMatchesAllAroundTheNeighboursDoNot)
   }
 }
 
-TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAnchor)
+TEST(PlaceGraph, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAnchor)
 {
   // Place 0 = {0, 1, 2} with R = 1 (C 0.9 between neighbours, 0.5 between 0 and 2): members 0
   // and 2 bound it. Frame 3 is beyond R (C(3, 1) = 0.2 < 0.3) but close to member 2 (0.8). With
@@ -551,7 +551,7 @@ TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAncho
     MapParams p = scriptParams();
     p.member_checks = c.checks;
     p.member_anchor = c.anchor;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     for (FrameIndex f : { 0, 1, 2 })
       map.addFrame(frame(f), false, {}, sim);
     ASSERT_EQ(map.place(0)->record.representative, 1);
@@ -571,7 +571,7 @@ TEST(TopologicalMap, AFrameCloseToAMemberThatBoundsThePlaceJoinsItWithinTheAncho
   }
 }
 
-TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
+TEST(PlaceGraph, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
 {
   // Frame i is stamped 100 + i s. Place 0 = {0}; frame 50 opens place 1 (edge 0-1). Frame 51
   // matches place 1 best (0.9: its representative is the frame just before) and place 0 too
@@ -586,7 +586,7 @@ TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
   {
     MapParams p = scriptParams();
     p.established_gap = gap;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     map.addFrame(frame(0), false, {}, sim);
     map.addFrame(frame(50), false, {}, sim);
     const auto d = map.addFrame(frame(51), false, ranked, sim);
@@ -595,7 +595,7 @@ TEST(TopologicalMap, AnEstablishedPlaceWinsOverTheDuplicateOpenedAMomentAgo)
   }
 }
 
-TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
+TEST(PlaceGraph, ThePlaceJustLeftIsNotEstablished)
 {
   // Driving on: place 0 = {0, 1, 2}, frame 3 opens place 1. Frame 4 matches place 1 (0.9) and
   // still place 0 (0.5), last visited 1 s before place 1 opened: it stays in place 1.
@@ -608,7 +608,7 @@ TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
   MapParams p = scriptParams();
   p.established_gap = 15.0;
-  TopologicalMap map(p);
+  PlaceGraph map(p);
   for (FrameIndex f : { 0, 1, 2, 3 })
     map.addFrame(frame(f), false, {}, sim);
   ASSERT_EQ(map.numPlaces(), 2u);
@@ -621,7 +621,7 @@ TEST(TopologicalMap, ThePlaceJustLeftIsNotEstablished)
   EXPECT_EQ(d.place, 1);
 }
 
-TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
+TEST(PlaceGraph, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
 {
   // A chain of places 0-1-2-3, the robot in place 3. Frame 10 matches neither 3 nor its
   // neighbour 2 well enough (0.35 for 2 is a match at 0.3), and place 0 (no neighbour) a bit
@@ -636,7 +636,7 @@ TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
   {
     MapParams p = scriptParams();
     p.jump_margin = margin;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     for (FrameIndex f : { 0, 1, 2, 3 })
       map.addFrame(frame(f), false, {}, sim);
     ASSERT_EQ(map.currentPlace(), 3);
@@ -645,7 +645,7 @@ TEST(TopologicalMap, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
   }
 }
 
-TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
+TEST(PlaceGraph, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
 {
   // Places 0 = {0} and 1 = {1} (edge 0-1), seen at 100-101 s. At 150 s frame 50 fails place 1
   // and opens place 2 (edge 1-2); frame 51 matches place 2 (0.9) and place 0 (0.5), last seen
@@ -662,7 +662,7 @@ TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
     MapParams p = scriptParams();
     p.established_gap = 15.0;
     p.absorb_duplicates = absorb;
-    TopologicalMap map(p);
+    PlaceGraph map(p);
     map.addFrame(frame(0), false, {}, sim);
     map.addFrame(frame(1), false, {}, sim);
     ASSERT_TRUE(map.addFrame(frame(50), false, {}, sim).new_place);
@@ -693,13 +693,13 @@ TEST(TopologicalMap, ADuplicateOpenedOnARevisitIsAbsorbedByTheEstablishedPlace)
     EXPECT_EQ(map.nextPlaceId(), 3);
     EXPECT_EQ(map.snapshot().next_place_id, 3);
     // A restored map keeps counting from 3 as well.
-    TopologicalMap restored(p);
+    PlaceGraph restored(p);
     restored.restore(map.snapshot(), {}, {});
     EXPECT_EQ(restored.nextPlaceId(), 3);
   }
 }
 
-TEST(TopologicalMap, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing)
+TEST(PlaceGraph, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing)
 {
   // Place 0 = {0, 1} (R = 0). Frame 2 is as similar to both members as frame 1 was to frame 0.
   ScriptedSimilarity s;
@@ -708,10 +708,10 @@ TEST(TopologicalMap, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNot
   s.set(2, 1, 0.4);
   s.set(3, 2, 0.4);
   const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
-  TopologicalMap kept(scriptParams());  // join_threshold 0.3 throughout
+  PlaceGraph kept(scriptParams());  // join_threshold 0.3 throughout
   kept.addFrame(frame(0), false, {}, sim);
   ASSERT_FALSE(kept.addFrame(frame(1), false, {}, sim).new_place);
-  TopologicalMap tuned = kept;
+  PlaceGraph tuned = kept;
 
   // At 0.3 frame 2 joins place 0; at 0.5, set between frames 1 and 2, it opens place 1.
   MapParams p = scriptParams();

@@ -1,5 +1,5 @@
 /**
- * @file place.h
+ * @file place_node.h
  * @brief A place as the topological map holds it: its record and what Valgren's representative
  * update needs (the kept members and the similarities among them).
  */
@@ -17,7 +17,7 @@ namespace omni_topo_slam
 using MemberSimilarities = std::map<std::pair<FrameIndex, FrameIndex>, double>;
 
 /** @brief One place with the state Valgren's update needs. */
-struct Place
+struct PlaceNode
 {
   PlaceRecord record;            ///< id, members, representative, N_R, label, pose, session
   std::vector<FrameIndex> kept;  ///< members whose features are kept (includes R)
