@@ -2,8 +2,13 @@
  * @file params.h
  * @brief Every parameter of omni_topo_slam, declared once.
  *
- * Defaults live in the structs' initialisers. visitParams() lists each parameter with its key,
- * unit, one line of meaning and its allowed range; the YAML loader, the ROS parameter loader,
+ * Each stage's parameter struct lives with its stage (FeatureParams in features/mser_sift.h,
+ * JsegParams in segmentation/jseg.h, MatchParams in matching/descriptor_index.h, GtmParams in
+ * matching/gtm.h, VerifyParams in matching/panoramic_verification.h, MapParams in
+ * mapping/place_graph.h), which never includes this file; this file gathers them. Defaults live
+ * in the structs' initialisers, each field's comment names its key. visitParams() lists each
+ * parameter with its key, unit, one line of meaning (its only description) and its allowed
+ * range; the YAML loader, the ROS parameter loader,
  * the start-up echo, validation and the test that compares config/default.yaml with the structs
  * all walk that one list.
  */
@@ -14,87 +19,40 @@
 #include <string>
 #include <vector>
 
+#include "omni_topo_slam/core/features/mser_sift.h"
+#include "omni_topo_slam/core/mapping/place_graph.h"
+#include "omni_topo_slam/core/matching/descriptor_index.h"
 #include "omni_topo_slam/core/matching/gtm.h"
 #include "omni_topo_slam/core/matching/panoramic_verification.h"
 #include "omni_topo_slam/core/segmentation/jseg.h"
 
 namespace omni_topo_slam
 {
-/** @brief MSER detection and SIFT description. */
-struct FeatureParams
-{
-  int width = 1024;                  ///< features are extracted on a copy this wide (px; 0 = input size)
-  int mser_delta = 5;                ///< MSER stability step (grey levels)
-  int mser_min_area = 30;            ///< smallest MSER (px, at the feature scale)
-  double mser_max_area = 0.015;      ///< largest MSER as a fraction of the image area
-  double mser_max_variation = 0.25;  ///< MSER maximal relative area variation
-  double noise_floor =
-      0.8;             ///< MSER steps stay >= this x the flattest areas' noise, equalisation gain included (0 = off)
-  int fine_delta = 3;  ///< stability step of the second, finer MSER pass (grey levels; 0 = no second pass)
-  int fine_min_area = 10;      ///< smallest region of the second pass (px, at the feature scale)
-  int fine_below = 150;        ///< the second pass runs when the first keeps fewer features than this
-  double fine_texture = 0.55;  ///< frames with less than this share of structured blocks get only the finer pass
-  int max_features = 1500;     ///< keep at most this many (largest first); 0 = all
-  bool equalize = true;        ///< histogram-equalise the grey image before MSER (lighting)
-  double equalize_clip = 2.0;  ///< contrast limit of the equalisation (CLAHE clip; 0 = none)
-  double mask_bottom = 0.3;    ///< bottom fraction of the rows without features (ground, robot body)
-  bool affine_patches = true;  ///< describe each region on its affine-normalised patch (else an upright circle)
-};
-
-/** @brief Descriptor matching through the FLANN KD-tree. */
-struct MatchParams
-{
-  double max_distance = 250.0;  ///< largest L2 distance of a tentative match (SIFT units)
-  double ratio = 0.8;           ///< Lowe ratio: best < ratio * second best (1 = off)
-  int kdtree_trees = 4;         ///< randomised KD-trees in the index
-  int kdtree_checks = 64;       ///< leaves visited per query
-  int rank_checks = 64;         ///< leaves visited per query of the place index (ranking candidates)
-  int rank_views = 4;  ///< views per place in the place index (its representative and the members that bound it)
-};
-
-/** @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). */
-struct MapParams
-{
-  double join_threshold = 0.08;       ///< tau_join: join a place if C(I, R) >= this
-  double recompute_threshold = 0.05;  ///< Th_min: recompute R when Th_min <= C <= N_R
-  int min_features = 40;              ///< fewer features: low confidence, stay in current place
-  int max_member_features = 12;       ///< members per place whose features are kept for R updates
-  int max_candidates = 8;             ///< places verified per frame, ranked by index votes (0 = all)
-  int revisit_candidates = 2;         ///< best-voted other places verified even when the current place matches
-  int loop_consistency = 2;  ///< consecutive agreeing frames before a jump to a non-neighbour place (1 = at once)
-  int member_checks = 3;     ///< members bounding the current place (its views) compared when its R fails (0 = R only)
-  double member_anchor = 0.5;     ///< joining through a member needs C(I, R) >= this * join_threshold
-  double established_gap = 15.0;  ///< s: a matching rival last seen this long before the current place opened wins
-  double jump_margin = 1.25;      ///< a matching neighbour is kept unless a jump's C exceeds its C by this factor
-  double loop_min_coverage =
-      0.5;  ///< a jump to a non-neighbour needs its matches in this share of the textured azimuth sectors
-  bool absorb_duplicates =
-      true;          ///< a place opened on a revisit that turns out to duplicate an established one is merged into it
-  bool wrap = true;  ///< panoramas wrap in x (circular geometry everywhere)
-};
-
-/** @brief How frames reach the pipeline and where the map is kept. */
+/**
+ * @brief How frames reach the pipeline and where the map is kept. Each field is one parameter of
+ * the registry; its key (in the comment), unit, meaning and range are in visitParams() below.
+ */
 struct RuntimeParams
 {
-  std::string image_transport = "raw";  ///< "raw" (sensor_msgs/Image) or "compressed" (<image>/compressed)
-  int process_every_n = 1;              ///< process one frame in n (1 = every frame)
-  double max_rate_hz = 0.0;             ///< Hz: frames closer in stamp to the last processed one are skipped (0 = all)
-  int queue_size = 5;                   ///< frames waiting for the worker; the oldest is dropped
-  std::string map_frame = "";           ///< tf frame of poses ("" = no tf lookups)
-  std::string base_frame = "";          ///< robot frame looked up in map_frame
-  double tf_timeout = 0.1;              ///< s to wait for a transform at a frame's stamp
-  std::string place_frame = "topo_slam_place";  ///< tf frame broadcast at the current place ("" = none)
-  std::string mode = "mapping";                 ///< "mapping" or "localization" (frames only recognised, map unchanged)
-  std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< SQLite map file ("" = memory only)
-  bool new_map = false;                                 ///< start a new map: an existing database is moved aside first
-  bool read_only = false;                               ///< localise on the database without writing it
-  double database_max_mb = 0.0;                         ///< MB (10^6 bytes) the database may grow to (0 = no bound)
-  std::string map_folder = "$ROS_HOME/omni_topo_slam";  ///< the only folder ~save_map / ~load_map use
-  bool allow_any_path = false;                          ///< ~save_map / ~load_map may use paths outside map_folder
-  int thumbnail_width = 320;             ///< px: width of the JPEG thumbnail of each kept member (0 = none)
-  double diagnostics_min_rate_hz = 1.0;  ///< Hz: a slower input is WARN on /diagnostics (0 = no bound)
-  double diagnostics_max_rate_hz = 0.0;  ///< Hz: a faster input is WARN on /diagnostics (0 = no bound)
-  double diagnostics_max_delay = 2.0;    ///< s from a frame's stamp to its processing beyond which /diagnostics WARN
+  std::string image_transport = "raw";                       ///< image_transport
+  int process_every_n = 1;                                   ///< process_every_n
+  double max_rate_hz = 0.0;                                  ///< max_rate_hz
+  int queue_size = 5;                                        ///< queue_size
+  std::string map_frame = "";                                ///< map_frame
+  std::string base_frame = "";                               ///< base_frame
+  double tf_timeout = 0.1;                                   ///< tf_timeout
+  std::string place_frame = "topo_slam_place";               ///< place_frame
+  std::string mode = "mapping";                              ///< mode
+  std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< database
+  bool new_map = false;                                      ///< new_map
+  bool read_only = false;                                    ///< read_only
+  double database_max_mb = 0.0;                              ///< database_max_mb
+  std::string map_folder = "$ROS_HOME/omni_topo_slam";       ///< map_folder
+  bool allow_any_path = false;                               ///< allow_any_path
+  int thumbnail_width = 320;                                 ///< thumbnail_width
+  double diagnostics_min_rate_hz = 1.0;                      ///< diagnostics_min_rate_hz
+  double diagnostics_max_rate_hz = 0.0;                      ///< diagnostics_max_rate_hz
+  double diagnostics_max_delay = 2.0;                        ///< diagnostics_max_delay
 };
 
 /** @brief All parameters. */

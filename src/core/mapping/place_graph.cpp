@@ -5,6 +5,8 @@
 #include <iterator>
 #include <limits>
 
+#include "omni_topo_slam/core/params.h"
+
 namespace omni_topo_slam
 {
 namespace
@@ -65,6 +67,14 @@ FrameIndex redundantMember(const PlaceNode& place, FrameIndex keep)
   return kept[victim];
 }
 }  // namespace
+
+void PlaceGraph::setParams(const MapParams& params)
+{
+  Params all;
+  all.map = params;
+  validate(all);
+  params_ = params;
+}
 
 PlaceGraph::PlaceGraph(const MapParams& params) : params_(params)
 {

@@ -39,11 +39,33 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/types.h"
 
 namespace omni_topo_slam
 {
+/**
+ * @brief MSER detection and SIFT description. Each field is one parameter of the registry; its
+ * key (in the comment), unit, meaning and range are in visitParams() (params.h).
+ */
+struct FeatureParams
+{
+  int width = 1024;                  ///< feature_width
+  int mser_delta = 5;                ///< mser_delta
+  int mser_min_area = 30;            ///< mser_min_area
+  double mser_max_area = 0.015;      ///< mser_max_area
+  double mser_max_variation = 0.25;  ///< mser_max_variation
+  double noise_floor = 0.8;          ///< mser_noise_floor
+  int fine_delta = 3;                ///< mser_fine_delta
+  int fine_min_area = 10;            ///< mser_fine_min_area
+  int fine_below = 150;              ///< mser_fine_below
+  double fine_texture = 0.55;        ///< mser_fine_texture
+  int max_features = 1500;           ///< max_features
+  bool equalize = true;              ///< feature_equalize
+  double equalize_clip = 2.0;        ///< feature_equalize_clip
+  double mask_bottom = 0.3;          ///< feature_mask_bottom
+  bool affine_patches = true;        ///< feature_affine_patches
+};
+
 /** @brief Extracts MSER + SIFT features. Thread-safe (const). */
 class FeatureExtractor
 {

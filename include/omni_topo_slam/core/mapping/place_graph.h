@@ -56,10 +56,32 @@
 
 #include "omni_topo_slam/core/mapping/map_snapshot.h"
 #include "omni_topo_slam/core/mapping/place_node.h"
-#include "omni_topo_slam/core/params.h"
 
 namespace omni_topo_slam
 {
+/**
+ * @brief The incremental topological map (Valgren et al., Romero & Cazorla section 4). Each field
+ * is one parameter of the registry; its key (in the comment), unit, meaning and range are in
+ * visitParams() (params.h).
+ */
+struct MapParams
+{
+  double join_threshold = 0.08;       ///< join_threshold
+  double recompute_threshold = 0.05;  ///< recompute_threshold
+  int min_features = 40;              ///< min_features
+  int max_member_features = 12;       ///< max_member_features
+  int max_candidates = 8;             ///< max_candidates
+  int revisit_candidates = 2;         ///< revisit_candidates
+  int loop_consistency = 2;           ///< loop_consistency
+  int member_checks = 3;              ///< member_checks
+  double member_anchor = 0.5;         ///< member_anchor
+  double established_gap = 15.0;      ///< established_gap
+  double jump_margin = 1.25;          ///< jump_margin
+  double loop_min_coverage = 0.5;     ///< loop_min_coverage
+  bool absorb_duplicates = true;      ///< absorb_duplicates
+  bool wrap = true;                   ///< panorama_wrap (every stage reads it)
+};
+
 /** @brief What the map decided for one frame. */
 struct MapDecision
 {
@@ -162,13 +184,7 @@ public:
   /// them; the places, members and a pending jump's count stay as they are.
   /// @throws std::invalid_argument naming the parameter and its allowed range (validate() of
   /// params.h) for a value out of range; nothing changes then
-  void setParams(const MapParams& params)
-  {
-    Params all;
-    all.map = params;
-    validate(all);
-    params_ = params;
-  }
+  void setParams(const MapParams& params);
 
 private:
   /// Steps 1-4 for a frame with enough features and a non-empty map.

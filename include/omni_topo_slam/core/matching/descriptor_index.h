@@ -17,7 +17,6 @@
 
 #include <opencv2/core.hpp>
 
-#include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/types.h"
 
 namespace cv::flann
@@ -27,6 +26,21 @@ class Index;
 
 namespace omni_topo_slam
 {
+/**
+ * @brief Descriptor matching through the FLANN KD-tree, and the place index's queries. Each
+ * field is one parameter of the registry; its key (in the comment), unit, meaning and range are
+ * in visitParams() (params.h).
+ */
+struct MatchParams
+{
+  double max_distance = 250.0;  ///< match_max_distance
+  double ratio = 0.8;           ///< match_ratio
+  int kdtree_trees = 4;         ///< kdtree_trees
+  int kdtree_checks = 64;       ///< kdtree_checks
+  int rank_checks = 64;         ///< rank_checks
+  int rank_views = 4;           ///< rank_views
+};
+
 /** @brief Nearest-neighbour search over a fixed set of descriptors (one image). */
 class DescriptorIndex
 {

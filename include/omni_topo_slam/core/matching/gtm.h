@@ -89,15 +89,18 @@ constexpr int kGtmMaxK = 256;
 /// Marks an unused slot in GtmTrace's neighbour tables.
 constexpr int kGtmNoNeighbour = -1;
 
-/** @brief Parameters of GTM. */
+/**
+ * @brief Parameters of GTM. Each field is one parameter of the registry; its key (in the
+ * comment), unit, meaning and range are in visitParams() (params.h).
+ */
 struct GtmParams
 {
-  bool enabled = true;  ///< false: every correspondence survives
-  int k = 5;            ///< neighbours per vertex, in [1, kGtmMaxK]
-  GtmThreshold threshold = GtmThreshold::Median;
-  GtmAdjacency adjacency = GtmAdjacency::Undirected;
-  GtmGrouping grouping = GtmGrouping::Region;  ///< used by SimilarityMeasure, not by the filter
-  int min_matches = 10;                        ///< smaller groups are dropped (>= 0)
+  bool enabled = true;                                ///< gtm_enabled
+  int k = 5;                                          ///< gtm_k, in [1, kGtmMaxK]
+  GtmThreshold threshold = GtmThreshold::Median;      ///< gtm_threshold
+  GtmAdjacency adjacency = GtmAdjacency::Undirected;  ///< gtm_adjacency
+  GtmGrouping grouping = GtmGrouping::Region;         ///< gtm_grouping (SimilarityMeasure's, not the filter's)
+  int min_matches = 10;                               ///< gtm_min_matches
 };
 
 /**

@@ -40,17 +40,18 @@
 
 namespace omni_topo_slam
 {
-/** @brief Parameters of the panoramic verification. */
+/**
+ * @brief Parameters of the panoramic verification. Each field is one parameter of the registry;
+ * its key (in the comment), unit, meaning and range are in visitParams() (params.h).
+ */
 struct VerifyParams
 {
-  bool enabled = true;               ///< false: every correspondence is an inlier, no heading
-  double azimuth_tolerance = 6.0;    ///< deg: azimuth residual an inlier may have
-  double vertical_tolerance = 0.08;  ///< fraction of the image height a match's row may move
-  double max_parallax = 15.0;        ///< deg: largest amplitude of the translation term (0 = shift only)
-  bool before_gtm = false;           ///< used by SimilarityMeasure: verify before GTM, not after
-  /// Used by SimilarityMeasure: the share of the current image's textured azimuth sectors that
-  /// must hold a verified match, else nothing is verified (0 = off). See azimuthCoverage.
-  double min_coverage = 0.0;
+  bool enabled = true;               ///< verify_enabled (false: every correspondence is an inlier, no heading)
+  double azimuth_tolerance = 6.0;    ///< verify_azimuth_tolerance
+  double vertical_tolerance = 0.08;  ///< verify_vertical_tolerance
+  double max_parallax = 15.0;        ///< verify_max_parallax
+  bool before_gtm = false;           ///< verify_before_gtm (SimilarityMeasure's)
+  double min_coverage = 0.0;         ///< verify_min_coverage (SimilarityMeasure's; see azimuthCoverage)
 };
 
 /** @brief The outcome of verifying one set of correspondences. */

@@ -14,7 +14,8 @@
 #include <vector>
 
 #include "omni_topo_slam/core/matching/descriptor_index.h"
-#include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/core/matching/gtm.h"
+#include "omni_topo_slam/core/matching/panoramic_verification.h"
 #include "omni_topo_slam/core/types.h"
 
 namespace omni_topo_slam

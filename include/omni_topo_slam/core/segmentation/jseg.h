@@ -47,26 +47,27 @@ constexpr int kAutoJsegNumScales = 1;
 /// merge_threshold range; at sqrt(2) and above every adjacent pair merges.
 constexpr double kMaxMergeThreshold = 1.5;
 
-/** @brief Parameters of JSEG (defaults are the original program's unless noted). */
+/**
+ * @brief Parameters of JSEG (defaults are the original program's unless noted). Each field but
+ * those marked "not a parameter" is one parameter of the registry; its key (in the comment),
+ * unit, meaning and range are in visitParams() (params.h).
+ */
 struct JsegParams
 {
-  bool enabled = true;  ///< false: the whole image is one region
-  double scale = 0.25;  ///< segmentation runs on a copy resized by this factor, (0, 1]
-  /// Colour-cluster merge threshold on the squared L*u*v* distance of centroids (250 = 15.8 units):
-  /// 0 = automatic, else (0, 600]; higher -> fewer classes.
-  double quantize_threshold = 0.0;
-  int max_classes = 32;  ///< upper bound on colour classes after quantisation, [2, 64]
-  /// Number of scales, counted down from the starting scale (as the original's -l): 1 = only the
-  /// starting scale (coarse), more = refine at finer scales; 0 = automatic; [0, 6], clamped to
+  bool enabled = true;              ///< segmentation_enabled (false: the whole image is one region)
+  double scale = 0.25;              ///< segmentation_scale, (0, 1]
+  double quantize_threshold = 0.0;  ///< jseg_quantize_threshold (squared L*u*v* distance: 250 = 15.8 units)
+  int max_classes = 32;             ///< jseg_max_classes
+  /// jseg_num_scales, counted down from the starting scale (as the original's -l); clamped to
   /// the starting scale.
   int num_scales = 0;
-  double merge_threshold = 0.4;  ///< class-histogram distance below which regions merge, [0, 1.5]
-  bool wrap = true;              ///< the x axis wraps (360 degree panorama)
-  /// `scale` applies to the image as if it were at most this wide (px; 0 = its own width), so
-  /// that a wider camera image is segmented at the same working size (the pipeline passes its
-  /// feature width).
+  double merge_threshold = 0.4;  ///< jseg_merge_threshold
+  bool wrap = true;              ///< not a parameter: panorama_wrap, set by the pipeline
+  /// Not a parameter: `scale` applies to the image as if it were at most this wide (px; 0 = its
+  /// own width), so that a wider camera image is segmented at the same working size (the
+  /// pipeline passes its feature width).
   int reference_width = 0;
-  int peer_group_window = 3;  ///< peer group filter window: 0 (off), 3, 5 or 7 (measured)
+  int peer_group_window = 3;  ///< jseg_peer_group_window (measured)
 };
 
 /** @brief The result of segmenting one image. */
