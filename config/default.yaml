@@ -6,25 +6,25 @@
 # features are extracted on the frame resized to this width (0 = as is) [px]; range 0 .. 16384
 feature_width: 1024
 # MSER stability step [grey levels]; range 1 .. 255
-mser_delta: 5
+feature_mser_delta: 5
 # smallest MSER region at the feature scale [px]; range 1 .. 1e+06
-mser_min_area: 30
+feature_mser_min_area: 30
 # largest MSER region as a fraction of the image area [fraction]; range 1e-05 .. 1
-mser_max_area: 0.015
+feature_mser_max_area: 0.015
 # MSER maximal relative area variation [ratio]; range 0.01 .. 10
-mser_max_variation: 0.25
+feature_mser_max_variation: 0.25
 # MSER steps stay at least this many times the noise of the frame's flattest areas, by bounding the equalisation's gain or raising the step (0 = off) [noise sigmas]; range 0 .. 100
-mser_noise_floor: 0.8
+feature_mser_noise_floor: 0.8
 # MSER stability step of a second, finer pass on frames with few features (0 = no second pass) [grey levels]; range 0 .. 255
-mser_fine_delta: 3
+feature_mser_fine_delta: 3
 # smallest MSER region of the second pass, at the feature scale [px]; range 1 .. 1e+06
-mser_fine_min_area: 10
+feature_mser_fine_min_area: 10
 # the second pass runs when the first keeps fewer features than this (0 = never) [count]; range 0 .. 1e+06
-mser_fine_below: 150
+feature_mser_fine_below: 150
 # frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass (0 = always the first pass first) [fraction]; range 0 .. 1
-mser_fine_texture: 0.55
+feature_mser_fine_texture: 0.55
 # keep at most this many features per frame (0 = all) [count]; range 0 .. 1e+06
-max_features: 1500
+feature_max_count: 1500
 # contrast-normalise the grey image before MSER
 feature_equalize: true
 # contrast limit of the equalisation, bounds the gain on dark frames (0 = unlimited) [ratio]; range 0 .. 100
@@ -40,15 +40,15 @@ segmentation_enabled: true
 # JSEG runs on the frame resized by this (of feature_width, for a wider frame) [ratio]; range 0.05 .. 1
 segmentation_scale: 0.25
 # colour-quantisation merge threshold (0 = automatic) [squared LUV distance]; range 0 .. 600
-jseg_quantize_threshold: 0
+segmentation_quantize_threshold: 0
 # most colour classes after quantisation [count]; range 2 .. 64
-jseg_max_classes: 32
+segmentation_max_classes: 32
 # J-image scales counted down from the starting scale (0 = automatic = 1) [count]; range 0 .. 6
-jseg_num_scales: 0
+segmentation_num_scales: 0
 # peer-group filter window (0 = off, else 3, 5 or 7) [px]; range 0 .. 7
-jseg_peer_group_window: 3
+segmentation_peer_group_window: 3
 # adjacent regions closer than this are merged [histogram distance]; range 0 .. 1.5
-jseg_merge_threshold: 0.4
+segmentation_merge_threshold: 0.4
 
 # --- Matching: FLANN KD-tree over 128-D SIFT descriptors
 # largest descriptor distance of a tentative match [SIFT L2]; range 1 .. 2000
@@ -56,13 +56,13 @@ match_max_distance: 250
 # Lowe ratio test (1 = off) [ratio]; range 0.1 .. 1
 match_ratio: 0.8
 # randomised KD-trees in the FLANN index [count]; range 1 .. 32
-kdtree_trees: 4
+match_kdtree_trees: 4
 # leaves visited per FLANN query [count]; range 1 .. 4096
-kdtree_checks: 64
+match_kdtree_checks: 64
 # leaves visited per query of the place index that ranks candidate places [count]; range 1 .. 4096
-rank_checks: 64
+match_rank_checks: 64
 # views per place in the index that ranks candidate places: the representative and the members that bound the place [count]; range 1 .. 100
-rank_views: 4
+match_rank_views: 4
 
 # --- Outlier rejection: Graph Transformation Matching
 # remove outlier matches with Graph Transformation Matching
@@ -94,31 +94,31 @@ verify_min_coverage: 0
 
 # --- Topological map (Valgren's representatives)
 # join a place if C(frame, representative) >= this [similarity]; range 0 .. 1
-join_threshold: 0.08
+map_join_threshold: 0.08
 # recompute the representative when this <= C <= N_R [similarity]; range 0 .. 1
-recompute_threshold: 0.05
+map_recompute_threshold: 0.05
 # frames with fewer features stay in the current place [count]; range 0 .. 1e+06
-min_features: 40
+map_min_features: 40
 # members per place kept for representative updates [count]; range 1 .. 10000
-max_member_features: 12
+map_max_member_features: 12
 # places verified per frame, ranked by index votes (0 = all) [count]; range 0 .. 1e+06
-max_candidates: 8
+map_max_candidates: 8
 # other places verified even when the current place matches (0 = only when it fails) [count]; range 0 .. 1e+06
-revisit_candidates: 2
+map_revisit_candidates: 2
 # consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once) [count]; range 1 .. 100
-loop_consistency: 2
+map_loop_consistency: 2
 # members that bound the current place (its views) compared when its representative fails (0 = representative only) [count]; range 0 .. 10000
-member_checks: 3
-# joining the current place through a member needs C(frame, representative) >= this * join_threshold [ratio]; range 0 .. 1
-member_anchor: 0.5
+map_member_checks: 3
+# joining the current place through a member needs C(frame, representative) >= this * map_join_threshold [ratio]; range 0 .. 1
+map_member_anchor: 0.5
 # a matching place last visited this long before the current place was opened wins over it (0 = only if more similar) [s]; range 0 .. 1e+06
-established_gap: 15
+map_established_gap: 15
 # a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins) [ratio]; range 1 .. 100
-jump_margin: 1.25
+map_jump_margin: 1.25
 # a jump to a place that is not a neighbour (and a "where am I" answer) needs verified matches in this share of the frame's textured 30-degree azimuth sectors (0 = off) [fraction]; range 0 .. 1
-loop_min_coverage: 0.5
+map_loop_min_coverage: 0.5
 # merge a place opened on this visit into the established place a frame finds it duplicates
-absorb_duplicates: true
+map_absorb_duplicates: true
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 
@@ -139,7 +139,7 @@ base_frame: ""
 tf_timeout: 0.1
 # tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' without tf, for rviz to follow (empty = none)
 place_frame: "topo_slam_place"
-# mapping: frames build the map; localization: each frame is only recognised (best place, or unknown below join_threshold) on the map of the database, which is opened read-only; ~set_mode switches; one of: mapping, localization
+# mapping: frames build the map; localization: each frame is only recognised (best place, or unknown below map_join_threshold) on the map of the database, which is opened read-only; ~set_mode switches; one of: mapping, localization
 mode: "mapping"
 # SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)
 database: "$ROS_HOME/omni_topo_slam/map.db"

@@ -7,7 +7,7 @@ bool new_place                  # true if the frame opened a new place
 bool loop_closure               # true if the frame joined a known place other than the previous one
 bool low_confidence             # true if too few features: kept in the current place
 bool localization               # true: ~mode localization; place is the best match (-1: unknown, no place
-                                # reaches ~join_threshold), similarity its C; the map was not changed
+                                # reaches ~map_join_threshold), similarity its C; the map was not changed
 float64 similarity              # C(frame, representative of place), 0..1
 int32 num_regions               # JSEG regions in the frame
 int32 num_features              # features (MSER + SIFT) in the frame

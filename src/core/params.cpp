@@ -201,9 +201,9 @@ void validate(const Params& params)
     }
   });
   if (params.map.recompute_threshold > params.map.join_threshold)
-    throw std::invalid_argument("parameter 'recompute_threshold' (" + paramToString(params.map.recompute_threshold) +
-                                ") must not exceed 'join_threshold' (" + paramToString(params.map.join_threshold) +
-                                ")");
+    throw std::invalid_argument(
+        "parameter 'map_recompute_threshold' (" + paramToString(params.map.recompute_threshold) +
+        ") must not exceed 'map_join_threshold' (" + paramToString(params.map.join_threshold) + ")");
   if (params.runtime.diagnostics_max_rate_hz > 0.0 &&
       params.runtime.diagnostics_max_rate_hz < params.runtime.diagnostics_min_rate_hz)
     throw std::invalid_argument("parameter 'diagnostics_max_rate_hz' (" +
@@ -249,7 +249,7 @@ void writeParamsYaml(const Params& params, std::ostream& os)
     { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
     { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },
     { "verify_enabled", "Panoramic verification: one azimuth shift (the heading change) up to parallax" },
-    { "join_threshold", "Topological map (Valgren's representatives)" },
+    { "map_join_threshold", "Topological map (Valgren's representatives)" },
     { "image_transport", "Runtime: input, tf, persistence" },
   };
   os << "# omni_topo_slam parameters: every key, its default, unit and meaning.\n"
@@ -275,7 +275,42 @@ void writeParamsYaml(const Params& params, std::ostream& os)
 
 const std::vector<RenamedParam>& renamedParams()
 {
-  static const std::vector<RenamedParam> renamed = { { "transport", "image_transport" } };
+  // Old key -> new key (doc/ros_guide.md, "Renamed parameters", lists the same).
+  static const std::vector<RenamedParam> renamed = {
+    { "transport", "image_transport" },
+    { "mser_delta", "feature_mser_delta" },
+    { "mser_min_area", "feature_mser_min_area" },
+    { "mser_max_area", "feature_mser_max_area" },
+    { "mser_max_variation", "feature_mser_max_variation" },
+    { "mser_noise_floor", "feature_mser_noise_floor" },
+    { "mser_fine_delta", "feature_mser_fine_delta" },
+    { "mser_fine_min_area", "feature_mser_fine_min_area" },
+    { "mser_fine_below", "feature_mser_fine_below" },
+    { "mser_fine_texture", "feature_mser_fine_texture" },
+    { "max_features", "feature_max_count" },
+    { "jseg_quantize_threshold", "segmentation_quantize_threshold" },
+    { "jseg_max_classes", "segmentation_max_classes" },
+    { "jseg_num_scales", "segmentation_num_scales" },
+    { "jseg_peer_group_window", "segmentation_peer_group_window" },
+    { "jseg_merge_threshold", "segmentation_merge_threshold" },
+    { "kdtree_trees", "match_kdtree_trees" },
+    { "kdtree_checks", "match_kdtree_checks" },
+    { "rank_checks", "match_rank_checks" },
+    { "rank_views", "match_rank_views" },
+    { "join_threshold", "map_join_threshold" },
+    { "recompute_threshold", "map_recompute_threshold" },
+    { "min_features", "map_min_features" },
+    { "max_member_features", "map_max_member_features" },
+    { "max_candidates", "map_max_candidates" },
+    { "revisit_candidates", "map_revisit_candidates" },
+    { "loop_consistency", "map_loop_consistency" },
+    { "member_checks", "map_member_checks" },
+    { "member_anchor", "map_member_anchor" },
+    { "established_gap", "map_established_gap" },
+    { "jump_margin", "map_jump_margin" },
+    { "loop_min_coverage", "map_loop_min_coverage" },
+    { "absorb_duplicates", "map_absorb_duplicates" },
+  };
   return renamed;
 }
 

@@ -285,7 +285,7 @@ void queryToMsg(const omni_topo_slam::QueryResult& result, double join_threshold
   }
   else
   {
-    response.message = concat("no place reaches join_threshold ", join_threshold, " (best: place ",
+    response.message = concat("no place reaches map_join_threshold ", join_threshold, " (best: place ",
                               result.ranked.front().place, ", similarity ", response.best_similarity, ")");
   }
 }

@@ -163,13 +163,13 @@ void routeCoreLogToRosconsole()
 void applyConfig(const omni_topo_slam::TopoSlamConfig& config, omni_topo_slam::Params& params)
 {
   auto& m = params.map;
-  m.join_threshold = config.join_threshold;
-  m.recompute_threshold = config.recompute_threshold;
-  m.loop_consistency = config.loop_consistency;
-  m.jump_margin = config.jump_margin;
-  m.loop_min_coverage = config.loop_min_coverage;
-  m.member_anchor = config.member_anchor;
-  m.established_gap = config.established_gap;
+  m.join_threshold = config.map_join_threshold;
+  m.recompute_threshold = config.map_recompute_threshold;
+  m.loop_consistency = config.map_loop_consistency;
+  m.jump_margin = config.map_jump_margin;
+  m.loop_min_coverage = config.map_loop_min_coverage;
+  m.member_anchor = config.map_member_anchor;
+  m.established_gap = config.map_established_gap;
   params.runtime.process_every_n = config.process_every_n;
   params.runtime.max_rate_hz = config.max_rate_hz;
 }
@@ -179,13 +179,13 @@ omni_topo_slam::TopoSlamConfig configOf(const omni_topo_slam::Params& params)
 {
   omni_topo_slam::TopoSlamConfig config = omni_topo_slam::TopoSlamConfig::__getDefault__();
   const auto& m = params.map;
-  config.join_threshold = m.join_threshold;
-  config.recompute_threshold = m.recompute_threshold;
-  config.loop_consistency = m.loop_consistency;
-  config.jump_margin = m.jump_margin;
-  config.loop_min_coverage = m.loop_min_coverage;
-  config.member_anchor = m.member_anchor;
-  config.established_gap = m.established_gap;
+  config.map_join_threshold = m.join_threshold;
+  config.map_recompute_threshold = m.recompute_threshold;
+  config.map_loop_consistency = m.loop_consistency;
+  config.map_jump_margin = m.jump_margin;
+  config.map_loop_min_coverage = m.loop_min_coverage;
+  config.map_member_anchor = m.member_anchor;
+  config.map_established_gap = m.established_gap;
   config.process_every_n = params.runtime.process_every_n;
   config.max_rate_hz = params.runtime.max_rate_hz;
   return config;
@@ -747,7 +747,7 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
     res.success = false;
     res.place = omni_topo_slam::kNoPlace;
     res.similarity = localized_similarity_;
-    res.message = concat("unknown: the last frame matched no place at join_threshold ", params_.map.join_threshold,
+    res.message = concat("unknown: the last frame matched no place at map_join_threshold ", params_.map.join_threshold,
                          " (mode localization)");
     return true;
   }

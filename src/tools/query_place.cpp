@@ -109,7 +109,7 @@ int main(int argc, char** argv)
       "query_place", "(--bag FILE [--topic TOPIC] [--frame N] | --image FILE) [--node /topo_slam] [options]",
       "Asks a running topo_slam node \"where am I\" for one image: image N of a bag topic (sensor_msgs/Image,\n"
       "or sensor_msgs/CompressedImage, decoded here) or an image file (png, jpg ...). Prints the best place\n"
-      "(or \"unknown\" below the node's join_threshold) and the ranked places. The map is not changed.");
+      "(or \"unknown\" below the node's map_join_threshold) and the ranked places. The map is not changed.");
   namespace po = omni_topo_slam_tools::po;
   cli.options().add_options()("bag", po::value(&o.bag)->value_name("FILE"), "bag holding the image")(
       "topic", po::value(&o.topic)->value_name("TOPIC")->default_value(o.topic), "image topic in the bag")(

@@ -200,9 +200,18 @@ Options parseArgs(int argc, char** argv)
   return o;
 }
 
-/// Sets one parameter by its registry key. @throws std::invalid_argument for unknown keys.
-void setParam(Params& params, const std::string& key, const std::string& text)
+/// Sets one parameter by its registry key (a renamed parameter's old key too, with a warning).
+/// @throws std::invalid_argument for unknown keys.
+void setParam(Params& params, const std::string& given, const std::string& text)
 {
+  std::string key = given;
+  for (const RenamedParam& r : renamedParams())
+    if (given == r.old_key)
+    {
+      key = r.new_key;
+      std::cerr << "tune_defaults: parameter '" << given << "' is deprecated: it is read as '" << key
+                << "', rename it\n";
+    }
   bool found = false;
   visitParams(params, [&](const ParamInfo& info, auto& field) {
     if (key == info.key)
@@ -262,8 +271,7 @@ std::string featureKey(const Params& params)
   std::string key;
   visitParams(params, [&](const ParamInfo& info, const auto& field) {
     const std::string k = info.key;
-    if (k.rfind("mser_", 0) == 0 || k.rfind("feature", 0) == 0 || k.rfind("jseg_", 0) == 0 ||
-        k.rfind("segmentation", 0) == 0 || k == "max_features")
+    if (k.rfind("feature_", 0) == 0 || k.rfind("segmentation_", 0) == 0)
       key += k + "=" + paramToString(field) + ";";
   });
   return key;
@@ -608,20 +616,20 @@ const std::vector<AblationStep>& ablationSteps()
       { { "gtm_adjacency", "directed" },
         { "feature_mask_bottom", "0" },
         { "feature_equalize_clip", "0" },
-        { "revisit_candidates", "0" } },
+        { "map_revisit_candidates", "0" } },
       false },
     { "+ front end for real images (noise floor, finer pass)",
-      { { "mser_noise_floor", "0" }, { "mser_fine_delta", "0" } },
+      { { "feature_mser_noise_floor", "0" }, { "feature_mser_fine_delta", "0" } },
       true },
     { "+ panoramic verification", { { "verify_enabled", "false" } }, true },
-    { "+ azimuth coverage", { { "verify_min_coverage", "0" }, { "loop_min_coverage", "0" } }, true },
-    { "+ place views in the index", { { "rank_views", "1" } }, true },
-    { "+ member checks", { { "member_checks", "0" } }, true },
-    { "+ neighbours first", { { "jump_margin", "1" } }, true },
+    { "+ azimuth coverage", { { "verify_min_coverage", "0" }, { "map_loop_min_coverage", "0" } }, true },
+    { "+ place views in the index", { { "match_rank_views", "1" } }, true },
+    { "+ member checks", { { "map_member_checks", "0" } }, true },
+    { "+ neighbours first", { { "map_jump_margin", "1" } }, true },
     { "+ established places, absorbed duplicates",
-      { { "established_gap", "0" }, { "absorb_duplicates", "false" } },
+      { { "map_established_gap", "0" }, { "map_absorb_duplicates", "false" } },
       true },
-    { "+ loop consistency (defaults)", { { "loop_consistency", "1" } }, true },
+    { "+ loop consistency (defaults)", { { "map_loop_consistency", "1" } }, true },
   };
   return steps;
 }

@@ -58,12 +58,12 @@ TEST(Params, OutOfRangeValueNamesParameterAndRange)
   try
   {
     validate(p);
-    FAIL() << "validate accepted join_threshold = 1.5";
+    FAIL() << "validate accepted map_join_threshold = 1.5";
   }
   catch (const std::invalid_argument& e)
   {
     const std::string what = e.what();
-    EXPECT_NE(what.find("join_threshold"), std::string::npos) << what;
+    EXPECT_NE(what.find("map_join_threshold"), std::string::npos) << what;
     EXPECT_NE(what.find("[0, 1]"), std::string::npos) << what;
   }
   p = Params{};
@@ -81,11 +81,12 @@ TEST(Params, YamlWithUnknownKeyOrBadValueIsRefusedAndLeavesParamsUnchanged)
 {
   Params p;
   const std::string before = printed(p);
-  EXPECT_THROW(loadParamsYaml(writeTemp("unknown.yaml", "join_threshold: 0.2\njoin_treshold: 0.3\n"), p),
+  EXPECT_THROW(loadParamsYaml(writeTemp("unknown.yaml", "map_join_threshold: 0.2\njoin_treshold: 0.3\n"), p),
                std::invalid_argument);
-  EXPECT_THROW(loadParamsYaml(writeTemp("bad.yaml", "join_threshold: 0.2\ngtm_k: five\n"), p), std::invalid_argument);
+  EXPECT_THROW(loadParamsYaml(writeTemp("bad.yaml", "map_join_threshold: 0.2\ngtm_k: five\n"), p),
+               std::invalid_argument);
   EXPECT_EQ(printed(p), before);
-  loadParamsYaml(writeTemp("good.yaml", "join_threshold: 0.2\ngtm_threshold: mean\n"), p);
+  loadParamsYaml(writeTemp("good.yaml", "map_join_threshold: 0.2\ngtm_threshold: mean\n"), p);
   EXPECT_DOUBLE_EQ(p.map.join_threshold, 0.2);
   EXPECT_EQ(p.gtm.threshold, GtmThreshold::Mean);
 }
@@ -119,6 +120,95 @@ TEST(Params, TheOldTransportKeyIsReadAsImageTransportWithAWarning)
     EXPECT_NE(std::string(e.what()).find("'transport'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("'image_transport'"), std::string::npos) << e.what();
   }
+  setLogSink(nullptr);
+}
+
+TEST(Params, EachStagesKeysShareItsPrefix)
+{
+  // The runtime keys (input, tf, persistence) and panorama_wrap, which every stage reads, have
+  // none; every other key names its stage.
+  const std::vector<std::string> prefixes = { "feature_", "segmentation_", "match_", "gtm_", "verify_", "map_" };
+  Params p;
+  visitParams(p, [&](const ParamInfo& info, const auto& field) {
+    const void* address = &field;
+    const bool runtime =
+        address >= static_cast<const void*>(&p.runtime) && address < static_cast<const void*>(&p.runtime + 1);
+    const std::string key = info.key;
+    if (runtime || key == "panorama_wrap")
+      return;
+    EXPECT_TRUE(std::any_of(prefixes.begin(), prefixes.end(), [&](const std::string& prefix) {
+      return key.compare(0, prefix.size(), prefix) == 0;
+    })) << key;
+  });
+  // Every old key is gone from the registry; its new key is in it.
+  const auto keys = paramKeys();
+  for (const RenamedParam& r : renamedParams())
+  {
+    EXPECT_EQ(std::count(keys.begin(), keys.end(), r.old_key), 0) << r.old_key;
+    EXPECT_EQ(std::count(keys.begin(), keys.end(), r.new_key), 1) << r.new_key;
+  }
+}
+
+TEST(Params, EveryOldKeyIsReadAsItsNewKeyWithAWarning)
+{
+  std::vector<std::string> warnings;
+  setLogSink([&warnings](LogLevel level, const std::string& message) {
+    if (level == LogLevel::Warn)
+      warnings.push_back(message);
+  });
+  // Each old key alone, at the default value: accepted, one warning naming both keys.
+  for (const RenamedParam& r : renamedParams())
+  {
+    std::string value;
+    Params defaults;
+    visitParams(defaults, [&](const ParamInfo& info, const auto& field) {
+      if (info.key == std::string(r.new_key))
+        value = paramToString(field);
+    });
+    warnings.clear();
+    Params p;
+    EXPECT_NO_THROW(loadParamsYaml(writeTemp("old_alone.yaml", std::string(r.old_key) + ": " + value + "\n"), p))
+        << r.old_key;
+    EXPECT_EQ(printed(p), printed(defaults)) << r.old_key;
+    ASSERT_EQ(warnings.size(), 1u) << r.old_key;
+    EXPECT_NE(warnings[0].find(std::string("'") + r.old_key + "'"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find(std::string("'") + r.new_key + "'"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("deprecated"), std::string::npos) << warnings[0];
+  }
+  // Values given under old keys land in the new keys' fields, one per stage.
+  Params p;
+  loadParamsYaml(writeTemp("old_keys.yaml",
+                           "mser_delta: 7\nmax_features: 900\njseg_max_classes: 16\nkdtree_trees: 2\n"
+                           "join_threshold: 0.2\nabsorb_duplicates: false\n"),
+                 p);
+  EXPECT_EQ(p.features.mser_delta, 7);
+  EXPECT_EQ(p.features.max_features, 900);
+  EXPECT_EQ(p.segmentation.max_classes, 16);
+  EXPECT_EQ(p.matching.kdtree_trees, 2);
+  EXPECT_DOUBLE_EQ(p.map.join_threshold, 0.2);
+  EXPECT_FALSE(p.map.absorb_duplicates);
+  setLogSink(nullptr);
+}
+
+TEST(Params, AnOldKeyBesideItsNewKeyWithAnotherValueIsAnError)
+{
+  setLogSink([](LogLevel, const std::string&) {});
+  Params same;
+  loadParamsYaml(writeTemp("old_new_same.yaml", "join_threshold: 0.2\nmap_join_threshold: 0.2\n"), same);
+  EXPECT_DOUBLE_EQ(same.map.join_threshold, 0.2);
+  Params p;
+  const std::string before = printed(p);
+  try
+  {
+    loadParamsYaml(writeTemp("old_new_differ.yaml", "join_threshold: 0.2\nmap_join_threshold: 0.3\n"), p);
+    ADD_FAILURE() << "an old key beside its new key with another value was accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("'join_threshold'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'map_join_threshold'"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(printed(p), before);
   setLogSink(nullptr);
 }
 

@@ -732,12 +732,12 @@ TEST(PlaceGraph, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing
   try
   {
     tuned.setParams(bad);
-    ADD_FAILURE() << "join_threshold 1.5 was accepted";
+    ADD_FAILURE() << "map_join_threshold 1.5 was accepted";
   }
   catch (const std::invalid_argument& e)
   {
     const std::string what = e.what();
-    EXPECT_NE(what.find("'join_threshold' = 1.5 is out of range [0, 1]"), std::string::npos) << what;
+    EXPECT_NE(what.find("'map_join_threshold' = 1.5 is out of range [0, 1]"), std::string::npos) << what;
   }
   bad = p;
   bad.join_threshold = 0.3;
@@ -745,13 +745,13 @@ TEST(PlaceGraph, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing
   try
   {
     tuned.setParams(bad);
-    ADD_FAILURE() << "recompute_threshold above join_threshold was accepted";
+    ADD_FAILURE() << "map_recompute_threshold above map_join_threshold was accepted";
   }
   catch (const std::invalid_argument& e)
   {
     const std::string what = e.what();
-    EXPECT_NE(what.find("'recompute_threshold'"), std::string::npos) << what;
-    EXPECT_NE(what.find("must not exceed 'join_threshold'"), std::string::npos) << what;
+    EXPECT_NE(what.find("'map_recompute_threshold'"), std::string::npos) << what;
+    EXPECT_NE(what.find("must not exceed 'map_join_threshold'"), std::string::npos) << what;
   }
   EXPECT_DOUBLE_EQ(tuned.params().join_threshold, 0.5);
   EXPECT_DOUBLE_EQ(tuned.params().recompute_threshold, 0.1);

@@ -1,6 +1,6 @@
 // Localisation mode (run by localization.test; the test starts the nodes): after ~set_mode
 // localization, or when started with ~mode localization on a database, each frame publishes the
-// place it is recognised as (or "unknown", -1, below ~join_threshold) and nothing is added to the
+// place it is recognised as (or "unknown", -1, below ~map_join_threshold) and nothing is added to the
 // map or the database; ~set_mode mapping extends the map again, in a new session.
 #include <csignal>
 

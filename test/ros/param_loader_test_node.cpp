@@ -54,15 +54,15 @@ TEST(ReadParams, AnEmptyNamespaceGivesTheStructDefaults)
 TEST(ReadParams, EveryScalarTypeIsAccepted)
 {
   ros::NodeHandle pnh = freshNamespace("types");
-  pnh.setParam("mser_max_variation", 1);  // int for a double
-  pnh.setParam("mser_delta", 7.0);        // integral double for an int
-  pnh.setParam("panorama_wrap", false);   // bool
-  pnh.setParam("feature_equalize", 0);    // 0/1 for a bool
-  pnh.setParam("gtm_threshold", "mean");  // text choice
+  pnh.setParam("feature_mser_max_variation", 1);  // int for a double
+  pnh.setParam("feature_mser_delta", 7.0);        // integral double for an int
+  pnh.setParam("panorama_wrap", false);           // bool
+  pnh.setParam("feature_equalize", 0);            // 0/1 for a bool
+  pnh.setParam("gtm_threshold", "mean");          // text choice
   pnh.setParam("image_transport", "compressed");
   pnh.setParam("database", "maps/lab.db");
-  pnh.setParam("join_threshold", 0.1);  // not exact in binary: must survive the text form
-  pnh.setParam("recompute_threshold", 0.1);
+  pnh.setParam("map_join_threshold", 0.1);  // not exact in binary: must survive the text form
+  pnh.setParam("map_recompute_threshold", 0.1);
   const Params p = readParams(pnh);
   EXPECT_EQ(p.features.mser_max_variation, 1.0);
   EXPECT_EQ(p.features.mser_delta, 7);
@@ -89,9 +89,9 @@ TEST(ReadParams, OutOfRangeValuesNameTheParameterAndItsRange)
 TEST(ReadParams, WrongTypesAndChoicesNameTheParameter)
 {
   ros::NodeHandle pnh = freshNamespace("type_error");
-  pnh.setParam("mser_delta", 5.5);
+  pnh.setParam("feature_mser_delta", 5.5);
   std::string error = readError(pnh);
-  EXPECT_NE(error.find("mser_delta"), std::string::npos) << error;
+  EXPECT_NE(error.find("feature_mser_delta"), std::string::npos) << error;
   EXPECT_NE(error.find("integer"), std::string::npos) << error;
 
   pnh = freshNamespace("choice_error");
@@ -101,9 +101,9 @@ TEST(ReadParams, WrongTypesAndChoicesNameTheParameter)
   EXPECT_NE(error.find("raw"), std::string::npos) << error;
 
   pnh = freshNamespace("list_error");
-  pnh.setParam("kdtree_checks", std::vector<int>{ 1, 2 });
+  pnh.setParam("match_kdtree_checks", std::vector<int>{ 1, 2 });
   error = readError(pnh);
-  EXPECT_NE(error.find("kdtree_checks"), std::string::npos) << error;
+  EXPECT_NE(error.find("match_kdtree_checks"), std::string::npos) << error;
   EXPECT_NE(error.find("single value"), std::string::npos) << error;
 
   pnh = freshNamespace("bool_error");
@@ -137,6 +137,27 @@ TEST(ReadParams, TheOldTransportKeyIsReadAsImageTransportAndReported)
   EXPECT_NE(error.find("'image_transport'"), std::string::npos) << error;
 }
 
+TEST(ReadParams, OldStageKeysAreReadAsTheirNewKeysAndReported)
+{
+  ros::NodeHandle pnh = freshNamespace("renamed_stage");
+  pnh.setParam("join_threshold", 0.2);
+  pnh.setParam("mser_delta", 7);
+  std::vector<std::string> deprecated;
+  const Params p = readParams(pnh, &deprecated);
+  EXPECT_DOUBLE_EQ(p.map.join_threshold, 0.2);
+  EXPECT_EQ(p.features.mser_delta, 7);
+  std::sort(deprecated.begin(), deprecated.end());
+  EXPECT_EQ(deprecated, (std::vector<std::string>{ "join_threshold", "mser_delta" }));
+  EXPECT_TRUE(unknownParams(pnh).empty());
+  // Beside the new key: the same value is fine, another one is refused naming both keys.
+  pnh.setParam("map_join_threshold", 0.2);
+  EXPECT_DOUBLE_EQ(readParams(pnh).map.join_threshold, 0.2);
+  pnh.setParam("map_join_threshold", 0.3);
+  const std::string error = readError(pnh);
+  EXPECT_NE(error.find("'join_threshold'"), std::string::npos) << error;
+  EXPECT_NE(error.find("'map_join_threshold'"), std::string::npos) << error;
+}
+
 TEST(UnknownParams, ListsTyposButNotKnownKeysOrNestedNamespaces)
 {
   ros::NodeHandle pnh = freshNamespace("unknown");
@@ -151,9 +172,9 @@ TEST(UnknownParams, ListsTyposButNotKnownKeysOrNestedNamespaces)
 TEST(LoadParams, ReturnsWhatReadParamsReadsAndRethrowsItsErrors)
 {
   ros::NodeHandle pnh = freshNamespace("load");
-  pnh.setParam("max_candidates", 3);
+  pnh.setParam("map_max_candidates", 3);
   EXPECT_EQ(loadParams(pnh).map.max_candidates, 3);
-  pnh.setParam("max_candidates", -1);
+  pnh.setParam("map_max_candidates", -1);
   EXPECT_THROW(loadParams(pnh), std::invalid_argument);
 }
 

@@ -33,9 +33,9 @@ constexpr const char* kNodelet = "/reconfigure_nodelet";
 constexpr const char* kManager = "/reconfigure_manager";
 
 /// The parameters cfg/TopoSlam.cfg makes live.
-const std::set<std::string> kLive = { "join_threshold",  "recompute_threshold", "loop_consistency",
-                                      "jump_margin",     "loop_min_coverage",   "member_anchor",
-                                      "established_gap", "process_every_n",     "max_rate_hz" };
+const std::set<std::string> kLive = { "map_join_threshold",  "map_recompute_threshold", "map_loop_consistency",
+                                      "map_jump_margin",     "map_loop_min_coverage",   "map_member_anchor",
+                                      "map_established_gap", "process_every_n",         "max_rate_hz" };
 
 /** @brief A number parameter as the registry declares it. */
 struct Registered
@@ -189,7 +189,7 @@ TEST(Reconfigure, JoinThresholdSetLiveDecidesTheNextFramesAndRefusedValuesChange
 {
   TempDir home("ros_home");
   const std::string log = home.file("node.log");
-  NodeProcess node("reconfigure_node", kImageTopic, { "database:=", "join_threshold:=0.2" }, log, home.path());
+  NodeProcess node("reconfigure_node", kImageTopic, { "database:=", "map_join_threshold:=0.2" }, log, home.path());
   ASSERT_TRUE(node.waitUntilUp()) << readText(log);
   ASSERT_TRUE(ros::service::waitForService(node.service("set_parameters"), ros::Duration(20))) << readText(log);
   ros::NodeHandle nh;
@@ -198,8 +198,8 @@ TEST(Reconfigure, JoinThresholdSetLiveDecidesTheNextFramesAndRefusedValuesChange
 
   // The server starts from the node's values (join_threshold given at start, the rest defaults).
   dynamic_reconfigure::Config config = reconfigure("/reconfigure_node", {});
-  EXPECT_EQ(valueOf(config, "join_threshold"), 0.2);
-  EXPECT_EQ(valueOf(config, "recompute_threshold"), omni_topo_slam::MapParams{}.recompute_threshold);
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 0.2);
+  EXPECT_EQ(valueOf(config, "map_recompute_threshold"), omni_topo_slam::MapParams{}.recompute_threshold);
   EXPECT_EQ(valueOf(config, "process_every_n"), 1);
 
   // A varied scene: at 0.2 the turned, noisy views join the place the first opened.
@@ -219,13 +219,13 @@ TEST(Reconfigure, JoinThresholdSetLiveDecidesTheNextFramesAndRefusedValuesChange
   }
 
   // join_threshold 1: every further view of the same scene opens a place of its own.
-  config = reconfigure("/reconfigure_node", { { "join_threshold", 1.0 } });
-  EXPECT_EQ(valueOf(config, "join_threshold"), 1.0);
+  config = reconfigure("/reconfigure_node", { { "map_join_threshold", 1.0 } });
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 1.0);
   double stored = 0.0;
-  EXPECT_TRUE(nh.getParam("/reconfigure_node/join_threshold", stored));
+  EXPECT_TRUE(nh.getParam("/reconfigure_node/map_join_threshold", stored));
   EXPECT_EQ(stored, 1.0);
   EXPECT_TRUE(rosout.waitFor("/reconfigure_node", rosgraph_msgs::Log::INFO,
-                             { "dynamic_reconfigure", "join_threshold 0.2 -> 1" }, 10.0))
+                             { "dynamic_reconfigure", "map_join_threshold 0.2 -> 1" }, 10.0))
       << rosout.all();
   for (int k = 0; k < 3; ++k)
   {
@@ -236,21 +236,22 @@ TEST(Reconfigure, JoinThresholdSetLiveDecidesTheNextFramesAndRefusedValuesChange
 
   // Refused: recompute_threshold above join_threshold (the registry's cross-check). Neither
   // value is taken, the answer holds the values in force, and a warning says why.
-  config = reconfigure("/reconfigure_node", { { "join_threshold", 0.3 }, { "recompute_threshold", 0.5 } });
-  EXPECT_EQ(valueOf(config, "join_threshold"), 1.0);
-  EXPECT_EQ(valueOf(config, "recompute_threshold"), omni_topo_slam::MapParams{}.recompute_threshold);
-  EXPECT_TRUE(rosout.waitFor("/reconfigure_node", rosgraph_msgs::Log::WARN, { "refused", "recompute_threshold" }, 10.0))
+  config = reconfigure("/reconfigure_node", { { "map_join_threshold", 0.3 }, { "map_recompute_threshold", 0.5 } });
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 1.0);
+  EXPECT_EQ(valueOf(config, "map_recompute_threshold"), omni_topo_slam::MapParams{}.recompute_threshold);
+  EXPECT_TRUE(
+      rosout.waitFor("/reconfigure_node", rosgraph_msgs::Log::WARN, { "refused", "map_recompute_threshold" }, 10.0))
       << rosout.all();
   // Out of its range: the server holds it to the range's end before the node sees it.
-  config = reconfigure("/reconfigure_node", { { "join_threshold", 1.5 } });
-  EXPECT_EQ(valueOf(config, "join_threshold"), 1.0);
+  config = reconfigure("/reconfigure_node", { { "map_join_threshold", 1.5 } });
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 1.0);
   const auto still = player.play(view(shift += 6, noise++));
   ASSERT_TRUE(still);
   EXPECT_TRUE(still->new_place) << "similarity " << still->similarity;
 
   // Back to 0.2: the next view joins again.
-  config = reconfigure("/reconfigure_node", { { "join_threshold", 0.2 } });
-  EXPECT_EQ(valueOf(config, "join_threshold"), 0.2);
+  config = reconfigure("/reconfigure_node", { { "map_join_threshold", 0.2 } });
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 0.2);
   const auto again = player.play(view(shift += 6, noise++));
   ASSERT_TRUE(again);
   EXPECT_FALSE(again->new_place) << "similarity " << again->similarity;
@@ -279,23 +280,24 @@ TEST(Reconfigure, TheNodeletServesTheRegistrysParametersFromItsOwnValues)
   spinUntil([] { return false; }, std::chrono::seconds(1));
   // reconfigure.test loads config/default.yaml and join_threshold 0.25.
   dynamic_reconfigure::Config config = reconfigure(node, {});
-  EXPECT_EQ(valueOf(config, "join_threshold"), 0.25);
-  EXPECT_EQ(valueOf(config, "established_gap"), omni_topo_slam::MapParams{}.established_gap);
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 0.25);
+  EXPECT_EQ(valueOf(config, "map_established_gap"), omni_topo_slam::MapParams{}.established_gap);
 
-  config = reconfigure(node, { { "join_threshold", 0.3 }, { "jump_margin", 2.0 } }, { { "loop_consistency", 3 } });
-  EXPECT_EQ(valueOf(config, "join_threshold"), 0.3);
-  EXPECT_EQ(valueOf(config, "jump_margin"), 2.0);
-  EXPECT_EQ(valueOf(config, "loop_consistency"), 3);
+  config = reconfigure(node, { { "map_join_threshold", 0.3 }, { "map_jump_margin", 2.0 } },
+                       { { "map_loop_consistency", 3 } });
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 0.3);
+  EXPECT_EQ(valueOf(config, "map_jump_margin"), 2.0);
+  EXPECT_EQ(valueOf(config, "map_loop_consistency"), 3);
   double stored = 0.0;
-  EXPECT_TRUE(nh.getParam(node + "/join_threshold", stored));
+  EXPECT_TRUE(nh.getParam(node + "/map_join_threshold", stored));
   EXPECT_EQ(stored, 0.3);
   // A nodelet logs under its manager's name.
   EXPECT_TRUE(rosout.waitFor(kManager, rosgraph_msgs::Log::INFO,
-                             { "join_threshold 0.25 -> 0.3", "loop_consistency 2 -> 3" }, 10.0))
+                             { "map_join_threshold 0.25 -> 0.3", "map_loop_consistency 2 -> 3" }, 10.0))
       << rosout.all();
   // Read back: the values stay.
   config = reconfigure(node, {});
-  EXPECT_EQ(valueOf(config, "join_threshold"), 0.3);
+  EXPECT_EQ(valueOf(config, "map_join_threshold"), 0.3);
 }
 
 int main(int argc, char** argv)

@@ -90,36 +90,37 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "feature_width", "px", "features are extracted on the frame resized to this width (0 = as is)", 0,
                    16384 },
         p.features.width);
-  visit(ParamInfo{ "mser_delta", "grey levels", "MSER stability step", 1, 255 }, p.features.mser_delta);
-  visit(ParamInfo{ "mser_min_area", "px", "smallest MSER region at the feature scale", 1, 1e6 },
+  visit(ParamInfo{ "feature_mser_delta", "grey levels", "MSER stability step", 1, 255 }, p.features.mser_delta);
+  visit(ParamInfo{ "feature_mser_min_area", "px", "smallest MSER region at the feature scale", 1, 1e6 },
         p.features.mser_min_area);
-  visit(ParamInfo{ "mser_max_area", "fraction", "largest MSER region as a fraction of the image area", 1e-5, 1.0 },
+  visit(ParamInfo{ "feature_mser_max_area", "fraction", "largest MSER region as a fraction of the image area", 1e-5,
+                   1.0 },
         p.features.mser_max_area);
-  visit(ParamInfo{ "mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
+  visit(ParamInfo{ "feature_mser_max_variation", "ratio", "MSER maximal relative area variation", 0.01, 10.0 },
         p.features.mser_max_variation);
-  visit(ParamInfo{ "mser_noise_floor", "noise sigmas",
+  visit(ParamInfo{ "feature_mser_noise_floor", "noise sigmas",
                    "MSER steps stay at least this many times the noise of the frame's flattest areas, by bounding "
                    "the equalisation's gain or raising the step (0 = off)",
                    0.0, 100.0 },
         p.features.noise_floor);
-  visit(ParamInfo{ "mser_fine_delta", "grey levels",
+  visit(ParamInfo{ "feature_mser_fine_delta", "grey levels",
                    "MSER stability step of a second, finer pass on frames with few features (0 = no second pass)", 0,
                    255 },
         p.features.fine_delta);
-  visit(
-      ParamInfo{ "mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale", 1, 1e6 },
-      p.features.fine_min_area);
-  visit(ParamInfo{ "mser_fine_below", "count",
+  visit(ParamInfo{ "feature_mser_fine_min_area", "px", "smallest MSER region of the second pass, at the feature scale",
+                   1, 1e6 },
+        p.features.fine_min_area);
+  visit(ParamInfo{ "feature_mser_fine_below", "count",
                    "the second pass runs when the first keeps fewer features than this (0 = never)", 0, 1e6 },
         p.features.fine_below);
   visit(
       ParamInfo{
-          "mser_fine_texture", "fraction",
+          "feature_mser_fine_texture", "fraction",
           "frames where less than this share of 24 px blocks (per 1024 px of width) shows structure get only the finer pass "
           "(0 = always the first pass first)",
           0.0, 1.0 },
       p.features.fine_texture);
-  visit(ParamInfo{ "max_features", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
+  visit(ParamInfo{ "feature_max_count", "count", "keep at most this many features per frame (0 = all)", 0, 1e6 },
         p.features.max_features);
   visit(ParamInfo{ "feature_equalize", "bool", "contrast-normalise the grey image before MSER" }, p.features.equalize);
   visit(ParamInfo{ "feature_equalize_clip", "ratio",
@@ -137,31 +138,33 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "segmentation_scale", "ratio",
                    "JSEG runs on the frame resized by this (of feature_width, for a wider frame)", 0.05, 1.0 },
         p.segmentation.scale);
-  visit(ParamInfo{ "jseg_quantize_threshold", "squared LUV distance",
+  visit(ParamInfo{ "segmentation_quantize_threshold", "squared LUV distance",
                    "colour-quantisation merge threshold (0 = automatic)", 0, 600 },
         p.segmentation.quantize_threshold);
-  visit(ParamInfo{ "jseg_max_classes", "count", "most colour classes after quantisation", 2, 64 },
+  visit(ParamInfo{ "segmentation_max_classes", "count", "most colour classes after quantisation", 2, 64 },
         p.segmentation.max_classes);
-  visit(ParamInfo{ "jseg_num_scales", "count",
+  visit(ParamInfo{ "segmentation_num_scales", "count",
                    "J-image scales counted down from the starting scale (0 = automatic = 1)", 0, 6 },
         p.segmentation.num_scales);
-  visit(ParamInfo{ "jseg_peer_group_window", "px", "peer-group filter window (0 = off, else 3, 5 or 7)", 0, 7 },
+  visit(ParamInfo{ "segmentation_peer_group_window", "px", "peer-group filter window (0 = off, else 3, 5 or 7)", 0, 7 },
         p.segmentation.peer_group_window);
-  visit(ParamInfo{ "jseg_merge_threshold", "histogram distance", "adjacent regions closer than this are merged", 0.0,
-                   1.5 },
+  visit(ParamInfo{ "segmentation_merge_threshold", "histogram distance", "adjacent regions closer than this are merged",
+                   0.0, 1.5 },
         p.segmentation.merge_threshold);
   // Matching
   visit(ParamInfo{ "match_max_distance", "SIFT L2", "largest descriptor distance of a tentative match", 1, 2000 },
         p.matching.max_distance);
   visit(ParamInfo{ "match_ratio", "ratio", "Lowe ratio test (1 = off)", 0.1, 1.0 }, p.matching.ratio);
-  visit(ParamInfo{ "kdtree_trees", "count", "randomised KD-trees in the FLANN index", 1, 32 }, p.matching.kdtree_trees);
-  visit(ParamInfo{ "kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 }, p.matching.kdtree_checks);
-  visit(ParamInfo{ "rank_checks", "count", "leaves visited per query of the place index that ranks candidate places", 1,
-                   4096 },
+  visit(ParamInfo{ "match_kdtree_trees", "count", "randomised KD-trees in the FLANN index", 1, 32 },
+        p.matching.kdtree_trees);
+  visit(ParamInfo{ "match_kdtree_checks", "count", "leaves visited per FLANN query", 1, 4096 },
+        p.matching.kdtree_checks);
+  visit(ParamInfo{ "match_rank_checks", "count",
+                   "leaves visited per query of the place index that ranks candidate places", 1, 4096 },
         p.matching.rank_checks);
   visit(
       ParamInfo{
-          "rank_views", "count",
+          "match_rank_views", "count",
           "views per place in the index that ranks candidate places: the representative and the members that bound the place",
           1, 100 },
       p.matching.rank_views);
@@ -211,56 +214,59 @@ void visitParams(P& p, Visitor&& visit)
                    0.0, 1.0 },
         p.verify.min_coverage);
   // Map
-  visit(ParamInfo{ "join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
+  visit(ParamInfo{ "map_join_threshold", "similarity", "join a place if C(frame, representative) >= this", 0.0, 1.0 },
         p.map.join_threshold);
-  visit(
-      ParamInfo{ "recompute_threshold", "similarity", "recompute the representative when this <= C <= N_R", 0.0, 1.0 },
-      p.map.recompute_threshold);
-  visit(ParamInfo{ "min_features", "count", "frames with fewer features stay in the current place", 0, 1e6 },
+  visit(ParamInfo{ "map_recompute_threshold", "similarity", "recompute the representative when this <= C <= N_R", 0.0,
+                   1.0 },
+        p.map.recompute_threshold);
+  visit(ParamInfo{ "map_min_features", "count", "frames with fewer features stay in the current place", 0, 1e6 },
         p.map.min_features);
-  visit(ParamInfo{ "max_member_features", "count", "members per place kept for representative updates", 1, 10000 },
+  visit(ParamInfo{ "map_max_member_features", "count", "members per place kept for representative updates", 1, 10000 },
         p.map.max_member_features);
-  visit(ParamInfo{ "max_candidates", "count", "places verified per frame, ranked by index votes (0 = all)", 0, 1e6 },
-        p.map.max_candidates);
-  visit(ParamInfo{ "revisit_candidates", "count",
+  visit(
+      ParamInfo{ "map_max_candidates", "count", "places verified per frame, ranked by index votes (0 = all)", 0, 1e6 },
+      p.map.max_candidates);
+  visit(ParamInfo{ "map_revisit_candidates", "count",
                    "other places verified even when the current place matches (0 = only when it fails)", 0, 1e6 },
         p.map.revisit_candidates);
   visit(
       ParamInfo{
-          "loop_consistency", "count",
+          "map_loop_consistency", "count",
           "consecutive frames that must agree before a jump to a place that is not a neighbour of the current one (1 = at once)",
           1, 100 },
       p.map.loop_consistency);
   visit(
       ParamInfo{
-          "member_checks", "count",
+          "map_member_checks", "count",
           "members that bound the current place (its views) compared when its representative fails (0 = representative only)",
           0, 10000 },
       p.map.member_checks);
-  visit(ParamInfo{ "member_anchor", "ratio",
-                   "joining the current place through a member needs C(frame, representative) >= this * join_threshold",
-                   0.0, 1.0 },
-        p.map.member_anchor);
   visit(
       ParamInfo{
-          "established_gap", "s",
+          "map_member_anchor", "ratio",
+          "joining the current place through a member needs C(frame, representative) >= this * map_join_threshold", 0.0,
+          1.0 },
+      p.map.member_anchor);
+  visit(
+      ParamInfo{
+          "map_established_gap", "s",
           "a matching place last visited this long before the current place was opened wins over it (0 = only if more similar)",
           0.0, 1e6 },
       p.map.established_gap);
   visit(
       ParamInfo{
-          "jump_margin", "ratio",
+          "map_jump_margin", "ratio",
           "a matching neighbour of the current place is chosen unless a jump elsewhere is this many times more similar (1 = the most similar wins)",
           1.0, 100.0 },
       p.map.jump_margin);
   visit(
       ParamInfo{
-          "loop_min_coverage", "fraction",
+          "map_loop_min_coverage", "fraction",
           "a jump to a place that is not a neighbour (and a \"where am I\" answer) needs verified matches in this "
           "share of the frame's textured 30-degree azimuth sectors (0 = off)",
           0.0, 1.0 },
       p.map.loop_min_coverage);
-  visit(ParamInfo{ "absorb_duplicates", "bool",
+  visit(ParamInfo{ "map_absorb_duplicates", "bool",
                    "merge a place opened on this visit into the established place a frame finds it duplicates" },
         p.map.absorb_duplicates);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
@@ -290,7 +296,7 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "mode",
                    "text",
                    "mapping: frames build the map; localization: each frame is only recognised (best place, or "
-                   "unknown below join_threshold) on the map of the database, which is opened read-only; ~set_mode "
+                   "unknown below map_join_threshold) on the map of the database, which is opened read-only; ~set_mode "
                    "switches",
                    -inf,
                    inf,
@@ -342,7 +348,11 @@ struct RenamedParam
   const char* new_key;
 };
 
-/** @brief Every renamed parameter ("transport" is now "image_transport"). */
+/**
+ * @brief Every renamed parameter: "transport" is now "image_transport", and the keys of each
+ * stage share one prefix (feature_, segmentation_, match_, gtm_, verify_, map_): "mser_delta" is
+ * now "feature_mser_delta", "join_threshold" "map_join_threshold" ... (doc/ros_guide.md).
+ */
 const std::vector<RenamedParam>& renamedParams();
 
 /// Text form of a value (as in YAML).

@@ -50,16 +50,16 @@ namespace omni_topo_slam
 struct FeatureParams
 {
   int width = 1024;                  ///< feature_width
-  int mser_delta = 5;                ///< mser_delta
-  int mser_min_area = 30;            ///< mser_min_area
-  double mser_max_area = 0.015;      ///< mser_max_area
-  double mser_max_variation = 0.25;  ///< mser_max_variation
-  double noise_floor = 0.8;          ///< mser_noise_floor
-  int fine_delta = 3;                ///< mser_fine_delta
-  int fine_min_area = 10;            ///< mser_fine_min_area
-  int fine_below = 150;              ///< mser_fine_below
-  double fine_texture = 0.55;        ///< mser_fine_texture
-  int max_features = 1500;           ///< max_features
+  int mser_delta = 5;                ///< feature_mser_delta
+  int mser_min_area = 30;            ///< feature_mser_min_area
+  double mser_max_area = 0.015;      ///< feature_mser_max_area
+  double mser_max_variation = 0.25;  ///< feature_mser_max_variation
+  double noise_floor = 0.8;          ///< feature_mser_noise_floor
+  int fine_delta = 3;                ///< feature_mser_fine_delta
+  int fine_min_area = 10;            ///< feature_mser_fine_min_area
+  int fine_below = 150;              ///< feature_mser_fine_below
+  double fine_texture = 0.55;        ///< feature_mser_fine_texture
+  int max_features = 1500;           ///< feature_max_count
   bool equalize = true;              ///< feature_equalize
   double equalize_clip = 2.0;        ///< feature_equalize_clip
   double mask_bottom = 0.3;          ///< feature_mask_bottom

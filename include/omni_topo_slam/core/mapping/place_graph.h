@@ -66,19 +66,19 @@ namespace omni_topo_slam
  */
 struct MapParams
 {
-  double join_threshold = 0.08;       ///< join_threshold
-  double recompute_threshold = 0.05;  ///< recompute_threshold
-  int min_features = 40;              ///< min_features
-  int max_member_features = 12;       ///< max_member_features
-  int max_candidates = 8;             ///< max_candidates
-  int revisit_candidates = 2;         ///< revisit_candidates
-  int loop_consistency = 2;           ///< loop_consistency
-  int member_checks = 3;              ///< member_checks
-  double member_anchor = 0.5;         ///< member_anchor
-  double established_gap = 15.0;      ///< established_gap
-  double jump_margin = 1.25;          ///< jump_margin
-  double loop_min_coverage = 0.5;     ///< loop_min_coverage
-  bool absorb_duplicates = true;      ///< absorb_duplicates
+  double join_threshold = 0.08;       ///< map_join_threshold
+  double recompute_threshold = 0.05;  ///< map_recompute_threshold
+  int min_features = 40;              ///< map_min_features
+  int max_member_features = 12;       ///< map_max_member_features
+  int max_candidates = 8;             ///< map_max_candidates
+  int revisit_candidates = 2;         ///< map_revisit_candidates
+  int loop_consistency = 2;           ///< map_loop_consistency
+  int member_checks = 3;              ///< map_member_checks
+  double member_anchor = 0.5;         ///< map_member_anchor
+  double established_gap = 15.0;      ///< map_established_gap
+  double jump_margin = 1.25;          ///< map_jump_margin
+  double loop_min_coverage = 0.5;     ///< map_loop_min_coverage
+  bool absorb_duplicates = true;      ///< map_absorb_duplicates
   bool wrap = true;                   ///< panorama_wrap (every stage reads it)
 };
 

@@ -35,10 +35,10 @@ struct MatchParams
 {
   double max_distance = 250.0;  ///< match_max_distance
   double ratio = 0.8;           ///< match_ratio
-  int kdtree_trees = 4;         ///< kdtree_trees
-  int kdtree_checks = 64;       ///< kdtree_checks
-  int rank_checks = 64;         ///< rank_checks
-  int rank_views = 4;           ///< rank_views
+  int kdtree_trees = 4;         ///< match_kdtree_trees
+  int kdtree_checks = 64;       ///< match_kdtree_checks
+  int rank_checks = 64;         ///< match_rank_checks
+  int rank_views = 4;           ///< match_rank_views
 };
 
 /** @brief Nearest-neighbour search over a fixed set of descriptors (one image). */

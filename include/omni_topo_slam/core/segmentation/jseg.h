@@ -56,18 +56,18 @@ struct JsegParams
 {
   bool enabled = true;              ///< segmentation_enabled (false: the whole image is one region)
   double scale = 0.25;              ///< segmentation_scale, (0, 1]
-  double quantize_threshold = 0.0;  ///< jseg_quantize_threshold (squared L*u*v* distance: 250 = 15.8 units)
-  int max_classes = 32;             ///< jseg_max_classes
-  /// jseg_num_scales, counted down from the starting scale (as the original's -l); clamped to
+  double quantize_threshold = 0.0;  ///< segmentation_quantize_threshold (squared L*u*v* distance: 250 = 15.8 units)
+  int max_classes = 32;             ///< segmentation_max_classes
+  /// segmentation_num_scales, counted down from the starting scale (as the original's -l); clamped to
   /// the starting scale.
   int num_scales = 0;
-  double merge_threshold = 0.4;  ///< jseg_merge_threshold
+  double merge_threshold = 0.4;  ///< segmentation_merge_threshold
   bool wrap = true;              ///< not a parameter: panorama_wrap, set by the pipeline
   /// Not a parameter: `scale` applies to the image as if it were at most this wide (px; 0 = its
   /// own width), so that a wider camera image is segmented at the same working size (the
   /// pipeline passes its feature width).
   int reference_width = 0;
-  int peer_group_window = 3;  ///< jseg_peer_group_window (measured)
+  int peer_group_window = 3;  ///< segmentation_peer_group_window (measured)
 };
 
 /** @brief The result of segmenting one image. */
