@@ -119,6 +119,8 @@ map_jump_margin: 1.25
 map_loop_min_coverage: 0.5
 # merge a place opened on this visit into the established place a frame finds it duplicates
 map_absorb_duplicates: true
+# a loop closure after which the route leaves the known places and stays out this long is withdrawn: its frames become places of their own (0 = never) [s]; range 0 .. 1e+06
+map_loop_audit_time: 0
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 

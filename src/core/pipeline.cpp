@@ -120,6 +120,15 @@ std::vector<Candidate> Pipeline::candidatePlaces(const FeatureSet& features, Pla
   return candidates;
 }
 
+void Pipeline::startSession()
+{
+  map_.startSession();
+  // A session start ends a loop closure's audit: the features it held go unless a place keeps them.
+  const std::vector<FrameIndex> kept = map_.keptFrames();
+  for (auto it = features_.begin(); it != features_.end();)
+    it = std::binary_search(kept.begin(), kept.end(), it->first) ? std::next(it) : features_.erase(it);
+}
+
 void Pipeline::indexViews(PlaceId place)
 {
   std::vector<FrameIndex> frames = map_.views(place, static_cast<std::size_t>(params_.matching.rank_views));
@@ -239,10 +248,14 @@ FrameResult Pipeline::process(const FrameInput& input)
   // Keep the features only of frames some place still keeps.
   const PlaceNode* place = map_.place(d.place);
   const bool kept = place && std::find(place->kept.begin(), place->kept.end(), input.frame) != place->kept.end();
-  if (!kept)
+  // (A frame of a loop closure under audit may yet represent a place of its own.)
+  if (!kept && !map_.holdsFeatures(input.frame))
     features_.erase(input.frame);
   for (FrameIndex f : d.released)
-    features_.erase(f);
+  {
+    if (!map_.holdsFeatures(f))
+      features_.erase(f);
+  }
   // The ranking index follows the views of the place the frame went to (its kept members
   // changed, or its representative, or it is new).
   const auto index_start = std::chrono::steady_clock::now();
@@ -252,6 +265,11 @@ FrameResult Pipeline::process(const FrameInput& input)
     indexed_views_.erase(absorbed.first);
   }
   indexViews(d.place);
+  for (const auto& [known, split] : d.split)
+  {
+    indexViews(known);
+    indexViews(split);
+  }
   // Stages: candidate ranking (beside the first comparison), similarity with representatives
   // and members (the decision's wall time but for any wait for the ranking), index upkeep.
   result.times.add("candidates", candidates_ms);
@@ -378,6 +396,11 @@ FrameChange Pipeline::changeOf(const FrameResult& result) const
   std::set<PlaceId> places{ d.place };
   for (const auto& representative : d.representative_changes)
     places.insert(representative.first);
+  for (const auto& [known, split] : d.split)
+  {
+    places.insert(known);
+    places.insert(split);
+  }
   for (PlaceId id : places)
   {
     const PlaceNode* place = map_.place(id);
@@ -390,10 +413,19 @@ FrameChange Pipeline::changeOf(const FrameResult& result) const
         change.features.emplace(f, it->second);
     }
   }
+  // A split moves traversals between places anywhere on the run: then every edge is written.
+  change.all_edges = !d.split.empty();
   for (const auto& [edge, traversals] : map_.edges())
   {
-    if (edge.first == d.place || edge.second == d.place)
+    if (change.all_edges || edge.first == d.place || edge.second == d.place)
       change.edges.push_back(EdgeRecord{ edge.first, edge.second, traversals });
+  }
+  for (FrameIndex f : d.moved)
+  {
+    const auto it = std::lower_bound(frames.begin(), frames.end(), f,
+                                     [](const FrameRecord& r, FrameIndex i) { return r.frame < i; });
+    if (it != frames.end() && it->frame == f)
+      change.moved.push_back(*it);
   }
   change.absorbed = d.absorbed;
   change.similarity = d.similarity;

@@ -182,7 +182,13 @@ void MapSession::persist(const FrameResult& result, std::vector<unsigned char> t
     }
     else
     {
-      store_->commitFrame(pipeline_.changeOf(result), &thumbnail);
+      // The picture of a frame the map holds for a loop closure's audit: a split may make it a
+      // representative later.
+      if (!thumbnail.empty() && pipeline_.map().holdsFeatures(frame))
+        thumbnails_[frame] = thumbnail;
+      store_->commitFrame(pipeline_.changeOf(result), &thumbnail, &thumbnails_);
+      for (auto it = thumbnails_.begin(); it != thumbnails_.end();)
+        it = pipeline_.map().holdsFeatures(it->first) ? std::next(it) : thumbnails_.erase(it);
     }
   }
   catch (const std::exception& e)

@@ -988,5 +988,79 @@ TEST_F(MapStoreTest, APlaceAbsorbedIntoAnEstablishedOneLeavesNoRowsAndItsIdIsNot
   EXPECT_EQ(next.decision.place, 2);
 }
 
+TEST_F(MapStoreTest, AWithdrawnLoopClosureIsStoredAsItsSplitPlaces)
+{
+  // Scenes 0, 1 and 2 are seen at 100 s (places 0-2, a chain). 40 s later scene 3 opens place 3,
+  // two frames of scene 1 close a loop to place 1, and then scene 4 opens place 4 and the route
+  // stays there. With loop_audit_time 1 s the closure is withdrawn one second later: its two
+  // frames go to a new place (5), the edges 1-3 and 1-4 become 3-5 and 4-5. The store must
+  // follow frame by frame: after a reload the map is the same, and the next place is 6.
+  const auto at = [](const cv::Mat& image, double stamp, FrameIndex frame) {
+    FrameInput in;
+    in.image = image;
+    in.stamp = stamp;
+    in.frame = frame;
+    return in;
+  };
+  Params params = testParams();
+  params.map.loop_audit_time = 1.0;
+  TempFolder folder;
+  const std::string db = folder / "map.db";
+  Pipeline pipeline(params);
+  std::vector<FrameResult> results;
+  {
+    MapStore store(db, false, params.matching);
+    std::vector<FrameInput> inputs = { at(view(0, 0, 1), 100.0, 0), at(view(0, 3, 2), 100.2, 1),
+                                       at(view(1, 0, 3), 100.4, 2), at(view(1, 4, 4), 100.6, 3),
+                                       at(view(2, 0, 5), 100.8, 4), at(view(2, 3, 6), 101.0, 5),
+                                       at(view(3, 0, 7), 140.0, 6), at(view(1, 2, 8), 140.2, 7),
+                                       at(view(1, 5, 9), 140.4, 8) };
+    for (int i = 0; i <= 5; ++i)
+      inputs.push_back(at(view(4, 2 * i, 10 + static_cast<unsigned>(i)), 140.6 + 0.2 * i, 9 + i));
+    // Each frame with a picture of its own; the pictures of the frames the audit holds are
+    // given again with every later frame (as MapSession does).
+    Thumbnails held;
+    for (const FrameInput& in : inputs)
+    {
+      results.push_back(pipeline.process(in));
+      ASSERT_TRUE(results.back().accepted) << results.back().error;
+      const std::vector<unsigned char> picture = { 0xff, 0xd8, static_cast<unsigned char>(in.frame) };
+      if (pipeline.map().holdsFeatures(in.frame))
+        held[in.frame] = picture;
+      store.commitFrame(pipeline.changeOf(results.back()), &picture, &held);
+    }
+    // The split place's representative has its picture, the known place's too.
+    for (PlaceId id : { 1, 5 })
+    {
+      const FrameIndex rep = pipeline.map().place(id)->record.representative;
+      const auto stored = store.thumbnail(rep);
+      ASSERT_TRUE(stored.has_value()) << "place " << id;
+      EXPECT_EQ(stored->back(), static_cast<unsigned char>(rep)) << "place " << id;
+    }
+  }
+  ASSERT_EQ(results[7].decision.place, 1);
+  ASSERT_TRUE(results[7].decision.loop_closure);
+  ASSERT_EQ(results[9].decision.place, 4);
+  for (std::size_t i = 9; i < 14; ++i)
+    EXPECT_TRUE(results[i].decision.split.empty()) << "frame " << i;
+  const MapDecision& last = results.back().decision;
+  ASSERT_EQ(last.split.size(), 1u);
+  EXPECT_EQ(last.split.front(), std::make_pair(PlaceId{ 1 }, PlaceId{ 5 }));
+  EXPECT_EQ(last.moved, (std::vector<FrameIndex>{ 7, 8 }));
+  const MapSnapshot snapshot = pipeline.snapshot();
+  EXPECT_EQ(snapshot.findPlace(1)->members, (std::vector<FrameIndex>{ 2, 3 }));
+  EXPECT_EQ(snapshot.findPlace(5)->members, (std::vector<FrameIndex>{ 7, 8 }));
+  std::set<std::pair<PlaceId, PlaceId>> edges;
+  for (const EdgeRecord& e : snapshot.edges)
+    edges.insert({ e.a, e.b });
+  EXPECT_EQ(edges, (std::set<std::pair<PlaceId, PlaceId>>{ { 0, 1 }, { 1, 2 }, { 2, 3 }, { 3, 5 }, { 4, 5 } }));
+
+  Pipeline restored(params);
+  std::unique_ptr<MapStore> store = loadMapFile(db, false, restored);
+  ASSERT_NE(store, nullptr);
+  expectSameMapState(pipeline, restored);
+  EXPECT_EQ(restored.map().nextPlaceId(), 6);
+}
+
 }  // namespace
 }  // namespace omni_topo_slam

@@ -59,6 +59,7 @@ MapParams scriptParams()
   p.member_checks = 0;
   p.established_gap = 0.0;
   p.jump_margin = 1.0;
+  p.loop_audit_time = 0.0;
   return p;
 }
 
@@ -758,4 +759,169 @@ TEST(PlaceGraph, ChangedParamsDecideTheNextFrameAndOutOfRangeValuesChangeNothing
   // Still 0.5: frame 3 (0.4 to frame 2) opens a place, where 0.3 would have joined it.
   EXPECT_TRUE(tuned.addFrame(frame(3), false, {}, sim).new_place);
   EXPECT_EQ(tuned.numPlaces(), 3u);
+}
+
+namespace
+{
+/// A chain of known places 0-1-2-3 (frames 0-3), then new ground: frame 10 opens place 4 (edge
+/// 3-4). Frames 11 and 12 look like place 1 (a twin section): a jump from place 4, a loop
+/// closure. Frame 13 looks like place 2, the next known place along the chain (a move to a
+/// neighbour). From frame 14 on nothing known matches: the route left the known places, and
+/// frames 15-30 stay in the place frame 14 opened (place 5). Frames are 1 s apart.
+ScriptedSimilarity twinExcursion()
+{
+  ScriptedSimilarity s;
+  s.set(11, 1, 0.8);
+  s.set(12, 1, 0.8);
+  s.set(12, 11, 0.8);
+  s.set(13, 2, 0.8);
+  for (FrameIndex f = 15; f <= 30; ++f)
+    s.set(f, 14, 0.9);
+  return s;
+}
+
+MapParams auditParams(double audit_time)
+{
+  MapParams p = scriptParams();
+  p.loop_audit_time = audit_time;
+  return p;
+}
+}  // namespace
+
+TEST(PlaceGraph, ALoopClosureWhoseRouteLeavesTheKnownPlacesIsWithdrawn)
+{
+  // With loop_audit_time 8 s the route has been out of the known places from frame 14 (114 s):
+  // at frame 22 (122 s) the closure is withdrawn. Place 1 gives frames 11 and 12 to a new place
+  // 6 (represented by the middle one, 12), place 2 gives frame 13 to place 7; the known places
+  // keep only their own frames. The run's traversals move with it: the jump's edge 4-1 becomes
+  // 4-6, the second traversal of 1-2 becomes 6-7, the exit 2-5 becomes 7-5.
+  ScriptedSimilarity s = twinExcursion();
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  PlaceGraph map(auditParams(8.0));
+  for (FrameIndex f : { 0, 1, 2, 3, 10 })
+    EXPECT_TRUE(map.addFrame(frame(f), false, {}, sim).new_place);
+  const MapDecision d11 = map.addFrame(frame(11), false, {}, sim);
+  EXPECT_EQ(d11.place, 1);
+  EXPECT_TRUE(d11.loop_closure);
+  EXPECT_EQ(map.addFrame(frame(12), false, {}, sim).place, 1);
+  EXPECT_EQ(map.addFrame(frame(13), false, {}, sim).place, 2);
+  EXPECT_EQ(map.edges().at({ 1, 2 }), 2);
+  EXPECT_TRUE(map.holdsFeatures(11));
+  EXPECT_TRUE(map.holdsFeatures(13));
+  EXPECT_FALSE(map.holdsFeatures(3));
+  for (FrameIndex f = 14; f <= 21; ++f)
+  {
+    const MapDecision d = map.addFrame(frame(f), false, {}, sim);
+    EXPECT_EQ(d.place, 5) << "frame " << f;
+    EXPECT_TRUE(d.split.empty()) << "frame " << f;
+  }
+  const MapDecision d22 = map.addFrame(frame(22), false, {}, sim);
+  EXPECT_EQ(d22.place, 5);
+  ASSERT_EQ(d22.split.size(), 2u);
+  EXPECT_EQ(d22.split[0], std::make_pair(PlaceId{ 1 }, PlaceId{ 6 }));
+  EXPECT_EQ(d22.split[1], std::make_pair(PlaceId{ 2 }, PlaceId{ 7 }));
+  EXPECT_EQ(d22.moved, (std::vector<FrameIndex>{ 11, 12, 13 }));
+  EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 1 }));
+  EXPECT_EQ(members(map, 2), (std::vector<FrameIndex>{ 2 }));
+  EXPECT_EQ(members(map, 6), (std::vector<FrameIndex>{ 11, 12 }));
+  EXPECT_EQ(members(map, 7), (std::vector<FrameIndex>{ 13 }));
+  EXPECT_EQ(map.place(6)->record.representative, 12);
+  EXPECT_EQ(map.place(6)->kept, (std::vector<FrameIndex>{ 12 }));
+  EXPECT_EQ(map.place(1)->kept, (std::vector<FrameIndex>{ 1 }));
+  EXPECT_EQ(map.place(1)->record.representative, 1);
+  const std::map<std::pair<PlaceId, PlaceId>, int> edges = { { { 0, 1 }, 1 }, { { 1, 2 }, 1 }, { { 2, 3 }, 1 },
+                                                             { { 3, 4 }, 1 }, { { 4, 6 }, 1 }, { { 6, 7 }, 1 },
+                                                             { { 5, 7 }, 1 } };
+  EXPECT_EQ(map.edges(), edges);
+  for (FrameIndex f : { 11, 12, 13 })
+  {
+    const FrameRecord& r = map.frames()[static_cast<std::size_t>(f - 6)];
+    ASSERT_EQ(r.frame, f);
+    EXPECT_EQ(r.node, f == 13 ? 7 : 6);
+    EXPECT_FALSE(r.loop_closure);
+    EXPECT_EQ(r.similarity, 0.0);  // no evidence left as a revisit
+  }
+  // The audit is over: the run's frames that no place keeps are released, the others held no more.
+  EXPECT_FALSE(map.holdsFeatures(11));
+  EXPECT_NE(std::find(d22.released.begin(), d22.released.end(), 11), d22.released.end());
+  EXPECT_EQ(std::find(d22.released.begin(), d22.released.end(), 12), d22.released.end());
+  EXPECT_EQ(map.nextPlaceId(), 8);
+}
+
+TEST(PlaceGraph, ALoopClosureTheRouteConfirmsStays)
+{
+  // The same excursion, but after the exit the route goes on through the known map: frame 15
+  // looks like place 3, the known place after place 2 (a jump from place 5), or frame 15 comes
+  // back to place 2 itself (a neighbour of place 5). Either ends the audit with the closure
+  // kept: nothing is split however long the route stays afterwards.
+  for (const FrameIndex back_to : { 3, 2 })
+  {
+    ScriptedSimilarity s = twinExcursion();
+    for (FrameIndex f = 15; f <= 30; ++f)
+    {
+      s.set(f, 14, 0.0);
+      s.set(f, back_to, 0.9);
+    }
+    const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+    PlaceGraph map(auditParams(8.0));
+    for (FrameIndex f : { 0, 1, 2, 3, 10, 11, 12, 13, 14 })
+      map.addFrame(frame(f), false, {}, sim);
+    for (FrameIndex f = 15; f <= 30; ++f)
+    {
+      const MapDecision d = map.addFrame(frame(f), false, {}, sim);
+      EXPECT_EQ(d.place, back_to) << "frame " << f;
+      EXPECT_TRUE(d.split.empty()) << "frame " << f;
+    }
+    EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 1, 11, 12 }));
+    EXPECT_EQ(members(map, 2).size(), back_to == 2 ? 18u : 2u);
+    EXPECT_EQ(map.numPlaces(), 6u);
+  }
+}
+
+TEST(PlaceGraph, WithoutTheAuditAClosureIsNeverWithdrawn)
+{
+  ScriptedSimilarity s = twinExcursion();
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  PlaceGraph map(auditParams(0.0));
+  for (FrameIndex f : { 0, 1, 2, 3, 10 })
+    map.addFrame(frame(f), false, {}, sim);
+  for (FrameIndex f = 11; f <= 30; ++f)
+  {
+    EXPECT_TRUE(map.addFrame(frame(f), false, {}, sim).split.empty());
+    EXPECT_FALSE(map.holdsFeatures(f));
+  }
+  EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 1, 11, 12 }));
+  EXPECT_EQ(map.numPlaces(), 6u);
+}
+
+TEST(PlaceGraph, AMissAlongTheRunDoesNotEndItsAudit)
+{
+  // As in the excursion above, frames 11 and 12 close a loop to place 1, but frame 13 matches
+  // nothing (a miss: it opens place 5) and frame 14 finds place 2, next to place 1 along the
+  // known chain: the route came back to the run, which goes on. From frame 15 the route leaves
+  // for good (place 6, opened by frame 15): at frame 23, 8 s later, the whole run is withdrawn,
+  // frame 14 included.
+  ScriptedSimilarity s;
+  s.set(11, 1, 0.8);
+  s.set(12, 1, 0.8);
+  s.set(12, 11, 0.8);
+  s.set(14, 2, 0.8);
+  for (FrameIndex f = 16; f <= 30; ++f)
+    s.set(f, 15, 0.9);
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  PlaceGraph map(auditParams(8.0));
+  for (FrameIndex f : { 0, 1, 2, 3, 10, 11, 12 })
+    map.addFrame(frame(f), false, {}, sim);
+  EXPECT_TRUE(map.addFrame(frame(13), false, {}, sim).new_place);
+  EXPECT_EQ(map.addFrame(frame(14), false, {}, sim).place, 2);
+  EXPECT_TRUE(map.holdsFeatures(14));
+  for (FrameIndex f = 15; f <= 22; ++f)
+    EXPECT_TRUE(map.addFrame(frame(f), false, {}, sim).split.empty()) << "frame " << f;
+  const MapDecision d23 = map.addFrame(frame(23), false, {}, sim);
+  EXPECT_EQ(d23.place, 6);
+  ASSERT_EQ(d23.split.size(), 2u);
+  EXPECT_EQ(d23.moved, (std::vector<FrameIndex>{ 11, 12, 14 }));
+  EXPECT_EQ(members(map, 1), (std::vector<FrameIndex>{ 1 }));
+  EXPECT_EQ(members(map, 2), (std::vector<FrameIndex>{ 2 }));
+  EXPECT_EQ(members(map, 5), (std::vector<FrameIndex>{ 13 }));
 }

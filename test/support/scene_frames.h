@@ -117,6 +117,8 @@ inline Params testParams()
   // Loops close on the first frame that sees them: the evidence streak of a pending jump is not
   // stored, so only then does a restored pipeline decide every next frame as the original.
   p.map.loop_consistency = 1;
+  // Nor is a loop closure's audit: none here (a test that needs one sets it).
+  p.map.loop_audit_time = 0.0;
   // Exhaustive KD-tree search. Debian's FLANN 1.9.2 shuffles each tree with std::random_device,
   // so two indexes over the same descriptors answer approximate queries differently; only an
   // exhaustive search (checks >= descriptors) makes the original and the restored pipeline

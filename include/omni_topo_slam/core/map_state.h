@@ -63,6 +63,9 @@ struct FrameChange
   /// The features of those places' kept members (the frame's own among them if its place keeps it).
   FeatureMap features;
   std::vector<EdgeRecord> edges;  ///< every edge at the frame's place (a new one, or one more traversal)
+  bool all_edges = false;         ///< `edges` is every edge of the map (after a split): the others are gone
+  /// Earlier frames whose place changed (a withdrawn loop closure's frames, now in its split places).
+  std::vector<FrameRecord> moved;
   /// Places absorbed into another by this frame: (absorbed place, the place that took its members).
   std::vector<std::pair<PlaceId, PlaceId>> absorbed;
   /// The frame's C with its place: the frames of an absorbed place keep at most this similarity.

@@ -269,6 +269,11 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "map_absorb_duplicates", "bool",
                    "merge a place opened on this visit into the established place a frame finds it duplicates" },
         p.map.absorb_duplicates);
+  visit(ParamInfo{ "map_loop_audit_time", "s",
+                   "a loop closure after which the route leaves the known places and stays out this long is withdrawn: "
+                   "its frames become places of their own (0 = never)",
+                   0.0, 1e6 },
+        p.map.loop_audit_time);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
   visit(ParamInfo{ "image_transport",

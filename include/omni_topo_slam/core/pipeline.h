@@ -109,7 +109,7 @@ public:
   /// Clears the map and every stored feature.
   void reset();
   /// A new mapping session on the same map (no edge from the last place).
-  void startSession() { map_.startSession(); }
+  void startSession();
 
   /// Features of every kept member (what persistence stores).
   const FeatureMap& features() const { return features_; }

@@ -91,6 +91,10 @@ MapDecision PlaceGraph::addFrame(const FrameRecord& record, bool low_confidence,
 {
   MapDecision decision;
   FrameRecord frame = record;
+  const PlaceId previous = current_;
+  jumped_ = false;
+  absorbed_frames_.clear();
+  absorbed_edges_.clear();
 
   if (low_confidence && current_ != kNoPlace)
   {
@@ -117,6 +121,7 @@ MapDecision PlaceGraph::addFrame(const FrameRecord& record, bool low_confidence,
   frame.loop_closure = decision.loop_closure;
   frame.low_confidence = decision.low_confidence;
   frames_.push_back(frame);
+  auditFrame(frames_.back(), previous, decision);
   return decision;
 }
 
@@ -289,6 +294,7 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
       ++decision.num_compared;
     }
     decision.base_frame = rival_base;
+    jumped_ = jump;
     join(target, frame, rival_rep, similarity, decision);
     decision.place = rival;
     decision.similarity = rival_rep;
@@ -334,6 +340,7 @@ void PlaceGraph::absorb(PlaceId from, PlaceId into, MapDecision& decision)
       continue;
     it->node = into;
     it->similarity = std::min(it->similarity, decision.similarity);
+    absorbed_frames_.insert(absorbed_frames_.begin(), it->frame);
   }
   decision.released.insert(decision.released.end(), gone.kept.begin(), gone.kept.end());
   for (auto it = edges_.begin(); it != edges_.end();)
@@ -346,7 +353,13 @@ void PlaceGraph::absorb(PlaceId from, PlaceId into, MapDecision& decision)
     }
     const PlaceId other = a == from ? b : a;
     if (other != into)
+    {
       edges_[other < into ? std::make_pair(other, into) : std::make_pair(into, other)] += it->second;
+      absorbed_edges_.emplace_back(other, it->second);
+      if (audit_.active)
+        for (int i = 0; i < it->second; ++i)
+          audit_.edges.emplace_back(other, into);
+    }
     it = edges_.erase(it);
   }
   if (pending_place_ == from)
@@ -505,6 +518,216 @@ void PlaceGraph::addEdge(PlaceId a, PlaceId b)
   if (a == b)
     return;
   ++edges_[a < b ? std::make_pair(a, b) : std::make_pair(b, a)];
+  if (audit_.active)
+    audit_.edges.emplace_back(a, b);
+}
+
+bool PlaceGraph::holdsFeatures(FrameIndex frame) const
+{
+  return audit_.active &&
+         std::any_of(audit_.run.begin(), audit_.run.end(), [frame](const auto& entry) { return entry.first == frame; });
+}
+
+void PlaceGraph::auditFrame(const FrameRecord& frame, PlaceId previous, MapDecision& decision)
+{
+  // A run this long is a closure the route has confirmed; it also bounds the features held.
+  constexpr std::size_t kMaxRunFrames = 300;
+  const PlaceId p = decision.place;
+  if (!audit_.active)
+  {
+    // (A relocalisation at a session start came from nowhere: there is no route to audit.)
+    if (!jumped_ || params_.loop_audit_time <= 0.0 || previous == kNoPlace)
+      return;
+    audit_.active = true;
+    audit_.known_below = next_id_;
+    for (FrameIndex f : absorbed_frames_)
+      audit_.run.emplace_back(f, p);
+    audit_.run.emplace_back(frame.frame, p);
+    audit_.places = { p };
+    // The jump's edge: from the place left, or from the neighbours of the place the waiting
+    // frames had opened, which the jump absorbed (absorb() recorded those).
+    if (absorbed_frames_.empty())
+    {
+      audit_.edges.emplace_back(previous, p);
+      audit_.entry.insert(previous);
+    }
+    for (const auto& [other, traversals] : absorbed_edges_)
+    {
+      audit_.entry.insert(other);
+      for (int i = 0; i < traversals; ++i)
+        audit_.edges.emplace_back(other, p);
+    }
+    return;
+  }
+  if (params_.loop_audit_time <= 0.0)
+  {
+    endAudit(decision);
+    return;
+  }
+  // A place opened on a miss along the run and absorbed into a known one now: its frames too.
+  for (const auto& absorbed : decision.absorbed)
+  {
+    if (absorbed.second < audit_.known_below)
+      for (FrameIndex f : absorbed_frames_)
+        audit_.run.emplace_back(f, absorbed.second);
+  }
+  if (p < audit_.known_below && (!audit_.out || audit_.near.count(p)))
+  {
+    // Along the run (moves and further jumps between known places alike), or back to it after
+    // a miss: the route still follows the known map.
+    audit_.run.emplace_back(frame.frame, p);
+    if (std::find(audit_.places.begin(), audit_.places.end(), p) == audit_.places.end())
+      audit_.places.push_back(p);
+    audit_.out = false;
+    if (audit_.run.size() >= kMaxRunFrames)
+      endAudit(decision);
+    return;
+  }
+  if (!audit_.out && p >= audit_.known_below)
+  {
+    // The route left the known places. A return near the run counts as going on along it: to
+    // its places or those within kNearHops edges of them, not through the way the robot came.
+    constexpr int kNearHops = 3;
+    audit_.out = true;
+    audit_.left_at = frame.stamp;
+    audit_.near.clear();
+    std::vector<PlaceId> frontier = audit_.places;
+    audit_.near.insert(frontier.begin(), frontier.end());
+    for (int hop = 0; hop < kNearHops && !frontier.empty(); ++hop)
+    {
+      std::vector<PlaceId> next;
+      for (const auto& [edge, traversals] : edges_)
+      {
+        for (const auto& [x, y] : { edge, std::make_pair(edge.second, edge.first) })
+        {
+          if (y >= audit_.known_below || audit_.near.count(y) || audit_.entry.count(y) ||
+              std::find(frontier.begin(), frontier.end(), x) == frontier.end())
+            continue;
+          audit_.near.insert(y);
+          next.push_back(y);
+        }
+      }
+      frontier = std::move(next);
+    }
+  }
+  // Out of the known map (or somewhere else in it) for loop_audit_time: the closure was a
+  // look-alike's.
+  if (audit_.out && frame.stamp - audit_.left_at >= params_.loop_audit_time)
+  {
+    splitRun(decision);
+    endAudit(decision);
+  }
+}
+
+void PlaceGraph::endAudit(MapDecision& decision)
+{
+  for (const auto& [f, unused] : audit_.run)
+  {
+    const auto it = std::lower_bound(frames_.begin(), frames_.end(), f,
+                                     [](const FrameRecord& r, FrameIndex i) { return r.frame < i; });
+    const PlaceNode* owner = it != frames_.end() && it->frame == f ? place(it->node) : nullptr;
+    if (!owner || std::find(owner->kept.begin(), owner->kept.end(), f) == owner->kept.end())
+      decision.released.push_back(f);
+  }
+  audit_ = Audit{};
+}
+
+bool PlaceGraph::splitRun(MapDecision& decision)
+{
+  const auto recordOf = [this](FrameIndex f) {
+    return std::lower_bound(frames_.begin(), frames_.end(), f,
+                            [](const FrameRecord& r, FrameIndex i) { return r.frame < i; });
+  };
+  // The run's frames that are still where the closure put them, per known place.
+  std::map<PlaceId, std::vector<FrameIndex>> taken;
+  for (const auto& [f, a] : audit_.run)
+  {
+    const auto it = recordOf(f);
+    if (it != frames_.end() && it->frame == f && it->node == a && places_.count(a))
+      taken[a].push_back(f);
+  }
+  // Each known place keeps its own past: one of its kept members (with features) must stay.
+  for (const auto& [a, frames] : taken)
+  {
+    const PlaceNode& known = places_.at(a);
+    const bool keeps = std::any_of(known.kept.begin(), known.kept.end(), [&frames](FrameIndex k) {
+      return std::find(frames.begin(), frames.end(), k) == frames.end();
+    });
+    if (!keeps)
+      return false;
+  }
+  std::map<PlaceId, PlaceId> to;
+  for (PlaceId a : audit_.places)
+  {
+    const auto t = taken.find(a);
+    if (t == taken.end())
+      continue;
+    std::vector<FrameIndex>& frames = t->second;
+    std::sort(frames.begin(), frames.end());
+    PlaceNode& known = places_.at(a);
+    const auto isTaken = [&frames](FrameIndex f) { return std::binary_search(frames.begin(), frames.end(), f); };
+    auto& members = known.record.members;
+    members.erase(std::remove_if(members.begin(), members.end(), isTaken), members.end());
+    known.kept.erase(std::remove_if(known.kept.begin(), known.kept.end(), isTaken), known.kept.end());
+    for (auto it = known.sim.begin(); it != known.sim.end();)
+      it = isTaken(it->first.first) || isTaken(it->first.second) ? known.sim.erase(it) : std::next(it);
+    const FrameIndex old_rep = known.record.representative;
+    if (isTaken(old_rep))
+    {
+      known.record.representative = known.kept.front();
+      updateRepresentative(known);
+      const auto r = recordOf(known.record.representative);
+      known.record.pose = r->pose;
+      decision.representative_changes.emplace_back(a, known.record.representative);
+    }
+    else
+    {
+      updateRepresentative(known);  // N_R over the members that stay
+    }
+
+    // The new place: the run's frames in `known`, represented by the middle one.
+    PlaceNode split;
+    split.record.id = next_id_++;
+    split.record.members = frames;
+    split.record.representative = frames[frames.size() / 2];
+    split.record.min_similarity = 1.0;
+    split.record.pose = recordOf(split.record.representative)->pose;
+    split.record.session = session_;
+    split.kept = { split.record.representative };
+    // As revisits, the frames of a withdrawn closure have no evidence left: similarity 0.
+    for (FrameIndex f : frames)
+    {
+      FrameRecord& r = *recordOf(f);
+      r.node = split.record.id;
+      r.loop_closure = false;
+      r.similarity = 0.0;
+      decision.moved.push_back(f);
+    }
+    decision.representative_changes.emplace_back(split.record.id, split.record.representative);
+    decision.split.emplace_back(a, split.record.id);
+    to[a] = split.record.id;
+    places_.emplace(split.record.id, std::move(split));
+  }
+  // The run's traversals move with its frames: into the known place becomes into its split.
+  const auto mapped = [&to](PlaceId x) {
+    const auto it = to.find(x);
+    return it == to.end() ? x : it->second;
+  };
+  for (const auto& [a, b] : audit_.edges)
+  {
+    const auto key = a < b ? std::make_pair(a, b) : std::make_pair(b, a);
+    const auto it = edges_.find(key);
+    if (it == edges_.end() || !places_.count(a) || !places_.count(b))
+      continue;
+    if (--it->second <= 0)
+      edges_.erase(it);
+    const PlaceId ma = mapped(a), mb = mapped(b);
+    if (ma != mb)
+      ++edges_[ma < mb ? std::make_pair(ma, mb) : std::make_pair(mb, ma)];
+  }
+  pending_place_ = kNoPlace;
+  pending_count_ = 0;
+  return true;
 }
 
 std::vector<FrameIndex> PlaceGraph::views(PlaceId id, std::size_t count) const
@@ -563,6 +786,7 @@ void PlaceGraph::startSession()
   pending_place_ = kNoPlace;
   pending_count_ = 0;
   pending_since_ = -1;
+  audit_ = Audit{};
 }
 
 MapSnapshot PlaceGraph::snapshot() const
@@ -619,6 +843,7 @@ void PlaceGraph::clear()
   pending_place_ = kNoPlace;
   pending_count_ = 0;
   pending_since_ = -1;
+  audit_ = Audit{};
 }
 
 }  // namespace omni_topo_slam

@@ -156,6 +156,10 @@ constexpr const char* kNextPlaceIdKey = "next_place_id";
 constexpr const char* kMovePlaceFrames = "UPDATE frames SET place = ?, similarity = MIN(similarity, ?) WHERE place = ?";
 constexpr const char* kDeletePlaceRow = "DELETE FROM places WHERE id = ?";
 constexpr const char* kDeletePlaceEdges = "DELETE FROM edges WHERE a = ? OR b = ?";
+constexpr const char* kDeleteEdges = "DELETE FROM edges";
+constexpr const char* kMoveFrame =
+    "UPDATE frames SET place = ?, similarity = ?, new_place = ?, loop_closure = ? WHERE frame = ?";
+constexpr const char* kSelectFramePlaces = "SELECT frame, place FROM frames ORDER BY position";
 constexpr const char* kInsertFrame =
     "INSERT INTO frames(frame, position, stamp, place, has_pose, x, y, yaw, similarity, new_place, "
     "loop_closure, low_confidence, base_frame, num_compared, num_regions, num_features, num_tentative, "
@@ -607,7 +611,8 @@ void MapStore::ensureSession(int session, std::optional<double> stamp)
   q.bind(session).bind(stamp).run();
 }
 
-void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail)
+void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail,
+                           const Thumbnails* earlier)
 {
   requireWritable("commitFrame");
   const FrameRecord& record = change.record;
@@ -623,7 +628,16 @@ void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned
     statements_->use(kDeleteSims).bind(from).run();
     statements_->use(kDeletePlaceEdges).bind(from).bind(from).run();
   }
-  if (record.new_place || !change.absorbed.empty())
+  // A withdrawn loop closure: its frames went to places of their own (written below).
+  for (const FrameRecord& moved : change.moved)
+    statements_->use(kMoveFrame)
+        .bind(moved.node)
+        .bind(moved.similarity)
+        .bind(moved.new_place)
+        .bind(moved.loop_closure)
+        .bind(moved.frame)
+        .run();
+  if (record.new_place || !change.absorbed.empty() || !change.moved.empty())
     writeNextPlaceId(change.next_place_id);
   writeFrame(record, change.position, &change.counts);
   ensureSession(change.session, record.stamp);
@@ -633,7 +647,16 @@ void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned
   // ones, then holds its features.
   if (thumbnail && !thumbnail->empty() && change.features.count(record.frame))
     writeThumbnail(record.frame, *thumbnail);
-  // Only edges at the frame's place can have changed (a new edge or one more traversal).
+  if (earlier)
+    for (const auto& [frame, jpeg] : *earlier)
+    {
+      if (frame != record.frame && !jpeg.empty() && change.features.count(frame))
+        writeThumbnail(frame, jpeg);
+    }
+  // Only edges at the frame's place can have changed (a new edge or one more traversal), unless
+  // a split moved traversals: then the change holds every edge.
+  if (change.all_edges)
+    statements_->use(kDeleteEdges).run();
   for (const EdgeRecord& edge : change.edges)
     writeEdge(edge.a, edge.b, edge.traversals);
   for (FrameIndex f : change.released)
@@ -668,7 +691,15 @@ void MapStore::catchUp(const MapState& state, const Thumbnails* thumbnails)
     while (q.step() && !absorbed)
       absorbed = map.findPlace(narrowed<PlaceId>(path_, q.integer(0), "places.id")) == nullptr;
   }
-  if (!prefix || absorbed)
+  // A stored frame whose place changed since (a withdrawn loop closure): rewritten too.
+  bool moved = false;
+  if (prefix && !absorbed)
+  {
+    Query q = statements_->use(kSelectFramePlaces);
+    for (std::size_t i = 0; !moved && q.step(); ++i)
+      moved = i >= map.frames.size() || map.frames[i].frame != q.integer(0) || map.frames[i].node != q.integer(1);
+  }
+  if (!prefix || absorbed || moved)
   {
     replaceContent(state, thumbnails);
     tx.commit();

@@ -36,6 +36,15 @@
  *    neighbour of c (or to any place at a session start) is taken only when that many
  *    consecutive frames point at it or at its neighbours; frames before that keep their
  *    ordinary decision (stay in c, or a new place). Moves to a neighbour are taken at once.
+ *  - The route confirms a loop closure (loop_audit_time > 0): after a jump, the frames that
+ *    follow it through the places known at the jump are its run (a miss along it, followed by a
+ *    return near it, continues it). A true closure's route goes on through the known map; a
+ *    look-alike section (a twin corridor) is left for new ground while the known map goes
+ *    elsewhere. When the route has been out of the known places near the run for
+ *    loop_audit_time seconds, the closure is withdrawn: each known place of the run gives the
+ *    run's frames in it to a new place (the split), with the run's traversals, so that the next
+ *    visit finds two places where there are two. A run of 300 frames is confirmed; a session
+ *    start ends the audit with the closure kept.
  * On joining with C(I,R) = s: if s > N_R the representative cannot change (R's minimum is
  * unchanged and I is closer to R than R's farthest member), so nothing is recomputed; if
  * recompute_threshold <= s <= N_R, C(I, j) is computed for the place's kept members j, R and N_R
@@ -51,6 +60,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -79,6 +89,7 @@ struct MapParams
   double jump_margin = 1.25;          ///< map_jump_margin
   double loop_min_coverage = 0.5;     ///< map_loop_min_coverage
   bool absorb_duplicates = true;      ///< map_absorb_duplicates
+  double loop_audit_time = 0.0;       ///< map_loop_audit_time
   bool wrap = true;                   ///< panorama_wrap (every stage reads it)
 };
 
@@ -101,6 +112,11 @@ struct MapDecision
   std::vector<FrameIndex> released;
   /// Places absorbed into another: (absorbed place, the place that took its members and edges).
   std::vector<std::pair<PlaceId, PlaceId>> absorbed;
+  /// A loop closure withdrawn by the audit: (known place, the new place that took the frames the
+  /// closure had put in it). Their members, views and edges changed.
+  std::vector<std::pair<PlaceId, PlaceId>> split;
+  /// Earlier frames whose place changed with the split (FrameRecord::node in frames()).
+  std::vector<FrameIndex> moved;
 };
 
 /** @brief A place to compare a frame with in step 2, and which of its frames. */
@@ -165,6 +181,9 @@ public:
 
   /// Sets or clears a place's label; false if there is no such place.
   bool setLabel(PlaceId id, const std::string& label);
+  /// Whether a frame's features may still be needed: a frame of a loop closure under audit can
+  /// become the representative of a place of its own (see loop_audit_time).
+  bool holdsFeatures(FrameIndex frame) const;
   /// Starts a new mapping session: the next frame has no previous place (no edge to it).
   void startSession();
   int session() const { return session_; }
@@ -204,6 +223,14 @@ private:
   void addEdge(PlaceId a, PlaceId b);
   /// Re-derives R and N_R from the kept members' similarities.
   static void updateRepresentative(PlaceNode& place);
+  /// The audit of the last loop closure (see loop_audit_time), after the frame's decision;
+  /// `previous` is the place of the frame before.
+  void auditFrame(const FrameRecord& frame, PlaceId previous, MapDecision& decision);
+  /// Ends the audit; the run's frames no place keeps are released.
+  void endAudit(MapDecision& decision);
+  /// Withdraws the audited closure (the split); false, with nothing changed, if a known place
+  /// would keep none of its kept members.
+  bool splitRun(MapDecision& decision);
 
   MapParams params_;
   std::map<PlaceId, PlaceNode> places_;
@@ -216,6 +243,25 @@ private:
   PlaceId pending_place_ = kNoPlace;
   int pending_count_ = 0;
   FrameIndex pending_since_ = -1;  ///< the first frame of the pending streak
+
+  /// The loop closure under audit.
+  struct Audit
+  {
+    bool active = false;
+    PlaceId known_below = kNoPlace;                   ///< places with smaller ids existed at the jump
+    std::vector<std::pair<FrameIndex, PlaceId>> run;  ///< frames in known places since the jump
+    std::vector<PlaceId> places;                      ///< the known places of the run, first visit first
+    bool out = false;                                 ///< the route is out of the known places (since left_at)
+    double left_at = 0.0;                             ///< stamp of the first frame out
+    std::vector<std::pair<PlaceId, PlaceId>> edges;   ///< traversals added since the jump, in order
+    std::set<PlaceId> entry;                          ///< the places the jump came from
+    std::set<PlaceId> near;  ///< once left: the known places near the run (a return there confirms it)
+  };
+  Audit audit_;
+  bool jumped_ = false;  ///< this frame's decision was a jump to a place that was not a neighbour
+  /// The place absorbed by this frame's jump: its frames (now the rival's) and edges to others.
+  std::vector<FrameIndex> absorbed_frames_;
+  std::vector<std::pair<PlaceId, int>> absorbed_edges_;
 };
 
 }  // namespace omni_topo_slam

@@ -98,11 +98,14 @@ public:
    * @param change what the frame changed (Pipeline::changeOf right after the frame)
    * @param thumbnail a JPEG picture of the frame, stored if the frame is a kept member (every
    * representative is); a released member's thumbnail goes with its features
+   * @param earlier pictures of earlier frames the database lacks: those of the change's kept
+   * members are stored (a withdrawn loop closure's frames that now represent places of their own)
    * @throws std::invalid_argument if `change` lacks the features of a kept member not stored yet
    * @throws std::runtime_error if the database cannot be written (nothing of the frame is kept),
    * or holds the frame already
    */
-  void commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail = nullptr);
+  void commitFrame(const FrameChange& change, const std::vector<unsigned char>* thumbnail = nullptr,
+                   const Thumbnails* earlier = nullptr);
 
   /**
    * @brief Brings the database up to the map's state after writes failed (a full disk, a
