@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <numeric>
 #include <unordered_map>
 
@@ -25,15 +24,24 @@ inline float root(float d2)
 }
 }  // namespace
 
-DescriptorIndex::DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params) : params_(params)
+DescriptorIndex::DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params)
+  : DescriptorIndex(descriptors.empty() ? cv::Mat() : descriptors.clone(), params)
+{
+}
+
+DescriptorIndex::DescriptorIndex(cv::Mat&& descriptors, const MatchParams& params) : params_(params)
 {
   CV_Assert(descriptors.empty() || (descriptors.type() == CV_32F && descriptors.cols == 128));
-  data_ = descriptors.empty() ? cv::Mat(0, 128, CV_32F) : descriptors.clone();
+  if (descriptors.empty())
+    data_ = cv::Mat(0, 128, CV_32F);
+  else
+    data_ = descriptors.isContinuous() ? std::move(descriptors) : descriptors.clone();
   if (data_.rows == 0)
     return;
-  // cvflann draws from cv::theRNG() (tree shuffles) and std::rand() (split choices).
+  // cvflann draws from cv::theRNG() (tree shuffles and split choices: OpenCV 4's bundled FLANN
+  // calls no std::rand), a generator of the calling thread: builds on two threads at once give
+  // the trees each would give alone.
   cv::theRNG().state = kFlannSeed;
-  std::srand(kFlannSeed);
   index_ = std::make_unique<cv::flann::Index>(data_, cv::flann::KDTreeIndexParams(params_.kdtree_trees),
                                               cvflann::FLANN_DIST_L2);
 }

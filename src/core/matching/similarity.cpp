@@ -22,7 +22,8 @@ IndexedFeatures::IndexedFeatures(FeatureSet set, const MatchParams& params) : fe
 
 const DescriptorIndex& IndexedFeatures::index() const
 {
-  std::call_once(index_once_, [this] { index_ = std::make_unique<DescriptorIndex>(features_.descriptors, params_); });
+  std::call_once(index_once_,
+                 [this] { index_ = std::make_unique<DescriptorIndex>(cv::Mat(features_.descriptors), params_); });
   return *index_;
 }
 

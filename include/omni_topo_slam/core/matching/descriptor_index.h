@@ -8,7 +8,8 @@
  *
  * The index is OpenCV's bundled FLANN (cv::flann), seeded before every build so that the same
  * descriptors always give the same trees and the same matches: Debian's libflann 1.9.2 shuffles
- * its trees with std::random_device, which makes decisions vary from run to run.
+ * its trees with std::random_device, which makes decisions vary from run to run. The seed is
+ * that of cv::theRNG(), one generator per thread: indices may be built on several threads at once.
  */
 #pragma once
 
@@ -47,6 +48,9 @@ class DescriptorIndex
 public:
   /// Builds the index over a copy of `descriptors` (N x 128, CV_32F). N may be 0.
   DescriptorIndex(const cv::Mat& descriptors, const MatchParams& params);
+  /// Builds the index over `descriptors` without a copy (unless it is not continuous): the
+  /// buffer is shared, and nothing may write into it while the index lives.
+  DescriptorIndex(cv::Mat&& descriptors, const MatchParams& params);
   ~DescriptorIndex();
   DescriptorIndex(const DescriptorIndex&) = delete;
   DescriptorIndex& operator=(const DescriptorIndex&) = delete;
