@@ -1,11 +1,14 @@
 // The place index on random descriptors: which place and which of its views a query votes for,
 // views that stop voting when a place drops them, a rebuild that ranks as the incremental
 // index does, the order and normalisation of the ranking, and the fold of the recent views into
-// a full build that drops the rows of views no longer listed.
+// a full build that drops the rows of views no longer listed; folds built aside that rank as one
+// index and give the same rankings for the same updates, and trees built on two threads at once.
 #include <gtest/gtest.h>
 
 #include <map>
 #include <memory>
+#include <thread>
+#include <tuple>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -262,4 +265,92 @@ TEST(PlaceIndex, AGonePlaceStopsVotingAndItsRowsGoAtTheNextFullBuild)
   EXPECT_EQ(top(queryLike(b, 30, rng)), 1);
   EXPECT_EQ(top(queryLike(added.front(), 30, rng)), 2);
   EXPECT_EQ(top(queryLike(added.back(), 30, rng)), last);
+}
+
+namespace
+{
+/// The full ranking of `q` (every place with a vote), for comparing two indices exactly.
+std::vector<std::tuple<PlaceId, FrameIndex, double>> fullRanking(const PlaceIndex& index, const FeatureSet& q)
+{
+  std::vector<std::tuple<PlaceId, FrameIndex, double>> out;
+  for (const RankedView& r : index.rank(q, 0))
+    out.emplace_back(r.place, r.view, r.score);
+  return out;
+}
+}  // namespace
+
+// Many places, so that several folds are built aside and swapped in while views keep coming
+// and going: at every step the index ranks as one index over the live views would (the top place
+// and view), and the same updates fed to a second index give exactly the same rankings.
+TEST(PlaceIndex, FoldsBuiltAsideRankAsOneIndexAndTheSameUpdatesGiveTheSameRankings)
+{
+  cv::RNG rng(9);
+  MatchParams params;
+  PlaceIndex a(params), b(params);
+  std::map<PlaceId, std::vector<PlaceIndex::View>> places;
+  std::map<PlaceId, std::vector<cv::Mat>> descriptors;
+  std::size_t last_rows = 0;
+  int shrinks = 0;  // updates after which the index held fewer rows: a fold swapped in
+  for (PlaceId p = 0; p < 150; ++p)
+  {
+    descriptors[p] = { randomDescriptors(kFeatures, rng), randomDescriptors(kFeatures, rng) };
+    places[p] = { { 10 * p, features(descriptors[p][0]) }, { 10 * p + 1, features(descriptors[p][1]) } };
+    a.setViews(p, places[p]);
+    b.setViews(p, places[p]);
+    // Every third place an older place swaps its second view for a new one (its old rows stop
+    // voting, and go at the next fold).
+    if (p % 3 == 2)
+    {
+      const PlaceId old = static_cast<PlaceId>(rng.uniform(0, static_cast<int>(p)));
+      descriptors[old][1] = randomDescriptors(kFeatures, rng);
+      places[old][1] = { places[old][1].first + 2, features(descriptors[old][1]) };
+      a.setViews(old, places[old]);
+      b.setViews(old, places[old]);
+    }
+    shrinks += a.numDescriptors() < last_rows ? 1 : 0;
+    last_rows = a.numDescriptors();
+    if (p % 30 != 29)
+      continue;
+    PlaceIndex one(params);
+    one.rebuild(places);
+    for (int k = 0; k < 4; ++k)
+    {
+      const PlaceId which = static_cast<PlaceId>(rng.uniform(0, static_cast<int>(p) + 1));
+      const std::size_t view = static_cast<std::size_t>(rng.uniform(0, 2));
+      const FeatureSet q = queryLike(descriptors[which][view], 25, rng);
+      const auto ra = a.rank(q, 1), ro = one.rank(q, 1);
+      ASSERT_EQ(ra.size(), 1u);
+      ASSERT_EQ(ro.size(), 1u);
+      EXPECT_EQ(ra.front().place, which) << "after place " << p;
+      EXPECT_EQ(ra.front().view, places[which][view].first) << "after place " << p;
+      EXPECT_EQ(ro.front().place, ra.front().place);
+      EXPECT_EQ(ro.front().view, ra.front().view);
+      EXPECT_EQ(fullRanking(a, q), fullRanking(b, q)) << "after place " << p;
+    }
+  }
+  EXPECT_GE(shrinks, 2) << "too few folds swapped in to test them";  // 3 when written
+}
+
+// Trees built on two threads at once are the trees built alone: the builds seed a generator of
+// their own thread (what lets the place index build its folds aside and stay reproducible).
+TEST(PlaceIndex, DescriptorIndicesBuiltOnTwoThreadsAtOnceAreTheSame)
+{
+  cv::RNG rng(10);
+  const cv::Mat data = randomDescriptors(20000, rng), queries = randomDescriptors(500, rng);
+  MatchParams params;
+  params.kdtree_checks = 16;  // few checks: answers that depend on the trees
+  const auto answers = [&] {
+    std::vector<int> idx;
+    std::vector<float> dist;
+    DescriptorIndex(data, params).nearest(queries, idx, dist);
+    return idx;
+  };
+  const std::vector<int> alone = answers();
+  std::vector<int> first, second;
+  std::thread t1([&] { first = answers(); });
+  std::thread t2([&] { second = answers(); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(first, alone);
+  EXPECT_EQ(second, alone);
 }

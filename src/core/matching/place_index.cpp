@@ -11,14 +11,17 @@ namespace
 constexpr double kGrowthFactor = 0.25;
 /// ... or, while the large part is small, this many descriptors.
 constexpr int kMinRecentRows = 4000;
+/// The fold is built on the builder thread and replaces the large part this many index updates
+/// (indexWaiting calls) after it started, waiting for the build if it is late.
+constexpr int kFoldDelay = 8;
 }  // namespace
 
 void PlaceIndex::Part::build(const MatchParams& params)
 {
-  int rows = 0;
+  rows = 0;
   for (const auto& b : blocks)
     rows += b.features->size();
-  descriptors.create(rows, 128, CV_32F);
+  cv::Mat descriptors(rows, 128, CV_32F);
   row_block.resize(static_cast<std::size_t>(rows));
   int row = 0;
   for (std::size_t k = 0; k < blocks.size(); ++k)
@@ -30,12 +33,17 @@ void PlaceIndex::Part::build(const MatchParams& params)
     std::fill(row_block.begin() + row, row_block.begin() + row + d.rows, static_cast<int>(k));
     row += d.rows;
   }
-  index = std::make_unique<DescriptorIndex>(descriptors, params);
+  index = std::make_unique<DescriptorIndex>(std::move(descriptors), params);  // the one copy
 }
 
 PlaceIndex::PlaceIndex(const MatchParams& params) : params_(params)
 {
   params_.kdtree_checks = params.rank_checks;  // votes need the nearest neighbour less exactly than C does
+}
+
+PlaceIndex::~PlaceIndex()
+{
+  dropFold();
 }
 
 bool PlaceIndex::isLive(const Block& block) const
@@ -57,7 +65,7 @@ void PlaceIndex::setViews(PlaceId place, const std::vector<View>& views)
   {
     next[frame] = features;
     if (live.count(frame) == 0)
-      waiting_.push_back(Block{ place, frame, features });
+      waiting_.push_back(Block{ place, frame, features, next_seq_++ });
   }
   live = std::move(next);
   if (!waiting_.empty())
@@ -83,25 +91,53 @@ void PlaceIndex::indexWaiting()
       recent.push_back(std::move(b));
   }
   recent.insert(recent.end(), std::make_move_iterator(batch.begin()), std::make_move_iterator(batch.end()));
-  int recent_rows = 0;
-  for (const auto& b : recent)
-    recent_rows += b.features->size();
-  if (recent_rows > std::max<double>(kMinRecentRows, kGrowthFactor * large_.descriptors.rows))
+  if (fold_.valid() && ++fold_calls_ >= kFoldDelay)
   {
-    // Fold: one full build over every place's live views.
-    large_ = Part{};
-    for (const auto& [id, views] : live_)
-    {
-      for (const auto& [frame, features] : views)
-        large_.blocks.push_back(Block{ id, frame, features });
-    }
-    large_.build(params_);
-    recent_ = Part{};
-    return;
+    // The fold is due: the new large part replaces the old one, and the recent part keeps only
+    // the views added since the fold's snapshot (the others are in the new large part).
+    large_ = fold_.get();
+    recent.erase(std::remove_if(recent.begin(), recent.end(), [this](const Block& b) { return b.seq <= fold_seq_; }),
+                 recent.end());
+  }
+  else if (!fold_.valid())
+  {
+    int recent_rows = 0;
+    for (const auto& b : recent)
+      recent_rows += b.features->size();
+    if (recent_rows > std::max<double>(kMinRecentRows, kGrowthFactor * large_.rows))
+      startFold();
   }
   recent_ = Part{};
   recent_.blocks = std::move(recent);
   recent_.build(params_);
+}
+
+void PlaceIndex::startFold()
+{
+  // The snapshot: every place's live views, each the block created last for it.
+  std::vector<Block> snapshot;
+  for (const auto& [id, views] : live_)
+  {
+    for (const auto& [frame, features] : views)
+      snapshot.push_back(Block{ id, frame, features, 0 });
+  }
+  fold_seq_ = next_seq_ - 1;
+  fold_calls_ = 0;
+  if (!builder_)
+    builder_ = std::make_unique<TaskThread>();
+  fold_ = builder_->run([blocks = std::move(snapshot), params = params_]() mutable {
+    Part part;
+    part.blocks = std::move(blocks);
+    part.build(params);
+    return part;
+  });
+}
+
+void PlaceIndex::dropFold()
+{
+  if (fold_.valid())
+    fold_.wait();
+  fold_ = {};
 }
 
 void PlaceIndex::rebuild(const std::map<PlaceId, std::vector<View>>& places)
@@ -112,7 +148,7 @@ void PlaceIndex::rebuild(const std::map<PlaceId, std::vector<View>>& places)
     for (const auto& [frame, features] : views)
     {
       live_[place][frame] = features;
-      large_.blocks.push_back(Block{ place, frame, features });
+      large_.blocks.push_back(Block{ place, frame, features, next_seq_++ });
     }
   }
   large_.build(params_);
@@ -120,6 +156,7 @@ void PlaceIndex::rebuild(const std::map<PlaceId, std::vector<View>>& places)
 
 void PlaceIndex::clear()
 {
+  dropFold();
   large_ = Part{};
   recent_ = Part{};
   waiting_.clear();
@@ -128,13 +165,13 @@ void PlaceIndex::clear()
 
 std::size_t PlaceIndex::numDescriptors() const
 {
-  return static_cast<std::size_t>(large_.descriptors.rows + recent_.descriptors.rows);
+  return static_cast<std::size_t>(large_.rows + recent_.rows);
 }
 
 void PlaceIndex::vote(const Part& part, const cv::Mat& query, std::vector<float>& best_distance,
                       std::vector<const Block*>& best_block) const
 {
-  if (!part.index || part.descriptors.rows == 0)
+  if (!part.index || part.rows == 0)
     return;
   std::vector<int> idx;
   std::vector<float> dist;
