@@ -647,9 +647,10 @@ bool PlaceGraph::splitRun(MapDecision& decision)
       taken[a].push_back(f);
   }
   // Each known place keeps its own past: one of its kept members (with features) must stay.
-  for (const auto& [a, frames] : taken)
+  for (const auto& entry : taken)
   {
-    const PlaceNode& known = places_.at(a);
+    const PlaceNode& known = places_.at(entry.first);
+    const std::vector<FrameIndex>& frames = entry.second;  // (a structured binding cannot be captured in C++17)
     const bool keeps = std::any_of(known.kept.begin(), known.kept.end(), [&frames](FrameIndex k) {
       return std::find(frames.begin(), frames.end(), k) == frames.end();
     });
