@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -112,13 +113,15 @@ void imageSeeds(const fs::path& dir)
 }
 
 /// A small map of 7 frames of 3 scenes (a revisit, poses, a label), with few features per frame.
-Pipeline smallMap()
+/// (On the heap: a pipeline is neither copied nor moved; its place index owns a thread.)
+std::unique_ptr<Pipeline> smallMap()
 {
   Params params = fuzz::smallImageParams(0);
   params.features.max_features = 40;
   params.map.min_features = 10;
   params.map.max_member_features = 2;
-  Pipeline pipeline(params);
+  auto built = std::make_unique<Pipeline>(params);
+  Pipeline& pipeline = *built;
   const int scenes[] = { 0, 0, 1, 1, 2, 0, 0 };
   for (int i = 0; i < 7; ++i)
   {
@@ -129,12 +132,13 @@ Pipeline smallMap()
       throw std::runtime_error("seed frame rejected: " + r.error);
   }
   pipeline.setLabel(pipeline.snapshot().nodes.front().id, "kitchen");
-  return pipeline;
+  return built;
 }
 
 void mapSeeds(const fs::path& json_dir, const fs::path& db_dir)
 {
-  const Pipeline map = smallMap();
+  const std::unique_ptr<Pipeline> built = smallMap();
+  const Pipeline& map = *built;
   const Pipeline empty(fuzz::smallImageParams(0));
   writeFile(json_dir / "seed_map", mapToJson(map.snapshot()));
   writeFile(json_dir / "seed_empty", mapToJson(empty.snapshot()));
