@@ -177,8 +177,9 @@ FrameResult Pipeline::process(const FrameInput& input)
       if (compared.find(b) == compared.end() && std::find(missing.begin(), missing.end(), b) == missing.end())
         missing.push_back(b);
     }
-    // Indices are built here, one after the other: FLANN's build draws from the process-wide
-    // std::rand(), so builds on two threads at once would not be reproducible.
+    // Indices are built here, one after the other, before the comparisons run in parallel.
+    // (OpenCV's FLANN draws from the calling thread's cv::theRNG(), so building them inside the
+    // parallel loop would be reproducible too; that change is not measured yet.)
     std::vector<const IndexedFeatures*> base_features;
     for (FrameIndex b : missing)
     {
