@@ -84,6 +84,16 @@ BuiltMap buildMap(MapStore* store)
   return built;
 }
 
+/// A frame of `image` at `stamp` (no pose).
+FrameInput at(const cv::Mat& image, double stamp, FrameIndex frame)
+{
+  FrameInput in;
+  in.image = image;
+  in.stamp = stamp;
+  in.frame = frame;
+  return in;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Comparisons (exact: doubles are stored as 8-byte REALs, features losslessly)
 // ---------------------------------------------------------------------------------------------
@@ -941,13 +951,6 @@ TEST_F(MapStoreTest, APlaceAbsorbedIntoAnEstablishedOneLeavesNoRowsAndItsIdIsNot
   // before place 1 opened), so the frame goes back to it and place 1, a duplicate opened on
   // this visit, is absorbed. The store must follow: no row of place 1, its frames in place 0,
   // and the next new place, after a reload, must not get id 1 again.
-  const auto at = [](const cv::Mat& image, double stamp, FrameIndex frame) {
-    FrameInput in;
-    in.image = image;
-    in.stamp = stamp;
-    in.frame = frame;
-    return in;
-  };
   cv::Mat both;
   cv::hconcat(view(0, 0, 7).colRange(0, kWidth / 2), view(3, 0, 8).colRange(kWidth / 2, kWidth), both);
   TempFolder folder;
@@ -995,13 +998,6 @@ TEST_F(MapStoreTest, AWithdrawnLoopClosureIsStoredAsItsSplitPlaces)
   // stays there. With loop_audit_time 1 s the closure is withdrawn one second later: its two
   // frames go to a new place (5), the edges 1-3 and 1-4 become 3-5 and 4-5. The store must
   // follow frame by frame: after a reload the map is the same, and the next place is 6.
-  const auto at = [](const cv::Mat& image, double stamp, FrameIndex frame) {
-    FrameInput in;
-    in.image = image;
-    in.stamp = stamp;
-    in.frame = frame;
-    return in;
-  };
   Params params = testParams();
   params.map.loop_audit_time = 1.0;
   TempFolder folder;

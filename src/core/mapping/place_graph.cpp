@@ -368,11 +368,17 @@ void PlaceGraph::absorb(PlaceId from, PlaceId into, MapDecision& decision)
   decision.absorbed.emplace_back(from, into);
 }
 
-double PlaceGraph::stampOf(FrameIndex frame) const
+const FrameRecord* PlaceGraph::frameRecord(FrameIndex frame) const
 {
   const auto it = std::lower_bound(frames_.begin(), frames_.end(), frame,
                                    [](const FrameRecord& f, FrameIndex i) { return f.frame < i; });
-  return it != frames_.end() && it->frame == frame ? it->stamp : std::numeric_limits<double>::quiet_NaN();
+  return it != frames_.end() && it->frame == frame ? &*it : nullptr;
+}
+
+double PlaceGraph::stampOf(FrameIndex frame) const
+{
+  const FrameRecord* record = frameRecord(frame);
+  return record ? record->stamp : std::numeric_limits<double>::quiet_NaN();
 }
 
 double PlaceGraph::lastVisit(PlaceId id) const
@@ -462,9 +468,8 @@ void PlaceGraph::join(PlaceNode& place, const FrameRecord& record, double s, con
     }
     else
     {
-      const auto it = std::lower_bound(frames_.begin(), frames_.end(), rep_frame,
-                                       [](const FrameRecord& f, FrameIndex i) { return f.frame < i; });
-      place.record.pose = it != frames_.end() && it->frame == rep_frame ? it->pose : std::nullopt;
+      const FrameRecord* rep_record = frameRecord(rep_frame);
+      place.record.pose = rep_record ? rep_record->pose : std::nullopt;
     }
     decision.representative_changes.emplace_back(place.record.id, place.record.representative);
   }
@@ -623,27 +628,22 @@ void PlaceGraph::endAudit(MapDecision& decision)
 {
   for (const auto& [f, unused] : audit_.run)
   {
-    const auto it = std::lower_bound(frames_.begin(), frames_.end(), f,
-                                     [](const FrameRecord& r, FrameIndex i) { return r.frame < i; });
-    const PlaceNode* owner = it != frames_.end() && it->frame == f ? place(it->node) : nullptr;
+    const FrameRecord* record = frameRecord(f);
+    const PlaceNode* owner = record ? place(record->node) : nullptr;
     if (!owner || std::find(owner->kept.begin(), owner->kept.end(), f) == owner->kept.end())
       decision.released.push_back(f);
   }
   audit_ = Audit{};
 }
 
-bool PlaceGraph::splitRun(MapDecision& decision)
+void PlaceGraph::splitRun(MapDecision& decision)
 {
-  const auto recordOf = [this](FrameIndex f) {
-    return std::lower_bound(frames_.begin(), frames_.end(), f,
-                            [](const FrameRecord& r, FrameIndex i) { return r.frame < i; });
-  };
   // The run's frames that are still where the closure put them, per known place.
   std::map<PlaceId, std::vector<FrameIndex>> taken;
   for (const auto& [f, a] : audit_.run)
   {
-    const auto it = recordOf(f);
-    if (it != frames_.end() && it->frame == f && it->node == a && places_.count(a))
+    const FrameRecord* record = frameRecord(f);
+    if (record && record->node == a && places_.count(a))
       taken[a].push_back(f);
   }
   // Each known place keeps its own past: one of its kept members (with features) must stay.
@@ -655,7 +655,7 @@ bool PlaceGraph::splitRun(MapDecision& decision)
       return std::find(frames.begin(), frames.end(), k) == frames.end();
     });
     if (!keeps)
-      return false;
+      return;
   }
   std::map<PlaceId, PlaceId> to;
   for (PlaceId a : audit_.places)
@@ -677,8 +677,7 @@ bool PlaceGraph::splitRun(MapDecision& decision)
     {
       known.record.representative = known.kept.front();
       updateRepresentative(known);
-      const auto r = recordOf(known.record.representative);
-      known.record.pose = r->pose;
+      known.record.pose = frameRecord(known.record.representative)->pose;
       decision.representative_changes.emplace_back(a, known.record.representative);
     }
     else
@@ -692,13 +691,13 @@ bool PlaceGraph::splitRun(MapDecision& decision)
     split.record.members = frames;
     split.record.representative = frames[frames.size() / 2];
     split.record.min_similarity = 1.0;
-    split.record.pose = recordOf(split.record.representative)->pose;
+    split.record.pose = frameRecord(split.record.representative)->pose;
     split.record.session = session_;
     split.kept = { split.record.representative };
     // As revisits, the frames of a withdrawn closure have no evidence left: similarity 0.
     for (FrameIndex f : frames)
     {
-      FrameRecord& r = *recordOf(f);
+      FrameRecord& r = *frameRecord(f);
       r.node = split.record.id;
       r.loop_closure = false;
       r.similarity = 0.0;
@@ -728,7 +727,6 @@ bool PlaceGraph::splitRun(MapDecision& decision)
   }
   pending_place_ = kNoPlace;
   pending_count_ = 0;
-  return true;
 }
 
 std::vector<FrameIndex> PlaceGraph::views(PlaceId id, std::size_t count) const

@@ -209,6 +209,12 @@ private:
   /// Steps 1-4 for a frame with enough features and a non-empty map.
   void decide(const FrameRecord& frame, const CandidateFn& candidates, const SimilarityFn& similarity,
               MapDecision& decision);
+  /// The record of a frame the map holds (frames_ is in frame order), or nullptr.
+  const FrameRecord* frameRecord(FrameIndex frame) const;
+  FrameRecord* frameRecord(FrameIndex frame)
+  {
+    return const_cast<FrameRecord*>(static_cast<const PlaceGraph*>(this)->frameRecord(frame));
+  }
   /// Stamp of a frame the map holds (NaN if unknown), and a place's last and first visit.
   double stampOf(FrameIndex frame) const;
   double lastVisit(PlaceId id) const;
@@ -228,9 +234,9 @@ private:
   void auditFrame(const FrameRecord& frame, PlaceId previous, MapDecision& decision);
   /// Ends the audit; the run's frames no place keeps are released.
   void endAudit(MapDecision& decision);
-  /// Withdraws the audited closure (the split); false, with nothing changed, if a known place
-  /// would keep none of its kept members.
-  bool splitRun(MapDecision& decision);
+  /// Withdraws the audited closure (the split); changes nothing if a known place would keep
+  /// none of its kept members.
+  void splitRun(MapDecision& decision);
 
   MapParams params_;
   std::map<PlaceId, PlaceNode> places_;
