@@ -124,11 +124,25 @@ map_loop_audit_time: 0
 # the image x axis wraps (360 degree panorama)
 panorama_wrap: true
 
-# --- Runtime: input, tf, persistence
-# input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on image/compressed (formerly 'transport', still read); one of: raw, compressed
-image_transport: "raw"
+# --- Runtime: frame skipping, mode, database
 # process one frame in n [count]; range 1 .. 1e+06
 process_every_n: 1
+# mapping: frames build the map; localization: each frame is only recognised (best place, or unknown below map_join_threshold) on the map of the database, which is opened read-only; ~set_mode switches; one of: mapping, localization
+mode: "mapping"
+# SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)
+database: "$ROS_HOME/omni_topo_slam/map.db"
+# start a new map: an existing database is renamed to <name>-<UTC time>.db beside it, nothing is deleted
+new_map: false
+# localise on the database without writing it
+read_only: false
+# size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09
+database_max_mb: 0
+# each kept member (every representative) is stored with a JPEG picture this wide, for ~get_place_image (0 = no pictures) [px]; range 0 .. 4096
+thumbnail_width: 320
+
+# --- Node (ROS): input, tf, map services, diagnostics
+# input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on image/compressed (formerly 'transport', still read); one of: raw, compressed
+image_transport: "raw"
 # process at most this many frames per second of image stamps, skipping the others (0 = no bound) [Hz]; range 0 .. 1000
 max_rate_hz: 0
 # frames waiting for the worker; the oldest is dropped [count]; range 1 .. 1000
@@ -141,22 +155,10 @@ base_frame: ""
 tf_timeout: 0.1
 # tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' without tf, for rviz to follow (empty = none)
 place_frame: "topo_slam_place"
-# mapping: frames build the map; localization: each frame is only recognised (best place, or unknown below map_join_threshold) on the map of the database, which is opened read-only; ~set_mode switches; one of: mapping, localization
-mode: "mapping"
-# SQLite map file, continued if it exists; $ROS_HOME is ROS's home folder (ROS_HOME, else .ros in the home folder), ~ the home folder (empty = memory only: the map is lost at exit)
-database: "$ROS_HOME/omni_topo_slam/map.db"
-# start a new map: an existing database is renamed to <name>-<UTC time>.db beside it, nothing is deleted
-new_map: false
-# localise on the database without writing it
-read_only: false
-# size the database may grow to, then it is treated as a full disk (0 = no bound) [MB]; range 0 .. 1e+09
-database_max_mb: 0
 # ~save_map and ~load_map read and write only in this folder (relative paths are taken in it); $ROS_HOME and ~ as for database
 map_folder: "$ROS_HOME/omni_topo_slam"
 # ~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)
 allow_any_path: false
-# each kept member (every representative) is stored with a JPEG picture this wide, for ~get_place_image (0 = no pictures) [px]; range 0 .. 4096
-thumbnail_width: 320
 # /diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound) [Hz]; range 0 .. 1000
 diagnostics_min_rate_hz: 1
 # /diagnostics is WARN while images arrive faster than this (0 = no bound) [Hz]; range 0 .. 1e+06

@@ -5,7 +5,6 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
-#include <type_traits>
 
 #include <yaml-cpp/yaml.h>
 
@@ -139,37 +138,43 @@ void paramFromString(const std::string& key, const std::string& text, GtmGroupin
     badValue(key, text, "one of: region, all");
 }
 
-namespace
-{
-double asNumber(bool)
-{
-  return NAN;
-}
-double asNumber(int v)
-{
-  return v;
-}
-double asNumber(double v)
-{
-  return v;
-}
-double asNumber(const std::string&)
-{
-  return NAN;
-}
-double asNumber(GtmThreshold)
-{
-  return NAN;
-}
-double asNumber(GtmAdjacency)
-{
-  return NAN;
-}
-double asNumber(GtmGrouping)
+double paramToNumber(bool)
 {
   return NAN;
 }
 
+double paramToNumber(int v)
+{
+  return v;
+}
+
+double paramToNumber(double v)
+{
+  return v;
+}
+
+double paramToNumber(const std::string&)
+{
+  return NAN;
+}
+
+double paramToNumber(GtmThreshold)
+{
+  return NAN;
+}
+
+double paramToNumber(GtmAdjacency)
+{
+  return NAN;
+}
+
+double paramToNumber(GtmGrouping)
+{
+  return NAN;
+}
+
+namespace
+{
 std::string joined(const std::vector<std::string>& items)
 {
   std::string out;
@@ -179,37 +184,25 @@ std::string joined(const std::vector<std::string>& items)
 }
 }  // namespace
 
+void checkParam(const ParamInfo& info, double number, const std::string& text)
+{
+  if (!std::isnan(number) && (number < info.min || number > info.max))
+  {
+    throw std::invalid_argument(std::string("parameter '") + info.key + "' = " + text + " is out of range [" +
+                                paramToString(info.min) + ", " + paramToString(info.max) + "] (" + info.doc + ")");
+  }
+  if (!info.choices.empty() && std::find(info.choices.begin(), info.choices.end(), text) == info.choices.end())
+    throw std::invalid_argument(std::string("parameter '") + info.key + "' = '" + text +
+                                "' is not one of: " + joined(info.choices));
+}
+
 void validate(const Params& params)
 {
-  visitParams(params, [](const ParamInfo& info, const auto& value) {
-    const double number = asNumber(value);
-    if (!std::isnan(number) && (number < info.min || number > info.max))
-    {
-      throw std::invalid_argument(std::string("parameter '") + info.key + "' = " + paramToString(value) +
-                                  " is out of range [" + paramToString(info.min) + ", " + paramToString(info.max) +
-                                  "] (" + info.doc + ")");
-    }
-    if (!info.choices.empty())
-    {
-      const std::string text = paramToString(value);
-      bool allowed = false;
-      for (const auto& choice : info.choices)
-        allowed = allowed || choice == text;
-      if (!allowed)
-        throw std::invalid_argument(std::string("parameter '") + info.key + "' = '" + text +
-                                    "' is not one of: " + joined(info.choices));
-    }
-  });
+  checkParamRanges(params);
   if (params.map.recompute_threshold > params.map.join_threshold)
     throw std::invalid_argument(
         "parameter 'map_recompute_threshold' (" + paramToString(params.map.recompute_threshold) +
         ") must not exceed 'map_join_threshold' (" + paramToString(params.map.join_threshold) + ")");
-  if (params.runtime.diagnostics_max_rate_hz > 0.0 &&
-      params.runtime.diagnostics_max_rate_hz < params.runtime.diagnostics_min_rate_hz)
-    throw std::invalid_argument("parameter 'diagnostics_max_rate_hz' (" +
-                                paramToString(params.runtime.diagnostics_max_rate_hz) +
-                                ") must not be below 'diagnostics_min_rate_hz' (" +
-                                paramToString(params.runtime.diagnostics_min_rate_hz) + ") unless it is 0");
   if (params.runtime.mode == "localization" && params.runtime.database.empty())
     throw std::invalid_argument(
         "parameter 'mode' is localization but 'database' is empty: localisation needs the "
@@ -218,66 +211,54 @@ void validate(const Params& params)
     throw std::invalid_argument(
         "parameters 'mode' localization and 'new_map' exclude each other: a new map is "
         "empty, there is nothing to localise on");
-  if (params.runtime.map_frame.empty() != params.runtime.base_frame.empty())
-    throw std::invalid_argument("parameters 'map_frame' and 'base_frame' must be set together");
 }
 
-std::vector<std::string> paramKeys()
+void printParam(const ParamInfo& info, const std::string& text, std::ostream& os)
 {
-  std::vector<std::string> keys;
-  Params params;
-  visitParams(params, [&keys](const ParamInfo& info, const auto&) { keys.emplace_back(info.key); });
-  return keys;
+  os << "  " << info.key << " = " << text;
+  if (*info.unit && std::string(info.unit) != "bool" && std::string(info.unit) != "text")
+    os << " [" << info.unit << "]";
+  os << "\n";
 }
 
-void printParams(const Params& params, std::ostream& os)
+void writeParamYaml(const ParamInfo& info, const std::string& text, bool quoted, const std::string& section,
+                    std::ostream& os)
 {
-  visitParams(params, [&os](const ParamInfo& info, const auto& value) {
-    os << "  " << info.key << " = " << paramToString(value);
-    if (*info.unit && std::string(info.unit) != "bool" && std::string(info.unit) != "text")
-      os << " [" << info.unit << "]";
-    os << "\n";
-  });
+  if (!section.empty())
+    os << "\n# --- " << section << "\n";
+  os << "# " << info.doc;
+  const std::string unit = info.unit;
+  if (!unit.empty() && unit != "bool" && unit != "text")
+    os << " [" << unit << "]";
+  if (std::isfinite(info.min))
+    os << "; range " << paramToString(info.min) << " .. " << paramToString(info.max);
+  if (!info.choices.empty())
+    os << "; one of: " << joined(info.choices);
+  os << "\n" << info.key << ": " << (quoted ? "\"" + text + "\"" : text) << "\n";
 }
 
 void writeParamsYaml(const Params& params, std::ostream& os)
 {
   // A section comment before the first key of each group.
-  const std::map<std::string, const char*> sections = {
+  const std::map<std::string, std::string> sections = {
     { "feature_width", "Features: MSER regions described by upright SIFT" },
     { "segmentation_enabled", "Segmentation: JSEG colour-texture regions" },
     { "match_max_distance", "Matching: FLANN KD-tree over 128-D SIFT descriptors" },
     { "gtm_enabled", "Outlier rejection: Graph Transformation Matching" },
     { "verify_enabled", "Panoramic verification: one azimuth shift (the heading change) up to parallax" },
     { "map_join_threshold", "Topological map (Valgren's representatives)" },
-    { "image_transport", "Runtime: input, tf, persistence" },
+    { "process_every_n", "Runtime: frame skipping, mode, database" },
   };
   os << "# omni_topo_slam parameters: every key, its default, unit and meaning.\n"
         "# Load into the node's private namespace (launch/topo_slam.launch does) or pass to\n"
         "# topo_slam_offline --config. Regenerate with: topo_slam_offline --dump-config\n";
-  visitParams(params, [&](const ParamInfo& info, const auto& value) {
-    if (const auto it = sections.find(info.key); it != sections.end())
-      os << "\n# --- " << it->second << "\n";
-    os << "# " << info.doc;
-    const std::string unit = info.unit;
-    if (!unit.empty() && unit != "bool" && unit != "text")
-      os << " [" << unit << "]";
-    if (std::isfinite(info.min))
-      os << "; range " << paramToString(info.min) << " .. " << paramToString(info.max);
-    if (!info.choices.empty())
-      os << "; one of: " << joined(info.choices);
-    std::string text = paramToString(value);
-    if constexpr (std::is_same_v<std::decay_t<decltype(value)>, std::string>)
-      text = "\"" + text + "\"";
-    os << "\n" << info.key << ": " << text << "\n";
-  });
+  writeParamsYamlEntries(params, sections, os);
 }
 
 const std::vector<RenamedParam>& renamedParams()
 {
-  // Old key -> new key (doc/ros_guide.md, "Renamed parameters", lists the same).
+  // Old key -> new key (doc/ros_guide.md, "Renamed parameters", lists the same and the node's).
   static const std::vector<RenamedParam> renamed = {
-    { "transport", "image_transport" },
     { "mser_delta", "feature_mser_delta" },
     { "mser_min_area", "feature_mser_min_area" },
     { "mser_max_area", "feature_mser_max_area" },
@@ -314,7 +295,7 @@ const std::vector<RenamedParam>& renamedParams()
   return renamed;
 }
 
-void loadParamsYaml(const std::string& path, Params& params)
+ParamTexts readParamTexts(const std::string& path, const std::vector<RenamedParam>& renamed)
 {
   YAML::Node root;
   try
@@ -326,10 +307,10 @@ void loadParamsYaml(const std::string& path, Params& params)
     throw std::runtime_error("cannot read parameter file '" + path + "': " + e.what());
   }
   if (root.IsNull())
-    return;
+    return {};
   if (!root.IsMap())
     throw std::invalid_argument("parameter file '" + path + "' is not a map of key: value");
-  for (const RenamedParam& r : renamedParams())
+  for (const RenamedParam& r : renamed)
   {
     const YAML::Node old_node = root[r.old_key];
     if (!old_node)
@@ -344,27 +325,29 @@ void loadParamsYaml(const std::string& path, Params& params)
       root[r.new_key] = old_node;
     root.remove(r.old_key);
   }
-  Params updated = params;
-  std::size_t known = 0;
-  visitParams(updated, [&](const ParamInfo& info, auto& value) {
-    const YAML::Node node = root[info.key];
-    if (!node)
-      return;
-    ++known;
-    if (!node.IsScalar())
-      throw std::invalid_argument(std::string("parameter '") + info.key + "' in '" + path + "' is not a single value");
-    paramFromString(info.key, node.Scalar(), value);
-  });
-  if (known != root.size())
+  ParamTexts texts;
+  for (const auto& entry : root)
   {
-    const auto keys = paramKeys();
-    for (const auto& entry : root)
-    {
-      const auto key = entry.first.as<std::string>();
-      if (std::find(keys.begin(), keys.end(), key) == keys.end())
-        throw std::invalid_argument("unknown parameter '" + key + "' in '" + path + "'");
-    }
+    const auto key = entry.first.as<std::string>();
+    if (!entry.second.IsScalar())
+      throw std::invalid_argument("parameter '" + key + "' in '" + path + "' is not a single value");
+    texts[key] = entry.second.Scalar();
   }
+  return texts;
+}
+
+void refuseUnknownParams(const ParamTexts& texts, const std::string& path)
+{
+  if (!texts.empty())
+    throw std::invalid_argument("unknown parameter '" + texts.begin()->first + "' in '" + path + "'");
+}
+
+void loadParamsYaml(const std::string& path, Params& params)
+{
+  ParamTexts texts = readParamTexts(path, renamedParams());
+  Params updated = params;
+  takeParamTexts(texts, updated);
+  refuseUnknownParams(texts, path);
   params = updated;
 }
 

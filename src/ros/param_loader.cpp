@@ -39,17 +39,17 @@ namespace
 /// The old key of a renamed parameter, or nullptr.
 const char* oldKeyOf(const std::string& key)
 {
-  for (const auto& r : omni_topo_slam::renamedParams())
+  for (const auto& r : renamedConfigParams())
     if (key == r.new_key)
       return r.old_key;
   return nullptr;
 }
-}  // namespace
 
-omni_topo_slam::Params readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated)
+/// Reads every parameter of `registry` (Params or NodeParams) present in `pnh`'s namespace.
+template <class R>
+void readRegistry(const ros::NodeHandle& pnh, R& registry, std::vector<std::string>* deprecated)
 {
-  omni_topo_slam::Params params;
-  omni_topo_slam::visitParams(params, [&](const omni_topo_slam::ParamInfo& info, auto& field) {
+  visitParams(registry, [&](const omni_topo_slam::ParamInfo& info, auto& field) {
     XmlRpc::XmlRpcValue value;
     const bool has_new = pnh.getParam(info.key, value);
     if (const char* old_key = oldKeyOf(info.key))
@@ -75,8 +75,16 @@ omni_topo_slam::Params readParams(const ros::NodeHandle& pnh, std::vector<std::s
       return;  // keeps the struct default
     omni_topo_slam::paramFromString(info.key, xmlRpcToString(info.key, value), field);
   });
-  omni_topo_slam::validate(params);
-  return params;
+}
+}  // namespace
+
+NodeConfig readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated)
+{
+  NodeConfig config;
+  readRegistry(pnh, config.params, deprecated);
+  readRegistry(pnh, config.node, deprecated);
+  validate(config);
+  return config;
 }
 
 std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
@@ -85,7 +93,8 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
   if (!ros::param::getParamNames(names))
     return {};
   const std::string prefix = pnh.getNamespace() + "/";
-  const std::vector<std::string> keys = omni_topo_slam::paramKeys();
+  const std::vector<std::string> keys = configKeys();
+  const auto& renamed = renamedConfigParams();
   std::vector<std::string> unknown;
   for (const auto& name : names)
   {
@@ -94,7 +103,6 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
     const std::string key = name.substr(prefix.size());
     if (key.find('/') != std::string::npos)
       continue;  // a nested namespace
-    const auto& renamed = omni_topo_slam::renamedParams();
     if (std::find(keys.begin(), keys.end(), key) == keys.end() &&
         std::none_of(renamed.begin(), renamed.end(), [&](const auto& r) { return key == r.old_key; }))
       unknown.push_back(name);
@@ -102,13 +110,13 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh)
   return unknown;
 }
 
-omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh)
+NodeConfig loadParams(const ros::NodeHandle& pnh)
 {
-  omni_topo_slam::Params params;
+  NodeConfig config;
   std::vector<std::string> deprecated;
   try
   {
-    params = readParams(pnh, &deprecated);
+    config = readParams(pnh, &deprecated);
   }
   catch (const std::invalid_argument& e)
   {
@@ -116,17 +124,17 @@ omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh)
     throw;
   }
   std::ostringstream echo;
-  omni_topo_slam::printParams(params, echo);
+  printConfig(config, echo);
   ROS_INFO("%s: parameters in effect:\n%s", pnh.getNamespace().c_str(), echo.str().c_str());
   for (const auto& old_key : deprecated)
-    for (const auto& r : omni_topo_slam::renamedParams())
+    for (const auto& r : renamedConfigParams())
       if (old_key == r.old_key)
         ROS_WARN("%s: parameter '%s' is deprecated and read as '%s': rename it (launch argument %s:=...)",
                  pnh.getNamespace().c_str(), r.old_key, r.new_key, r.new_key);
   for (const auto& name : unknownParams(pnh))
     ROS_WARN("%s: unknown parameter '%s' is ignored (see config/default.yaml for the known keys)",
              pnh.getNamespace().c_str(), name.c_str());
-  return params;
+  return config;
 }
 
 }  // namespace omni_topo_slam_ros

@@ -159,10 +159,10 @@ void routeCoreLogToRosconsole()
   });
 }
 
-/// The live parameters of a dynamic_reconfigure config (cfg/TopoSlam.cfg) written over `params`.
-void applyConfig(const omni_topo_slam::TopoSlamConfig& config, omni_topo_slam::Params& params)
+/// The live parameters of a dynamic_reconfigure config (cfg/TopoSlam.cfg) written over `target`.
+void applyConfig(const omni_topo_slam::TopoSlamConfig& config, NodeConfig& target)
 {
-  auto& m = params.map;
+  auto& m = target.params.map;
   m.join_threshold = config.map_join_threshold;
   m.recompute_threshold = config.map_recompute_threshold;
   m.loop_consistency = config.map_loop_consistency;
@@ -170,15 +170,15 @@ void applyConfig(const omni_topo_slam::TopoSlamConfig& config, omni_topo_slam::P
   m.loop_min_coverage = config.map_loop_min_coverage;
   m.member_anchor = config.map_member_anchor;
   m.established_gap = config.map_established_gap;
-  params.runtime.process_every_n = config.process_every_n;
-  params.runtime.max_rate_hz = config.max_rate_hz;
+  target.params.runtime.process_every_n = config.process_every_n;
+  target.node.max_rate_hz = config.max_rate_hz;
 }
 
-/// The dynamic_reconfigure config of the live parameters in `params`.
-omni_topo_slam::TopoSlamConfig configOf(const omni_topo_slam::Params& params)
+/// The dynamic_reconfigure config of the live parameters in `source`.
+omni_topo_slam::TopoSlamConfig configOf(const NodeConfig& source)
 {
   omni_topo_slam::TopoSlamConfig config = omni_topo_slam::TopoSlamConfig::__getDefault__();
-  const auto& m = params.map;
+  const auto& m = source.params.map;
   config.map_join_threshold = m.join_threshold;
   config.map_recompute_threshold = m.recompute_threshold;
   config.map_loop_consistency = m.loop_consistency;
@@ -186,34 +186,44 @@ omni_topo_slam::TopoSlamConfig configOf(const omni_topo_slam::Params& params)
   config.map_loop_min_coverage = m.loop_min_coverage;
   config.map_member_anchor = m.member_anchor;
   config.map_established_gap = m.established_gap;
-  config.process_every_n = params.runtime.process_every_n;
-  config.max_rate_hz = params.runtime.max_rate_hz;
+  config.process_every_n = source.params.runtime.process_every_n;
+  config.max_rate_hz = source.node.max_rate_hz;
   return config;
 }
 
-/// "key old -> new" for every parameter whose text differs, joined by ", " ("" if none).
-std::string changedParams(const omni_topo_slam::Params& before, const omni_topo_slam::Params& after)
+/// Every parameter of a registry (Params or NodeParams) as "key" and text, in order.
+template <class R>
+std::vector<std::pair<std::string, std::string>> textsOf(const R& registry)
 {
-  std::vector<std::string> old_values;
-  omni_topo_slam::visitParams(before, [&](const omni_topo_slam::ParamInfo&, const auto& value) {
-    old_values.push_back(omni_topo_slam::paramToString(value));
+  std::vector<std::pair<std::string, std::string>> texts;
+  visitParams(registry, [&](const omni_topo_slam::ParamInfo& info, const auto& value) {
+    texts.emplace_back(info.key, omni_topo_slam::paramToString(value));
   });
+  return texts;
+}
+
+/// "key old -> new" for every parameter whose text differs, joined by ", " ("" if none).
+std::string changedParams(const NodeConfig& before, const NodeConfig& after)
+{
+  auto old_values = textsOf(before.params);
+  auto new_values = textsOf(after.params);
+  for (auto& entry : textsOf(before.node))
+    old_values.push_back(std::move(entry));
+  for (auto& entry : textsOf(after.node))
+    new_values.push_back(std::move(entry));
   std::string changes;
-  std::size_t i = 0;
-  omni_topo_slam::visitParams(after, [&](const omni_topo_slam::ParamInfo& info, const auto& value) {
-    const std::string now = omni_topo_slam::paramToString(value);
-    if (now != old_values[i])
-      changes += concat(changes.empty() ? "" : ", ", info.key, " ", old_values[i], " -> ", now);
-    ++i;
-  });
+  for (std::size_t i = 0; i < new_values.size(); ++i)
+    if (new_values[i].second != old_values[i].second)
+      changes += concat(changes.empty() ? "" : ", ", new_values[i].first, " ", old_values[i].second, " -> ",
+                        new_values[i].second);
   return changes;
 }
 
 /// The resolved name of the input topic for the chosen transport.
-std::string inputTopic(const ros::NodeHandle& nh, const omni_topo_slam::Params& params)
+std::string inputTopic(const ros::NodeHandle& nh, const NodeParams& node)
 {
   const std::string base = nh.resolveName("image");
-  return params.runtime.image_transport == "compressed" ? base + "/compressed" : base;
+  return node.image_transport == "compressed" ? base + "/compressed" : base;
 }
 }  // namespace
 
@@ -224,16 +234,16 @@ std::string inputTopic(const ros::NodeHandle& nh, const omni_topo_slam::Params& 
 TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   : nh_(nh)
   , pnh_(pnh)
-  , params_(loadParams(pnh))
-  , map_folder_(expandPath(params_.runtime.map_folder))
-  , image_topic_(inputTopic(nh, params_))
-  , rate_throttle_(params_.runtime.max_rate_hz)
-  , diagnostics_min_rate_(params_.runtime.diagnostics_min_rate_hz)
-  , diagnostics_max_rate_(params_.runtime.diagnostics_max_rate_hz > 0.0 ? params_.runtime.diagnostics_max_rate_hz
-                                                                        : std::numeric_limits<double>::infinity())
+  , config_(loadParams(pnh))
+  , map_folder_(expandPath(config_.node.map_folder))
+  , image_topic_(inputTopic(nh, config_.node))
+  , rate_throttle_(config_.node.max_rate_hz)
+  , diagnostics_min_rate_(config_.node.diagnostics_min_rate_hz)
+  , diagnostics_max_rate_(config_.node.diagnostics_max_rate_hz > 0.0 ? config_.node.diagnostics_max_rate_hz
+                                                                     : std::numeric_limits<double>::infinity())
   , input_rate_(diagnostic_updater::FrequencyStatusParam(&diagnostics_min_rate_, &diagnostics_max_rate_), "input rate")
-  , frame_delay_(diagnostic_updater::TimeStampStatusParam(-1.0, params_.runtime.diagnostics_max_delay), "frame delay")
-  , queue_(static_cast<std::size_t>(params_.runtime.queue_size))
+  , frame_delay_(diagnostic_updater::TimeStampStatusParam(-1.0, config_.node.diagnostics_max_delay), "frame delay")
+  , queue_(static_cast<std::size_t>(config_.node.queue_size))
   , warnings_(kWarnPeriod)
   , it_(nh)
   , diagnostics_(nh, pnh, pnh.getNamespace())
@@ -241,22 +251,22 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   routeCoreLogToRosconsole();
   try
   {
-    omni_topo_slam::validate(params_);
+    validate(config_);
   }
   catch (const std::invalid_argument& e)
   {
     ROS_FATAL("%s: invalid configuration: %s", pnh_.getNamespace().c_str(), e.what());
     throw;
   }
-  localizing_ = params_.runtime.mode == "localization";
+  localizing_ = config_.params.runtime.mode == "localization";
   openSession();
 
-  if (!params_.runtime.map_frame.empty())
+  if (!config_.node.map_frame.empty())
   {
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
   }
-  if (!params_.runtime.place_frame.empty())
+  if (!config_.node.place_frame.empty())
     place_broadcaster_ = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
   advertise();
   last_image_time_ = Clock::now();
@@ -268,7 +278,7 @@ TopoSlamRos::TopoSlamRos(ros::NodeHandle nh, ros::NodeHandle pnh)
         "to the map or the database (~set_mode mapping extends it)",
         pnh_.getNamespace().c_str(), session_->databasePath().c_str(), session_->map().numPlaces());
   ROS_INFO("%s: listening on %s (%s); %s", pnh_.getNamespace().c_str(), image_topic_.c_str(),
-           params_.runtime.image_transport.c_str(),
+           config_.node.image_transport.c_str(),
            session_->hasDatabase() ? concat("map database '", session_->databasePath(), "'",
                                             session_->databaseReadOnly() ? " (read-only)" : "")
                                          .c_str()
@@ -319,10 +329,10 @@ TopoSlamRos::~TopoSlamRos()
 void TopoSlamRos::openSession()
 {
   omni_topo_slam::SessionOptions options;
-  options.database = expandPath(params_.runtime.database);
-  options.read_only = params_.runtime.read_only;
+  options.database = expandPath(config_.params.runtime.database);
+  options.read_only = config_.params.runtime.read_only;
   options.localization = localizing_;
-  options.database_max_mb = params_.runtime.database_max_mb;
+  options.database_max_mb = config_.params.runtime.database_max_mb;
   options.session_stamp = ros::WallTime::now().toSec();
   const std::string& path = options.database;
   if (path.empty())
@@ -331,21 +341,21 @@ void TopoSlamRos::openSession()
         "%s: no database (~database is empty): the map is kept in memory only and lost when the node "
         "stops; ~save_map saves it",
         pnh_.getNamespace().c_str());
-    session_ = std::make_unique<omni_topo_slam::MapSession>(params_, options);
+    session_ = std::make_unique<omni_topo_slam::MapSession>(config_.params, options);
     return;
   }
   try
   {
     std::error_code ec;
-    if (params_.runtime.new_map && (options.read_only || options.localization))
+    if (config_.params.runtime.new_map && (options.read_only || options.localization))
       throw std::runtime_error("new_map and read_only are both set: a new map needs a database to write");
-    if (params_.runtime.new_map && fs::exists(path, ec))
+    if (config_.params.runtime.new_map && fs::exists(path, ec))
     {
       const std::string aside = setDatabaseAside(path, std::time(nullptr));
       ROS_INFO("%s: new_map: moved the old database '%s' aside to '%s'", pnh_.getNamespace().c_str(), path.c_str(),
                aside.c_str());
     }
-    session_ = std::make_unique<omni_topo_slam::MapSession>(params_, options);
+    session_ = std::make_unique<omni_topo_slam::MapSession>(config_.params, options);
     continueFrameIndices();
     if (session_->continued())
       ROS_INFO("%s: continuing the map of '%s': %zu places, %zu frames", pnh_.getNamespace().c_str(), path.c_str(),
@@ -387,7 +397,7 @@ void TopoSlamRos::advertise()
   // from the values loaded above, so that dynparam get and rqt_reconfigure show the node's own.
   reconfigure_ =
       std::make_unique<dynamic_reconfigure::Server<omni_topo_slam::TopoSlamConfig>>(reconfigure_mutex_, pnh_);
-  reconfigure_->updateConfig(configOf(params_));
+  reconfigure_->updateConfig(configOf(config_));
   reconfigure_->setCallback(
       [this](omni_topo_slam::TopoSlamConfig& config, std::uint32_t level) { reconfigure(config, level); });
 
@@ -397,7 +407,7 @@ void TopoSlamRos::advertise()
   diagnostics_timer_ =
       nh_.createSteadyTimer(ros::WallDuration(kDiagnosticsPeriod), &TopoSlamRos::diagnosticsTimer, this);
 
-  if (params_.runtime.image_transport == "compressed")
+  if (config_.node.image_transport == "compressed")
     compressed_sub_ = nh_.subscribe(image_topic_, kSubscriberQueue, &TopoSlamRos::compressedCallback, this);
   else
     image_sub_ = it_.subscribe("image", kSubscriberQueue, &TopoSlamRos::imageCallback, this,
@@ -450,7 +460,7 @@ std::optional<TopoSlamRos::FrameIndex> TopoSlamRos::admit(const std_msgs::Header
   {
     // Under the lock: dynamic_reconfigure changes both (reconfigure()).
     std::lock_guard<std::mutex> lock(input_mutex_);
-    if (frame % params_.runtime.process_every_n != 0 || !rate_throttle_.admit(stamp))
+    if (frame % config_.params.runtime.process_every_n != 0 || !rate_throttle_.admit(stamp))
       return std::nullopt;
   }
   return frame;
@@ -515,7 +525,7 @@ std::optional<omni_topo_slam::Pose2D> TopoSlamRos::lookupPose(const ros::Time& s
 {
   if (!tf_buffer_)
     return std::nullopt;
-  const auto& rt = params_.runtime;
+  const auto& rt = config_.node;
   // Wait in wall time: with a paused simulated clock a ROS-time timeout would never expire.
   const auto deadline = Clock::now() + std::chrono::duration<double>(rt.tf_timeout);
   std::string error;
@@ -556,7 +566,7 @@ void TopoSlamRos::localizeFrame(const QueuedFrame& frame)
     query = session_->pipeline().query(frame.input.image, kLocalizationRanked);
     if (query.ok)
     {
-      event = localizationToMsg(query, params_.map.join_threshold, frame.header, frame.input.frame,
+      event = localizationToMsg(query, config_.params.map.join_threshold, frame.header, frame.input.frame,
                                 msBetween(start, Clock::now()), rejected_, dropped_);
       place_changed = event.place != localized_place_;
       localized_place_ = event.place;
@@ -595,7 +605,7 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   }
   frame.input.pose = lookupPose(frame.header.stamp, frame.input.frame);
   // Encoded outside the lock; stored if the frame becomes a kept member.
-  std::vector<unsigned char> thumbnail = thumbnailJpeg(frame.input.image, params_.runtime.thumbnail_width);
+  std::vector<unsigned char> thumbnail = thumbnailJpeg(frame.input.image, config_.params.runtime.thumbnail_width);
   const bool want_debug = debug_pub_.getNumSubscribers() > 0;
   omni_topo_slam::SessionFrame processed;
   omni_topo_slam::FrameDetails details;
@@ -678,7 +688,7 @@ omni_topo_slam::TopologicalMap TopoSlamRos::mapMsg(const omni_topo_slam::MapSnap
                                                    omni_topo_slam::PlaceId current) const
 {
   std_msgs::Header header;
-  header.frame_id = params_.runtime.map_frame;
+  header.frame_id = config_.node.map_frame;
   if (!snapshot.frames.empty())
     header.stamp = timeToMsg(snapshot.frames.back().stamp);
   return mapToMsg(snapshot, current, header);
@@ -698,8 +708,7 @@ void TopoSlamRos::publishMap()
     msg = mapMsg(snapshot, current);
     version = map_version_;
     if (place_broadcaster_)
-      place_tf =
-          placeTransform(snapshot, current, params_.runtime.map_frame, params_.runtime.place_frame, ros::Time::now());
+      place_tf = placeTransform(snapshot, current, config_.node.map_frame, config_.node.place_frame, ros::Time::now());
     if (want_markers)
     {
       // Stamp 0: rviz draws the markers with the latest transform of their frame.
@@ -747,8 +756,8 @@ bool TopoSlamRos::getCurrentPlace(omni_topo_slam::GetCurrentPlace::Request&,
     res.success = false;
     res.place = omni_topo_slam::kNoPlace;
     res.similarity = localized_similarity_;
-    res.message = concat("unknown: the last frame matched no place at map_join_threshold ", params_.map.join_threshold,
-                         " (mode localization)");
+    res.message = concat("unknown: the last frame matched no place at map_join_threshold ",
+                         config_.params.map.join_threshold, " (mode localization)");
     return true;
   }
   const omni_topo_slam::PlaceNode* place = map.place(currentPlace());
@@ -794,7 +803,7 @@ bool TopoSlamRos::queryPlace(omni_topo_slam::QueryPlace::Request& req, omni_topo
   const std::size_t max_results =
       req.max_results == 0 ? kDefaultQueryResults : static_cast<std::size_t>(req.max_results);
   std::lock_guard<std::mutex> lock(map_mutex_);
-  queryToMsg(session_->pipeline().query(converted.image, max_results), params_.map.join_threshold, res);
+  queryToMsg(session_->pipeline().query(converted.image, max_results), config_.params.map.join_threshold, res);
   return true;
 }
 
@@ -812,7 +821,7 @@ bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam:
 {
   res.success = false;
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
   if (problem.empty())
     problem = pathProblem(path, false);
   if (!problem.empty())
@@ -845,7 +854,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
   if (problem.empty())
     problem = pathProblem(path, true);
   if (!problem.empty())
@@ -862,7 +871,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   omni_topo_slam::SessionLoad loaded;
   try
   {
-    loaded = session_->load(path, req.read_only || params_.runtime.read_only, ros::WallTime::now().toSec());
+    loaded = session_->load(path, req.read_only || config_.params.runtime.read_only, ros::WallTime::now().toSec());
   }
   catch (const std::exception& e)
   {
@@ -949,7 +958,7 @@ bool TopoSlamRos::getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req,
   for (const auto& f : snapshot.frames)
     if (f.frame == place.representative)
       res.image.header.stamp = timeToMsg(f.stamp);
-  res.image.header.frame_id = params_.runtime.map_frame;
+  res.image.header.frame_id = config_.node.map_frame;
   res.success = true;
   return true;
 }
@@ -1080,31 +1089,31 @@ void TopoSlamRos::reconfigure(omni_topo_slam::TopoSlamConfig& config, std::uint3
 {
   if (level == 0)
     return;  // nothing differs from the values in force (a plain read of the config)
-  // This callback is the only writer of params_ and the server serialises it: reading needs no lock.
-  omni_topo_slam::Params next = params_;
+  // This callback is the only writer of config_ and the server serialises it: reading needs no lock.
+  NodeConfig next = config_;
   applyConfig(config, next);
-  const std::string changes = changedParams(params_, next);
+  const std::string changes = changedParams(config_, next);
   try
   {
-    omni_topo_slam::validate(next);  // the ranges and cross-checks of the start-up
+    validate(next);  // the ranges and cross-checks of the start-up
     // Between two frames, as ~reset and ~set_mode: the worker holds the lock for a whole frame.
     std::lock_guard<std::mutex> lock(map_mutex_);
-    session_->setMapParams(next.map);
-    params_.map = next.map;
+    session_->setMapParams(next.params.map);
+    config_.params.map = next.params.map;
   }
   catch (const std::invalid_argument& e)
   {
     ROS_WARN("%s: dynamic_reconfigure: refused %s: %s; the values in force stay", pnh_.getNamespace().c_str(),
              changes.c_str(), e.what());
-    config = configOf(params_);  // what the server stores and answers
+    config = configOf(config_);  // what the server stores and answers
     return;
   }
   {
     std::lock_guard<std::mutex> lock(input_mutex_);
-    if (next.runtime.max_rate_hz != params_.runtime.max_rate_hz)
-      rate_throttle_ = StampThrottle(next.runtime.max_rate_hz);
-    params_.runtime.process_every_n = next.runtime.process_every_n;
-    params_.runtime.max_rate_hz = next.runtime.max_rate_hz;
+    if (next.node.max_rate_hz != config_.node.max_rate_hz)
+      rate_throttle_ = StampThrottle(next.node.max_rate_hz);
+    config_.params.runtime.process_every_n = next.params.runtime.process_every_n;
+    config_.node.max_rate_hz = next.node.max_rate_hz;
   }
   if (!changes.empty())
     ROS_INFO("%s: dynamic_reconfigure: %s", pnh_.getNamespace().c_str(), changes.c_str());
@@ -1128,7 +1137,7 @@ std::string TopoSlamRos::inputProblem() const
   const std::string kImage = "sensor_msgs/Image";
   const std::string kCompressed = "sensor_msgs/CompressedImage";
   const std::string suffix = "/compressed";
-  const bool compressed = params_.runtime.image_transport == "compressed";
+  const bool compressed = config_.node.image_transport == "compressed";
   const std::string base = compressed ? image_topic_.substr(0, image_topic_.size() - suffix.size()) : image_topic_;
   const std::string wanted = compressed ? kCompressed : kImage;
   const std::string type = typeOf(image_topic_);
@@ -1245,7 +1254,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
     status.mergeSummaryf(DiagnosticStatus::WARN,
                          "input rate %s on %s (diagnostics_min_rate_hz %g, diagnostics_max_rate_hz %g)",
                          rate.message == "Frequency too high." ? "too high" : "too low", image_topic_.c_str(),
-                         params_.runtime.diagnostics_min_rate_hz, params_.runtime.diagnostics_max_rate_hz);
+                         config_.node.diagnostics_min_rate_hz, config_.node.diagnostics_max_rate_hz);
   std::string rate_hz = "0";
   for (const auto& kv : rate.values)
     if (kv.key == "Actual frequency (Hz)")
@@ -1254,7 +1263,7 @@ void TopoSlamRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
   frame_delay_.run(delay);
   if (delay.level > DiagnosticStatus::OK && delay.message != "No data since last update.")
     status.mergeSummaryf(DiagnosticStatus::WARN, "frame stamps: %s (diagnostics_max_delay %g s)%s",
-                         delay.message.c_str(), params_.runtime.diagnostics_max_delay,
+                         delay.message.c_str(), config_.node.diagnostics_max_delay,
                          delay.message.find("past") != std::string::npos ? ": the node lags its input" : "");
   // Frames lost or waiting: the input outruns the pipeline.
   if (dropped_since > 0)

@@ -39,6 +39,7 @@
 #include "omni_topo_slam/core/stats.h"
 #include "omni_topo_slam/core/storage/map_json.h"
 #include "omni_topo_slam/ros/conversions.h"
+#include "omni_topo_slam/ros/node_params.h"
 #include "omni_topo_slam/ros/visualization.h"
 #include "omni_topo_slam/synth/synthetic_sequence.h"
 #include "omni_topo_slam/tools/command_line.h"
@@ -365,11 +366,16 @@ void writeCsvRow(std::ostream& os, const FrameResult& r, const StageTimes& times
 
 int run(const Options& o)
 {
-  Params params;
+  // The config is the node's (config/default.yaml): the core's keys and the node's. Of the node's,
+  // only map_frame and base_frame (the bag's tf) mean something here; all are validated as the
+  // node validates them.
+  omni_topo_slam_ros::NodeConfig config;
   if (!o.config.empty())
-    loadParamsYaml(o.config, params);
+    omni_topo_slam_ros::loadConfigYaml(o.config, config);
+  Params& params = config.params;
   if (o.every > 0)
     params.runtime.process_every_n = o.every;
+  omni_topo_slam_ros::validate(config);
   SessionOptions session_options;
   session_options.database = o.db;
   session_options.database_max_mb = params.runtime.database_max_mb;
@@ -392,8 +398,8 @@ int run(const Options& o)
   if (!o.bag.empty())
   {
     source = std::make_unique<BagSource>(o.bag, o.topic);
-    const std::string map_frame = o.map_frame.empty() ? params.runtime.map_frame : o.map_frame;
-    const std::string base_frame = o.base_frame.empty() ? params.runtime.base_frame : o.base_frame;
+    const std::string map_frame = o.map_frame.empty() ? config.node.map_frame : o.map_frame;
+    const std::string base_frame = o.base_frame.empty() ? config.node.base_frame : o.base_frame;
     if (map_frame.empty() != base_frame.empty())
       throw omni_topo_slam_tools::UsageError("give both --map-frame and --base-frame (or neither)");
     if (!map_frame.empty())
@@ -556,7 +562,7 @@ int main(int argc, char** argv)
   return cli.run(argc, argv, [&](const omni_topo_slam_tools::po::variables_map& vm) {
     if (vm.count("dump-config"))
     {
-      writeParamsYaml(Params{}, std::cout);
+      omni_topo_slam_ros::writeConfigYaml(omni_topo_slam_ros::NodeConfig{}, std::cout);
       return 0;
     }
     checkOptions(options, vm);

@@ -29,6 +29,7 @@
 #include "omni_topo_slam/eval/map_plot.h"
 #include "omni_topo_slam/eval/metrics.h"
 #include "omni_topo_slam/eval/sweeps.h"
+#include "omni_topo_slam/ros/node_params.h"
 #include "omni_topo_slam/synth/synthetic_sequence.h"
 
 using namespace omni_topo_slam;
@@ -919,7 +920,13 @@ int main(int argc, char** argv)
     const Options o = parseArgs(argc, argv);
     Params base;
     if (!o.config.empty())
-      loadParamsYaml(o.config, base);
+    {
+      // A node configuration (config/default.yaml): the node's keys are read (a typo is still
+      // refused) and not used.
+      omni_topo_slam_ros::NodeConfig config;
+      omni_topo_slam_ros::loadConfigYaml(o.config, config);
+      base = config.params;
+    }
     for (const auto& [k, v] : o.sets)
       setParam(base, k, v);
     setLogSink([](LogLevel level, const std::string& m) {

@@ -1,4 +1,5 @@
-// The parameter registry, config/default.yaml and validation agree.
+// The parameter registry, config/default.yaml and validation agree. config/default.yaml holds the
+// keys of the core's registry and of the node's (ros/node_params.h, tested in test_node_params.cpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 
 #include "omni_topo_slam/core/log.h"
 #include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/ros/node_params.h"
 
 using namespace omni_topo_slam;
 
@@ -29,21 +31,42 @@ std::string writeTemp(const std::string& name, const std::string& text)
 }
 }  // namespace
 
-TEST(Params, DefaultYamlHoldsExactlyTheRegistryKeysInOrder)
+TEST(Params, DefaultYamlHoldsExactlyTheKeysOfBothRegistriesInOrder)
 {
-  EXPECT_EQ(yamlKeys(kDefaultYaml), paramKeys());
+  // The core's keys, then the node's: a key of the file that neither registry knows, or a key of
+  // either that the file lacks, fails here.
+  std::vector<std::string> keys = paramKeys<Params>();
+  const auto node_keys = paramKeys<omni_topo_slam_ros::NodeParams>();
+  ASSERT_FALSE(node_keys.empty());
+  keys.insert(keys.end(), node_keys.begin(), node_keys.end());
+  EXPECT_EQ(yamlKeys(kDefaultYaml), keys);
+  EXPECT_EQ(omni_topo_slam_ros::configKeys(), keys);
+}
+
+TEST(Params, DefaultYamlIsWhatDumpConfigWrites)
+{
+  std::ostringstream os;
+  omni_topo_slam_ros::writeConfigYaml(omni_topo_slam_ros::NodeConfig{}, os);
+  std::ifstream file(kDefaultYaml);
+  std::stringstream text;
+  text << file.rdbuf();
+  EXPECT_EQ(text.str(), os.str()) << "regenerate config/default.yaml with topo_slam_offline --dump-config";
 }
 
 TEST(Params, DefaultYamlValuesAreTheStructDefaults)
 {
-  Params from_yaml;
+  omni_topo_slam_ros::NodeConfig from_yaml;
   // Start from values that differ from every default so that each key must be read.
-  from_yaml.features.width = 333;
-  from_yaml.map.join_threshold = 0.99;
-  from_yaml.gtm.threshold = GtmThreshold::Mean;
-  from_yaml.runtime.image_transport = "compressed";
-  loadParamsYaml(kDefaultYaml, from_yaml);
-  EXPECT_EQ(printed(from_yaml), printed(Params{}));
+  from_yaml.params.features.width = 333;
+  from_yaml.params.map.join_threshold = 0.99;
+  from_yaml.params.gtm.threshold = GtmThreshold::Mean;
+  from_yaml.node.image_transport = "compressed";
+  from_yaml.node.queue_size = 17;
+  omni_topo_slam_ros::loadConfigYaml(kDefaultYaml, from_yaml);
+  std::ostringstream read, defaults;
+  omni_topo_slam_ros::printConfig(from_yaml, read);
+  omni_topo_slam_ros::printConfig(omni_topo_slam_ros::NodeConfig{}, defaults);
+  EXPECT_EQ(read.str(), defaults.str());
 }
 
 TEST(Params, DefaultsAreValid)
@@ -70,10 +93,11 @@ TEST(Params, OutOfRangeValueNamesParameterAndRange)
   p.gtm.k = 0;
   EXPECT_THROW(validate(p), std::invalid_argument);
   p = Params{};
-  p.runtime.image_transport = "theora";
+  p.runtime.mode = "exploration";
   EXPECT_THROW(validate(p), std::invalid_argument);
   p = Params{};
-  p.runtime.map_frame = "map";  // without base_frame
+  p.runtime.mode = "localization";
+  p.runtime.database = "";  // localisation needs a database
   EXPECT_THROW(validate(p), std::invalid_argument);
 }
 
@@ -91,41 +115,9 @@ TEST(Params, YamlWithUnknownKeyOrBadValueIsRefusedAndLeavesParamsUnchanged)
   EXPECT_EQ(p.gtm.threshold, GtmThreshold::Mean);
 }
 
-TEST(Params, TheOldTransportKeyIsReadAsImageTransportWithAWarning)
-{
-  std::vector<std::string> warnings;
-  setLogSink([&warnings](LogLevel level, const std::string& message) {
-    if (level == LogLevel::Warn)
-      warnings.push_back(message);
-  });
-  Params p;
-  loadParamsYaml(writeTemp("old_key.yaml", "transport: compressed\n"), p);
-  EXPECT_EQ(p.runtime.image_transport, "compressed");
-  ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_NE(warnings[0].find("'transport'"), std::string::npos) << warnings[0];
-  EXPECT_NE(warnings[0].find("deprecated"), std::string::npos) << warnings[0];
-  EXPECT_NE(warnings[0].find("image_transport"), std::string::npos) << warnings[0];
-  // Both keys: the same value is accepted, two values are refused naming both.
-  Params same;
-  loadParamsYaml(writeTemp("both_same.yaml", "transport: compressed\nimage_transport: compressed\n"), same);
-  EXPECT_EQ(same.runtime.image_transport, "compressed");
-  Params both;
-  try
-  {
-    loadParamsYaml(writeTemp("both_differ.yaml", "transport: compressed\nimage_transport: raw\n"), both);
-    ADD_FAILURE() << "two values for one parameter were accepted";
-  }
-  catch (const std::invalid_argument& e)
-  {
-    EXPECT_NE(std::string(e.what()).find("'transport'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("'image_transport'"), std::string::npos) << e.what();
-  }
-  setLogSink(nullptr);
-}
-
 TEST(Params, EachStagesKeysShareItsPrefix)
 {
-  // The runtime keys (input, tf, persistence) and panorama_wrap, which every stage reads, have
+  // The runtime keys (frame skipping, mode, database) and panorama_wrap, which every stage reads, have
   // none; every other key names its stage.
   const std::vector<std::string> prefixes = { "feature_", "segmentation_", "match_", "gtm_", "verify_", "map_" };
   Params p;

@@ -8,7 +8,6 @@
 #include "omni_topo_slam/ros/param_loader.h"
 
 using namespace omni_topo_slam_ros;
-using omni_topo_slam::Params;
 
 namespace
 {
@@ -20,13 +19,15 @@ ros::NodeHandle freshNamespace(const std::string& name)
   return pnh;
 }
 
-/// Every parameter as text, in registry order.
-std::vector<std::string> asText(const Params& params)
+/// Every parameter of both registries as text, in order.
+std::vector<std::string> asText(const NodeConfig& config)
 {
   std::vector<std::string> out;
-  omni_topo_slam::visitParams(params, [&out](const omni_topo_slam::ParamInfo& info, const auto& value) {
+  const auto add = [&out](const omni_topo_slam::ParamInfo& info, const auto& value) {
     out.push_back(std::string(info.key) + "=" + omni_topo_slam::paramToString(value));
-  });
+  };
+  omni_topo_slam::visitParams(config.params, add);
+  visitParams(config.node, add);
   return out;
 }
 
@@ -48,7 +49,7 @@ std::string readError(const ros::NodeHandle& pnh)
 TEST(ReadParams, AnEmptyNamespaceGivesTheStructDefaults)
 {
   const ros::NodeHandle pnh = freshNamespace("empty");
-  EXPECT_EQ(asText(readParams(pnh)), asText(Params{}));
+  EXPECT_EQ(asText(readParams(pnh)), asText(NodeConfig{}));
 }
 
 TEST(ReadParams, EveryScalarTypeIsAccepted)
@@ -63,27 +64,43 @@ TEST(ReadParams, EveryScalarTypeIsAccepted)
   pnh.setParam("database", "maps/lab.db");
   pnh.setParam("map_join_threshold", 0.1);  // not exact in binary: must survive the text form
   pnh.setParam("map_recompute_threshold", 0.1);
-  const Params p = readParams(pnh);
+  pnh.setParam("tf_timeout", 1);  // int for a double of the node's
+  const NodeConfig config = readParams(pnh);
+  const omni_topo_slam::Params& p = config.params;
   EXPECT_EQ(p.features.mser_max_variation, 1.0);
   EXPECT_EQ(p.features.mser_delta, 7);
   EXPECT_FALSE(p.map.wrap);
   EXPECT_FALSE(p.features.equalize);
   EXPECT_EQ(p.gtm.threshold, omni_topo_slam::GtmThreshold::Mean);
-  EXPECT_EQ(p.runtime.image_transport, "compressed");
+  EXPECT_EQ(config.node.image_transport, "compressed");
+  EXPECT_EQ(config.node.tf_timeout, 1.0);
   EXPECT_EQ(p.runtime.database, "maps/lab.db");
   EXPECT_EQ(p.map.join_threshold, 0.1);
   EXPECT_EQ(p.map.recompute_threshold, 0.1);
   // Untouched keys keep their defaults.
-  EXPECT_EQ(p.matching.kdtree_trees, Params{}.matching.kdtree_trees);
+  EXPECT_EQ(p.matching.kdtree_trees, omni_topo_slam::Params{}.matching.kdtree_trees);
+  EXPECT_EQ(config.node.queue_size, NodeParams{}.queue_size);
 }
 
 TEST(ReadParams, OutOfRangeValuesNameTheParameterAndItsRange)
 {
   ros::NodeHandle pnh = freshNamespace("range");
   pnh.setParam("queue_size", 0);
-  const std::string error = readError(pnh);
+  std::string error = readError(pnh);
   EXPECT_NE(error.find("queue_size"), std::string::npos) << error;
   EXPECT_NE(error.find("[1, 1000]"), std::string::npos) << error;
+
+  pnh = freshNamespace("range_tf");
+  pnh.setParam("tf_timeout", -0.5);
+  error = readError(pnh);
+  EXPECT_NE(error.find("tf_timeout"), std::string::npos) << error;
+  EXPECT_NE(error.find("[0, 10]"), std::string::npos) << error;
+
+  pnh = freshNamespace("range_core");
+  pnh.setParam("map_join_threshold", 2.0);
+  error = readError(pnh);
+  EXPECT_NE(error.find("map_join_threshold"), std::string::npos) << error;
+  EXPECT_NE(error.find("[0, 1]"), std::string::npos) << error;
 }
 
 TEST(ReadParams, WrongTypesAndChoicesNameTheParameter)
@@ -116,8 +133,16 @@ TEST(ReadParams, CrossParameterRulesAreChecked)
 {
   ros::NodeHandle pnh = freshNamespace("cross");
   pnh.setParam("map_frame", "map");  // base_frame missing
-  const std::string error = readError(pnh);
+  std::string error = readError(pnh);
   EXPECT_NE(error.find("base_frame"), std::string::npos) << error;
+  pnh.setParam("base_frame", "base_link");
+  EXPECT_EQ(readError(pnh), "");
+  // A rule of the core's registry.
+  pnh = freshNamespace("cross_core");
+  pnh.setParam("map_recompute_threshold", 0.5);
+  pnh.setParam("map_join_threshold", 0.2);
+  error = readError(pnh);
+  EXPECT_NE(error.find("map_recompute_threshold"), std::string::npos) << error;
 }
 
 TEST(ReadParams, TheOldTransportKeyIsReadAsImageTransportAndReported)
@@ -125,12 +150,12 @@ TEST(ReadParams, TheOldTransportKeyIsReadAsImageTransportAndReported)
   ros::NodeHandle pnh = freshNamespace("renamed");
   pnh.setParam("transport", "compressed");
   std::vector<std::string> deprecated;
-  EXPECT_EQ(readParams(pnh, &deprecated).runtime.image_transport, "compressed");
+  EXPECT_EQ(readParams(pnh, &deprecated).node.image_transport, "compressed");
   EXPECT_EQ(deprecated, std::vector<std::string>{ "transport" });
   EXPECT_TRUE(unknownParams(pnh).empty());
   // Beside the new key: the same value is fine, another one is refused naming both keys.
   pnh.setParam("image_transport", "compressed");
-  EXPECT_EQ(readParams(pnh).runtime.image_transport, "compressed");
+  EXPECT_EQ(readParams(pnh).node.image_transport, "compressed");
   pnh.setParam("image_transport", "raw");
   const std::string error = readError(pnh);
   EXPECT_NE(error.find("'transport'"), std::string::npos) << error;
@@ -143,7 +168,7 @@ TEST(ReadParams, OldStageKeysAreReadAsTheirNewKeysAndReported)
   pnh.setParam("join_threshold", 0.2);
   pnh.setParam("mser_delta", 7);
   std::vector<std::string> deprecated;
-  const Params p = readParams(pnh, &deprecated);
+  const omni_topo_slam::Params p = readParams(pnh, &deprecated).params;
   EXPECT_DOUBLE_EQ(p.map.join_threshold, 0.2);
   EXPECT_EQ(p.features.mser_delta, 7);
   std::sort(deprecated.begin(), deprecated.end());
@@ -151,7 +176,7 @@ TEST(ReadParams, OldStageKeysAreReadAsTheirNewKeysAndReported)
   EXPECT_TRUE(unknownParams(pnh).empty());
   // Beside the new key: the same value is fine, another one is refused naming both keys.
   pnh.setParam("map_join_threshold", 0.2);
-  EXPECT_DOUBLE_EQ(readParams(pnh).map.join_threshold, 0.2);
+  EXPECT_DOUBLE_EQ(readParams(pnh).params.map.join_threshold, 0.2);
   pnh.setParam("map_join_threshold", 0.3);
   const std::string error = readError(pnh);
   EXPECT_NE(error.find("'join_threshold'"), std::string::npos) << error;
@@ -162,7 +187,9 @@ TEST(UnknownParams, ListsTyposButNotKnownKeysOrNestedNamespaces)
 {
   ros::NodeHandle pnh = freshNamespace("unknown");
   pnh.setParam("join_treshold", 0.2);
-  pnh.setParam("queue_size", 3);
+  pnh.setParam("queue_size", 3);     // the node's registry
+  pnh.setParam("gtm_k", 4);          // the core's
+  pnh.setParam("transport", "raw");  // an old key
   pnh.setParam("nested/whatever", 1);
   const std::vector<std::string> unknown = unknownParams(pnh);
   ASSERT_EQ(unknown.size(), 1u);
@@ -173,7 +200,7 @@ TEST(LoadParams, ReturnsWhatReadParamsReadsAndRethrowsItsErrors)
 {
   ros::NodeHandle pnh = freshNamespace("load");
   pnh.setParam("map_max_candidates", 3);
-  EXPECT_EQ(loadParams(pnh).map.max_candidates, 3);
+  EXPECT_EQ(loadParams(pnh).params.map.max_candidates, 3);
   pnh.setParam("map_max_candidates", -1);
   EXPECT_THROW(loadParams(pnh), std::invalid_argument);
 }

@@ -1,8 +1,8 @@
 // dynamic_reconfigure (run by reconfigure.test; the test starts the node, the launch file the
 // nodelet): ~set_parameters changes the live parameters of cfg/TopoSlam.cfg between frames, the
-// server starts from the node's own values and describes each parameter as the registry
-// (include/omni_topo_slam/core/params.h) does, a combination the registry refuses changes
-// nothing, and the nodelet serves the same.
+// server starts from the node's own values and describes each parameter as the registries
+// (include/omni_topo_slam/core/params.h, include/omni_topo_slam/ros/node_params.h) do, a
+// combination the registry refuses changes nothing, and the nodelet serves the same.
 #include <cmath>
 #include <csignal>
 #include <limits>
@@ -22,6 +22,7 @@
 
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/ros/conversions.h"
+#include "omni_topo_slam/ros/node_params.h"
 #include "test_support.h"
 
 using namespace omni_topo_slam_test;
@@ -47,15 +48,19 @@ struct Registered
   bool integer = false;
 };
 
+/// Every number parameter of the core's registry and of the node's, by key.
 std::map<std::string, Registered> registry()
 {
   std::map<std::string, Registered> out;
-  const omni_topo_slam::Params defaults;
-  omni_topo_slam::visitParams(defaults, [&](const omni_topo_slam::ParamInfo& info, const auto& value) {
+  const auto add = [&](const omni_topo_slam::ParamInfo& info, const auto& value) {
     using T = std::decay_t<decltype(value)>;
     if constexpr (std::is_same_v<T, int> || std::is_same_v<T, double>)
       out[info.key] = Registered{ info.doc, info.min, info.max, static_cast<double>(value), std::is_same_v<T, int> };
-  });
+  };
+  const omni_topo_slam::Params params;
+  const omni_topo_slam_ros::NodeParams node;
+  omni_topo_slam::visitParams(params, add);
+  omni_topo_slam_ros::visitParams(node, add);
   return out;
 }
 

@@ -11,9 +11,9 @@
 #include <visualization_msgs/MarkerArray.h>
 #include <yaml-cpp/yaml.h>
 
-#include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/ros/conversions.h"
 #include "omni_topo_slam/ros/messages.h"
+#include "omni_topo_slam/ros/node_params.h"
 #include "omni_topo_slam/ros/visualization.h"
 #include "test_support.h"
 
@@ -50,7 +50,7 @@ void forEachScalar(const YAML::Node& node, const std::function<void(const std::s
 TEST(RvizConfig, EveryFrameItNamesIsOneTheNodePublishesWithoutTf)
 {
   const YAML::Node config = rvizConfig();
-  const std::string place_frame = omni_topo_slam::Params{}.runtime.place_frame;
+  const std::string place_frame = omni_topo_slam_ros::NodeParams{}.place_frame;
   EXPECT_EQ(config["Visualization Manager"]["Global Options"]["Fixed Frame"].as<std::string>(),
             omni_topo_slam_ros::kDefaultMarkerFrame);
   int frames = 0;
@@ -68,7 +68,7 @@ TEST(RvizConfig, TheViewFollowsThePlaceFrameAndNothingIsPlacedForOneMap)
 {
   const YAML::Node config = rvizConfig();
   const YAML::Node view = config["Visualization Manager"]["Views"]["Current"];
-  EXPECT_EQ(view["Target Frame"].as<std::string>(), omni_topo_slam::Params{}.runtime.place_frame);
+  EXPECT_EQ(view["Target Frame"].as<std::string>(), omni_topo_slam_ros::NodeParams{}.place_frame);
   EXPECT_EQ(view["X"].as<double>(), 0.0);
   EXPECT_EQ(view["Y"].as<double>(), 0.0);
   for (const auto& display : config["Visualization Manager"]["Displays"])
@@ -103,7 +103,7 @@ TEST(PlaceFrame, WithoutTfTheFixedFrameExistsAndThePlaceFrameSitsAtTheCurrentPla
   ASSERT_TRUE(ros::service::waitForService(std::string(kNode) + "/get_map", ros::Duration(60)));
   tf2_ros::Buffer buffer;
   tf2_ros::TransformListener listener(buffer, nh);
-  const std::string place_frame = omni_topo_slam::Params{}.runtime.place_frame;
+  const std::string place_frame = omni_topo_slam_ros::NodeParams{}.place_frame;
   const std::string fixed = omni_topo_slam_ros::kDefaultMarkerFrame;
   // Before any frame: the fixed frame exists (rviz's "Fixed Frame [map] does not exist").
   ASSERT_TRUE(spinUntil([&] { return buffer._frameExists(fixed); }, std::chrono::seconds(20)))

@@ -1,6 +1,6 @@
 /**
  * @file params.h
- * @brief Every parameter of omni_topo_slam, declared once.
+ * @brief Every parameter of omni_topo_slam's core, declared once.
  *
  * Each stage's parameter struct lives with its stage (FeatureParams in features/mser_sift.h,
  * JsegParams in segmentation/jseg.h, MatchParams in matching/descriptor_index.h, GtmParams in
@@ -11,12 +11,19 @@
  * range; the YAML loader, the ROS parameter loader,
  * the start-up echo, validation and the test that compares config/default.yaml with the structs
  * all walk that one list.
+ *
+ * The keys only the node reads (input topic, queue, tf, rate bound, map services, diagnostics)
+ * are the ROS layer's, described the same way in ros/node_params.h. The templates below
+ * (checkParamRanges, paramKeys, printParams, writeParamsYamlEntries, takeParamTexts) serve any
+ * struct that has a visitParams() overload, so both registries share them.
  */
 #pragma once
 
 #include <limits>
+#include <map>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "omni_topo_slam/core/features/mser_sift.h"
@@ -29,30 +36,20 @@
 namespace omni_topo_slam
 {
 /**
- * @brief How frames reach the pipeline and where the map is kept. Each field is one parameter of
- * the registry; its key (in the comment), unit, meaning and range are in visitParams() below.
+ * @brief What both front ends (the node and topo_slam_offline) read around the pipeline: frame
+ * skipping, the mode, the database and its pictures. Each field is one parameter of the registry;
+ * its key (in the comment), unit, meaning and range are in visitParams() below. The node's own
+ * keys are in ros/node_params.h.
  */
 struct RuntimeParams
 {
-  std::string image_transport = "raw";                       ///< image_transport
   int process_every_n = 1;                                   ///< process_every_n
-  double max_rate_hz = 0.0;                                  ///< max_rate_hz
-  int queue_size = 5;                                        ///< queue_size
-  std::string map_frame = "";                                ///< map_frame
-  std::string base_frame = "";                               ///< base_frame
-  double tf_timeout = 0.1;                                   ///< tf_timeout
-  std::string place_frame = "topo_slam_place";               ///< place_frame
   std::string mode = "mapping";                              ///< mode
   std::string database = "$ROS_HOME/omni_topo_slam/map.db";  ///< database
   bool new_map = false;                                      ///< new_map
   bool read_only = false;                                    ///< read_only
   double database_max_mb = 0.0;                              ///< database_max_mb
-  std::string map_folder = "$ROS_HOME/omni_topo_slam";       ///< map_folder
-  bool allow_any_path = false;                               ///< allow_any_path
   int thumbnail_width = 320;                                 ///< thumbnail_width
-  double diagnostics_min_rate_hz = 1.0;                      ///< diagnostics_min_rate_hz
-  double diagnostics_max_rate_hz = 0.0;                      ///< diagnostics_max_rate_hz
-  double diagnostics_max_delay = 2.0;                        ///< diagnostics_max_delay
 };
 
 /** @brief All parameters. */
@@ -82,7 +79,7 @@ struct ParamInfo
  * @brief Calls `visit(const ParamInfo&, T& field)` for every parameter, in YAML order.
  * T is bool, int, double, std::string, GtmThreshold, GtmAdjacency or GtmGrouping. Works on const and non-const Params.
  */
-template <class P, class Visitor>
+template <class P, class Visitor, std::enable_if_t<std::is_same_v<std::remove_const_t<P>, Params>, int> = 0>
 void visitParams(P& p, Visitor&& visit)
 {
   constexpr double inf = std::numeric_limits<double>::infinity();
@@ -276,28 +273,7 @@ void visitParams(P& p, Visitor&& visit)
         p.map.loop_audit_time);
   visit(ParamInfo{ "panorama_wrap", "bool", "the image x axis wraps (360 degree panorama)" }, p.map.wrap);
   // Runtime
-  visit(ParamInfo{ "image_transport",
-                   "text",
-                   "input: raw reads sensor_msgs/Image on image, compressed reads sensor_msgs/CompressedImage on "
-                   "image/compressed (formerly 'transport', still read)",
-                   -inf,
-                   inf,
-                   { "raw", "compressed" } },
-        p.runtime.image_transport);
   visit(ParamInfo{ "process_every_n", "count", "process one frame in n", 1, 1e6 }, p.runtime.process_every_n);
-  visit(ParamInfo{ "max_rate_hz", "Hz",
-                   "process at most this many frames per second of image stamps, skipping the others (0 = no bound)",
-                   0.0, 1000.0 },
-        p.runtime.max_rate_hz);
-  visit(ParamInfo{ "queue_size", "count", "frames waiting for the worker; the oldest is dropped", 1, 1000 },
-        p.runtime.queue_size);
-  visit(ParamInfo{ "map_frame", "text", "tf frame of place poses (empty = no tf)" }, p.runtime.map_frame);
-  visit(ParamInfo{ "base_frame", "text", "robot frame looked up in map_frame" }, p.runtime.base_frame);
-  visit(ParamInfo{ "tf_timeout", "s", "wait for a transform at a frame's stamp", 0.0, 10.0 }, p.runtime.tf_timeout);
-  visit(ParamInfo{ "place_frame", "text",
-                   "tf frame broadcast (latched, /tf_static) at the current place, child of map_frame or of 'map' "
-                   "without tf, for rviz to follow (empty = none)" },
-        p.runtime.place_frame);
   visit(ParamInfo{ "mode",
                    "text",
                    "mapping: frames build the map; localization: each frame is only recognised (best place, or "
@@ -319,31 +295,11 @@ void visitParams(P& p, Visitor&& visit)
   visit(ParamInfo{ "database_max_mb", "MB",
                    "size the database may grow to, then it is treated as a full disk (0 = no bound)", 0.0, 1e9 },
         p.runtime.database_max_mb);
-  visit(ParamInfo{ "map_folder", "text",
-                   "~save_map and ~load_map read and write only in this folder (relative paths are taken in it); "
-                   "$ROS_HOME and ~ as for database" },
-        p.runtime.map_folder);
-  visit(
-      ParamInfo{
-          "allow_any_path", "bool",
-          "~save_map and ~load_map may also use absolute paths outside map_folder (any file the node can write)" },
-      p.runtime.allow_any_path);
   visit(ParamInfo{ "thumbnail_width", "px",
                    "each kept member (every representative) is stored with a JPEG picture this wide, for "
                    "~get_place_image (0 = no pictures)",
                    0, 4096 },
         p.runtime.thumbnail_width);
-  visit(ParamInfo{ "diagnostics_min_rate_hz", "Hz",
-                   "/diagnostics is WARN while images arrive slower than this (stamps' clock; 0 = no bound)", 0.0,
-                   1000.0 },
-        p.runtime.diagnostics_min_rate_hz);
-  visit(ParamInfo{ "diagnostics_max_rate_hz", "Hz",
-                   "/diagnostics is WARN while images arrive faster than this (0 = no bound)", 0.0, 1e6 },
-        p.runtime.diagnostics_max_rate_hz);
-  visit(ParamInfo{ "diagnostics_max_delay", "s",
-                   "/diagnostics is WARN when a frame is processed more than this after its stamp (the node lags)",
-                   0.01, 3600.0 },
-        p.runtime.diagnostics_max_delay);
 }
 
 /** @brief A parameter that was renamed: its old key is still read, with a warning, unless the new key is set too. */
@@ -354,9 +310,10 @@ struct RenamedParam
 };
 
 /**
- * @brief Every renamed parameter: "transport" is now "image_transport", and the keys of each
- * stage share one prefix (feature_, segmentation_, match_, gtm_, verify_, map_): "mser_delta" is
- * now "feature_mser_delta", "join_threshold" "map_join_threshold" ... (doc/ros_guide.md).
+ * @brief Every renamed parameter of the core: the keys of each stage share one prefix (feature_,
+ * segmentation_, match_, gtm_, verify_, map_): "mser_delta" is now "feature_mser_delta",
+ * "join_threshold" "map_join_threshold" ... (doc/ros_guide.md). The node's ("transport") are in
+ * ros/node_params.h.
  */
 const std::vector<RenamedParam>& renamedParams();
 
@@ -378,20 +335,110 @@ void paramFromString(const std::string& key, const std::string& text, GtmThresho
 void paramFromString(const std::string& key, const std::string& text, GtmAdjacency& v);
 void paramFromString(const std::string& key, const std::string& text, GtmGrouping& v);
 
+/// A value as a number for the range check: itself for int and double, NaN for the others.
+double paramToNumber(bool v);
+double paramToNumber(int v);
+double paramToNumber(double v);
+double paramToNumber(const std::string& v);
+double paramToNumber(GtmThreshold v);
+double paramToNumber(GtmAdjacency v);
+double paramToNumber(GtmGrouping v);
+
+/// One value against its description: `number` (NaN: not a number) within [info.min, info.max],
+/// `text` one of info.choices if there are any.
+/// @throws std::invalid_argument naming info.key and its allowed range or choices.
+void checkParam(const ParamInfo& info, double number, const std::string& text);
+
+/// checkParam() for every parameter of a registry (Params, or the node's NodeParams).
 /// @throws std::invalid_argument naming the first parameter out of range and its allowed range.
+template <class R>
+void checkParamRanges(const R& registry)
+{
+  visitParams(registry, [](const ParamInfo& info, const auto& value) {
+    checkParam(info, paramToNumber(value), paramToString(value));
+  });
+}
+
+/// The ranges of every parameter (checkParamRanges), then the rules between parameters.
+/// @throws std::invalid_argument naming the first parameter out of range and its allowed range,
+/// or the rule broken and its parameters.
 void validate(const Params& params);
 
-/// Every key, in order.
-std::vector<std::string> paramKeys();
+/// Every key of a registry (Params, or the node's NodeParams), in order.
+template <class R = Params>
+std::vector<std::string> paramKeys()
+{
+  std::vector<std::string> keys;
+  const R registry{};
+  visitParams(registry, [&keys](const ParamInfo& info, const auto&) { keys.emplace_back(info.key); });
+  return keys;
+}
 
-/// Writes one line per parameter: key = value [unit].
-void printParams(const Params& params, std::ostream& os);
+/// One line of printParams(): key = value [unit].
+void printParam(const ParamInfo& info, const std::string& text, std::ostream& os);
 
-/// Writes a commented flat YAML file of every parameter (how config/default.yaml is made).
+/// Writes one line per parameter of a registry: key = value [unit].
+template <class R>
+void printParams(const R& registry, std::ostream& os)
+{
+  visitParams(registry,
+              [&os](const ParamInfo& info, const auto& value) { printParam(info, paramToString(value), os); });
+}
+
+/// One entry of writeParamsYamlEntries(): `# doc [unit]; range ..` then `key: value` (a string
+/// value in quotes), after a section comment if `section` is not empty.
+void writeParamYaml(const ParamInfo& info, const std::string& text, bool quoted, const std::string& section,
+                    std::ostream& os);
+
+/// Writes every parameter of a registry as commented flat YAML, with a section comment before each
+/// key of `sections` (first key -> title).
+template <class R>
+void writeParamsYamlEntries(const R& registry, const std::map<std::string, std::string>& sections, std::ostream& os)
+{
+  visitParams(registry, [&](const ParamInfo& info, const auto& value) {
+    const auto it = sections.find(info.key);
+    writeParamYaml(info, paramToString(value), std::is_same_v<std::decay_t<decltype(value)>, std::string>,
+                   it == sections.end() ? std::string() : it->second, os);
+  });
+}
+
+/// Writes a commented flat YAML file of every parameter of the core (the first part of
+/// config/default.yaml; ros/node_params.h's writeConfigYaml() adds the node's).
 void writeParamsYaml(const Params& params, std::ostream& os);
 
-/// Applies a flat YAML file over `params` (keys absent from the file keep their value). A renamed
-/// key is read as its new key, with a warning through the core's log.
+/// The scalar texts of a flat YAML parameter file, by key.
+using ParamTexts = std::map<std::string, std::string>;
+
+/**
+ * @brief Reads a flat YAML parameter file. An old key of `renamed` is read as its new key, with a
+ * warning through the core's log.
+ * @throws std::invalid_argument for a file that is not a map of single values, or an old key given
+ * beside its new key with another value; std::runtime_error for I/O.
+ */
+ParamTexts readParamTexts(const std::string& path, const std::vector<RenamedParam>& renamed);
+
+/// Parses into `registry` (Params, or the node's NodeParams) the text of each of its keys present
+/// in `texts`, and removes those from `texts`.
+/// @throws std::invalid_argument naming the key for a text that is not of its type.
+template <class R>
+void takeParamTexts(ParamTexts& texts, R& registry)
+{
+  visitParams(registry, [&texts](const ParamInfo& info, auto& value) {
+    const auto it = texts.find(info.key);
+    if (it == texts.end())
+      return;
+    paramFromString(info.key, it->second, value);
+    texts.erase(it);
+  });
+}
+
+/// @throws std::invalid_argument "unknown parameter" naming a key of `texts` and `path`, if any is left.
+void refuseUnknownParams(const ParamTexts& texts, const std::string& path);
+
+/// Applies a flat YAML file of the core's keys over `params` (keys absent from the file keep
+/// their value). A renamed key is read as its new key, with a warning through the core's log. A
+/// file with the node's keys too (config/default.yaml) is read by ros/node_params.h's
+/// loadConfigYaml().
 /// @throws std::invalid_argument for unknown keys, bad values or a renamed key given beside its
 /// new key with another value; std::runtime_error for I/O.
 void loadParamsYaml(const std::string& path, Params& params);

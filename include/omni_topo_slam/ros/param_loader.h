@@ -1,6 +1,7 @@
 /**
  * @file param_loader.h
- * @brief Reads the core's parameter registry (visitParams) from a ROS private namespace.
+ * @brief Reads a node configuration (ros/node_params.h: the core's registry, core/params.h, and
+ * the node's) from a ROS private namespace.
  */
 #pragma once
 
@@ -11,6 +12,7 @@
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "omni_topo_slam/core/params.h"
+#include "omni_topo_slam/ros/node_params.h"
 
 namespace omni_topo_slam_ros
 {
@@ -22,18 +24,18 @@ namespace omni_topo_slam_ros
 std::string xmlRpcToString(const std::string& key, const XmlRpc::XmlRpcValue& value);
 
 /**
- * @brief Reads every registry parameter present in `pnh`'s namespace over the struct defaults
- * (any scalar type: an integer for a double parameter, 0/1 for a boolean ...) and validates the
- * result. A renamed parameter's old key (omni_topo_slam::renamedParams) is read as its new key
- * when that is not set. Nothing is printed.
+ * @brief Reads every parameter of both registries present in `pnh`'s namespace over the struct
+ * defaults (any scalar type: an integer for a double parameter, 0/1 for a boolean ...) and
+ * validates the result (validate(const NodeConfig&)). A renamed parameter's old key
+ * (renamedConfigParams) is read as its new key when that is not set. Nothing is printed.
  * @param deprecated if given, receives the old keys that were found
  * @throws std::invalid_argument naming the parameter and its allowed range or type, or an old key
  * and its new key set to different values.
  */
-omni_topo_slam::Params readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated = nullptr);
+NodeConfig readParams(const ros::NodeHandle& pnh, std::vector<std::string>* deprecated = nullptr);
 
 /**
- * @brief Parameters in `pnh`'s namespace that the registry does not know (typos), as resolved
+ * @brief Parameters in `pnh`'s namespace that neither registry knows (typos), as resolved
  * names. Nested namespaces below it (e.g. a nodelet's own) are not reported.
  */
 std::vector<std::string> unknownParams(const ros::NodeHandle& pnh);
@@ -43,6 +45,6 @@ std::vector<std::string> unknownParams(const ros::NodeHandle& pnh);
  * key and one per unknown parameter. On an invalid value: ROS_FATAL naming it and its allowed range, then rethrows.
  * @throws std::invalid_argument as readParams()
  */
-omni_topo_slam::Params loadParams(const ros::NodeHandle& pnh);
+NodeConfig loadParams(const ros::NodeHandle& pnh);
 
 }  // namespace omni_topo_slam_ros

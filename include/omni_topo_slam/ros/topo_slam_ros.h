@@ -13,8 +13,8 @@
  * - dynamic_reconfigure (~set_parameters, cfg/TopoSlam.cfg) changes the map's thresholds the
  *   same way, under that mutex, so a change takes effect between two frames, never inside one;
  *   ~process_every_n and ~max_rate_hz change under the input lock and apply to the next image.
- *   The server holds each value to its range; a change the registry's validation (params.h)
- *   refuses (recompute_threshold above join_threshold) is refused whole, with a warning, and the
+ *   The server holds each value to its range; a change the registries' validation (params.h,
+ *   node_params.h) refuses (recompute_threshold above join_threshold) is refused whole, with a warning, and the
  *   server reports the values still in force.
  *
  * Frame indices: the index of a message is the number of image messages received before it,
@@ -67,6 +67,7 @@
 #include "omni_topo_slam/ros/frame_queue.h"
 #include "omni_topo_slam/ros/log_throttle.h"
 #include "omni_topo_slam/ros/messages.h"
+#include "omni_topo_slam/ros/node_params.h"
 
 namespace dynamic_reconfigure
 {
@@ -166,9 +167,10 @@ private:
 
   ros::NodeHandle nh_;
   ros::NodeHandle pnh_;
-  /// Loaded at start. The live ones change only in reconfigure(): params_.map under map_mutex_,
-  /// runtime.process_every_n and runtime.max_rate_hz under input_mutex_.
-  omni_topo_slam::Params params_;
+  /// Loaded at start: the core's parameters and the node's. The live ones change only in
+  /// reconfigure(): params.map under map_mutex_, params.runtime.process_every_n and
+  /// node.max_rate_hz under input_mutex_.
+  NodeConfig config_;
   std::string map_folder_;   ///< ~map_folder, expanded: where the map services may read and write
   std::string image_topic_;  ///< resolved input topic, for messages
 
@@ -187,7 +189,7 @@ private:
   /// Bumped when a load replaces the map: frames queued before belong to the old one.
   std::atomic<std::uint64_t> generation_{ 0 };
   std::atomic<bool> paused_{ false };
-  std::mutex input_mutex_;  ///< guards the fields below and params_.runtime's live ones
+  std::mutex input_mutex_;  ///< guards the fields below and config_'s live input ones
   double last_stamp_ = 0.0;
   Clock::time_point last_image_time_;
   StampThrottle rate_throttle_;  ///< ~max_rate_hz
