@@ -116,6 +116,20 @@ TEST(MapSession, ARestartedSessionContinuesTheMapWithFrameIndicesAfterIt)
   ASSERT_EQ(stored.frames.size(), kSteps.size());
   for (std::size_t i = 0; i < first_run.size(); ++i)
     EXPECT_EQ(framesOf(stored)[i], first_run[i]) << "frame " << i;  // the first session's frames keep their places
+  // The second session's revisits of scenes 0 and 1 close loops with the first session: each
+  // joins a place that holds a first-session frame of its scene.
+  for (std::size_t i = first_run.size(); i < kSteps.size(); ++i)
+  {
+    const int scene = kSteps[i].scene;
+    if (scene != 0 && scene != 1)
+      continue;
+    std::set<PlaceId> places_of_scene;
+    for (std::size_t j = 0; j < first_run.size(); ++j)
+      if (kSteps[j].scene == scene)
+        places_of_scene.insert(first_run[j].second);
+    EXPECT_EQ(places_of_scene.count(stored.frames[i].node), 1u)
+        << "frame " << i << " (scene " << scene << ") is in place " << stored.frames[i].node;
+  }
   // The session start is written once, with its stamp (session 0: the stamp of its first frame).
   EXPECT_EQ(test_support::rawSql(db, "SELECT id, started_stamp FROM sessions ORDER BY id"),
             (std::vector<std::vector<std::string>>{ { "0", "100.0" }, { "1", "5000.25" } }));

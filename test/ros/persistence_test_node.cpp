@@ -1,16 +1,16 @@
-// Persistence and start-up failures of topo_slam_node (run by persistence.test). The test starts
-// the node processes itself: a node restarted on its database continues the same map, a killed
-// node loses nothing it has published, and unusable databases or parameters stop the node with a
-// message naming the problem, the file untouched.
+// Persistence and start-up failures of topo_slam_node (run by persistence.test), what only the
+// node shows: its processes, signals, topics and services. The test starts the node processes
+// itself: a node restarted on its database continues the same map, a killed node loses nothing
+// it has published (its queue mid-stream included), SIGTERM closes the database cleanly, a full
+// database is reported in the events and the log while ~save_map elsewhere holds the map,
+// and unusable databases or parameters stop the node with a message naming the problem, the file
+// untouched. The session's own policy (continuing a map, what a kill keeps, a bounded database,
+// loops closed across sessions) is test/core/test_session.cpp's.
 #include <algorithm>
-#include <cmath>
 #include <csignal>
 #include <iostream>
-#include <limits>
 #include <map>
 #include <memory>
-#include <set>
-#include <sstream>
 
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
@@ -48,34 +48,6 @@ std::vector<sensor_msgs::Image> makeBag(const TempDir& dir, const std::string& n
   if (runTool("make_synthetic_bag", options) != 0)
     return {};
   return readImages(bag);
-}
-
-/// One row of make_synthetic_bag's ground truth CSV (frame,stamp_sec,x,y,yaw,lap).
-struct GroundTruth
-{
-  double x = 0.0;
-  double y = 0.0;
-  int lap = 0;
-};
-
-/// The ground truth CSV, indexed by the bag's frame index.
-std::vector<GroundTruth> readGroundTruth(const std::string& path)
-{
-  std::vector<GroundTruth> rows;
-  std::istringstream in(readText(path));
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line))
-  {
-    std::vector<std::string> cells;
-    std::istringstream fields(line);
-    for (std::string cell; std::getline(fields, cell, ',');)
-      cells.push_back(cell);
-    if (cells.size() != 6 || std::stoul(cells[0]) != rows.size())
-      return {};
-    rows.push_back({ std::stod(cells[2]), std::stod(cells[3]), std::stoi(cells[5]) });
-  }
-  return rows;
 }
 
 /// Spins until the node subscribes to `pub` and `events` hears the node's ~place; false after 20 s.
@@ -186,35 +158,6 @@ std::map<FrameIndex, int> assignment(const omni_topo_slam::TopologicalMap& map)
   return out;
 }
 
-/**
- * The frames of `a` and `b` in corresponding places, places matched one to one, greedily by the
- * number of frames they share: the same partition of the frames gives every frame, whatever the
- * place ids, and a place split in two loses the smaller part.
- */
-int framesInMatchingPlaces(const omni_topo_slam::TopologicalMap& a, const omni_topo_slam::TopologicalMap& b)
-{
-  const auto place_in_b = assignment(b);
-  std::map<std::pair<int, int>, int> shared;
-  for (const auto& [frame, place] : assignment(a))
-    if (place_in_b.count(frame))
-      ++shared[{ place, place_in_b.at(frame) }];
-  std::vector<std::pair<int, std::pair<int, int>>> pairs;
-  for (const auto& [places, count] : shared)
-    pairs.push_back({ count, places });
-  std::sort(pairs.rbegin(), pairs.rend());
-  std::set<int> matched_a, matched_b;
-  int frames = 0;
-  for (const auto& [count, places] : pairs)
-    if (matched_a.insert(places.first).second)
-    {
-      if (matched_b.insert(places.second).second)
-        frames += count;
-      else
-        matched_a.erase(places.first);
-    }
-  return frames;
-}
-
 void expectSameMap(const omni_topo_slam::TopologicalMap& a, const omni_topo_slam::TopologicalMap& b)
 {
   EXPECT_EQ(assignment(a), assignment(b));
@@ -313,8 +256,6 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
 
   // Restart on the database: every frame whose event arrived is there, in the same place; at most
   // the frame in flight (committed, then killed before its event) is there without an event.
-  omni_topo_slam::TopologicalMap resumed;
-  std::size_t restored_frames = 0;
   {
     NodeProcess node("persist_resume", kImageTopic, { "database:=" + db }, dir.file("resume.log"));
     ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("resume.log"));
@@ -322,7 +263,6 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
     for (const auto& event : received)
       EXPECT_EQ(placeOfFrame(restored, event.frame), event.place) << "frame " << event.frame;
     const std::vector<FrameIndex> stored = framesOf(restored);
-    restored_frames = stored.size();
     EXPECT_GE(stored.size(), received.size());
     EXPECT_LE(stored.size(), received.size() + 1);
     for (std::size_t k = 0; k < stored.size(); ++k)
@@ -330,121 +270,10 @@ TEST(Persistence, AKillMidStreamLosesAtMostTheFrameInFlight)
     ASSERT_EQ(restored.frames_processed, static_cast<std::int64_t>(stored.size()));
     const int next = static_cast<int>(restored.frames_processed);
     ASSERT_TRUE(play(node, images, next, n, next)) << readText(dir.file("resume.log"));
-    resumed = getMap(node);
-    ASSERT_EQ(resumed.frames_processed, n);
+    EXPECT_EQ(getMap(node).frames_processed, n);
     node.process().signal(SIGINT);
     EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("resume.log"));
   }
-
-  // The same frames in one uninterrupted run, in memory only.
-  omni_topo_slam::TopologicalMap uninterrupted;
-  {
-    NodeProcess node("persist_whole", kImageTopic, { "database:=" }, dir.file("whole.log"));
-    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("whole.log"));
-    ASSERT_TRUE(play(node, images, 0, n, 0)) << readText(dir.file("whole.log"));
-    uninterrupted = getMap(node);
-    node.process().signal(SIGINT);
-    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0);
-  }
-
-  // Tolerance: the same number of places within one, and at least 90 % of the frames in
-  // corresponding places (measured: 58 of 60 frames, 11 places against 10; a bit-identical map
-  // is not expected). A restart starts a new session: the first frame after it has no current
-  // place, is matched against the places ranked by the index rebuilt from the database, and if it
-  // has too few features (corridors at 512x155 has frames under min_features there) it opens a
-  // place of its own where the uninterrupted run kept it in the current one. That shifts every
-  // later place id by one, hence the comparison through a matching of places, not by id.
-  const int agreeing = framesInMatchingPlaces(resumed, uninterrupted);
-  std::cout << "killed after " << received.size() << " events, " << restored_frames
-            << " frames in the database; places " << resumed.places.size() << " resumed, "
-            << uninterrupted.places.size() << " uninterrupted; frames in "
-            << "corresponding places " << agreeing << "/" << n << std::endl;
-  EXPECT_LE(std::abs(static_cast<int>(resumed.places.size()) - static_cast<int>(uninterrupted.places.size())), 1);
-  EXPECT_GE(agreeing, 0.9 * n);
-}
-
-TEST(Persistence, ASecondSessionClosesLoopsWithTheFirst)
-{
-  constexpr int kEvery = 4;  // publish every 4th frame of each lap: ~180 frames per session
-  TempDir dir("persistence_sessions");
-  const std::vector<sensor_msgs::Image> images = makeBag(dir, "campus.bag", { "--world", "campus", "--laps", "2" });
-  const std::vector<GroundTruth> truth = readGroundTruth(dir.file("campus_groundtruth.csv"));
-  ASSERT_FALSE(images.empty());
-  ASSERT_EQ(truth.size(), images.size());
-  std::vector<int> lap[2];
-  for (std::size_t i = 0; i < images.size(); ++i)
-    if (truth[i].lap < 2 && i % kEvery == 0)
-      lap[truth[i].lap].push_back(static_cast<int>(i));
-  ASSERT_FALSE(lap[0].empty());
-  ASSERT_FALSE(lap[1].empty());
-  // The node numbers the frames it receives: frame k of the map is image shown[k] of the bag.
-  std::vector<int> shown = lap[0];
-  shown.insert(shown.end(), lap[1].begin(), lap[1].end());
-  const FrameIndex first_of_session_2 = static_cast<FrameIndex>(lap[0].size());
-
-  const std::string db = dir.file("map.db");
-  {
-    NodeProcess node("persist_session_1", kImageTopic, { "database:=" + db }, dir.file("session_1.log"));
-    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("session_1.log"));
-    ASSERT_TRUE(play(node, images, lap[0], 0)) << readText(dir.file("session_1.log"));
-    node.process().signal(SIGINT);
-    ASSERT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("session_1.log"));
-  }
-  omni_topo_slam::TopologicalMap map;
-  {
-    NodeProcess node("persist_session_2", kImageTopic, { "database:=" + db }, dir.file("session_2.log"));
-    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("session_2.log"));
-    ASSERT_TRUE(play(node, images, lap[1], first_of_session_2)) << readText(dir.file("session_2.log"));
-    map = getMap(node);
-    node.process().signal(SIGINT);
-    EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("session_2.log"));
-  }
-  ASSERT_EQ(map.frames_processed, static_cast<std::int64_t>(shown.size()));
-
-  std::set<int> sessions;
-  std::map<int, const omni_topo_slam::Place*> place_of_id;
-  for (const auto& place : map.places)
-  {
-    sessions.insert(place.session);
-    place_of_id[place.id] = &place;
-  }
-  EXPECT_EQ(sessions, (std::set<int>{ 0, 1 }));
-
-  // Session-2 frames in session-1 places, and those with a session-1 member within 10 m (a frame
-  // can join a place near one of its members only).
-  const auto distance = [&](FrameIndex f, FrameIndex g) {
-    const GroundTruth& p = truth[shown[f]];
-    const GroundTruth& q = truth[shown[g]];
-    return std::hypot(p.x - q.x, p.y - q.y);
-  };
-  int joined = 0;
-  int correct = 0;
-  std::ostringstream wrong;
-  for (const auto& [frame, id] : assignment(map))
-  {
-    const omni_topo_slam::Place& place = *place_of_id.at(id);
-    if (frame < first_of_session_2 || place.session != 0)
-      continue;
-    ++joined;
-    double nearest = std::numeric_limits<double>::infinity();
-    for (const FrameIndex member : place.members)
-      if (member < first_of_session_2)
-        nearest = std::min(nearest, distance(frame, member));
-    if (nearest <= 10.0)
-      ++correct;
-    else
-      wrong << " " << std::lround(nearest);
-  }
-  std::cout << "session 1: " << lap[0].size() << " frames, session 2: " << lap[1].size() << " frames; places "
-            << map.places.size() << "; session-2 frames in session-1 places " << joined << ", within 10 m " << correct
-            << "; the others' nearest session-1 member (m):" << wrong.str() << std::endl;
-  // Measured: 93 session-2 frames joined session-1 places, 77 of them (83 %) within 10 m, the
-  // others mostly 11-25 m away (places are long stretches of the route; a few are false loop
-  // closures). One node on both laps in one session gives the same figures (91 and 75, 82 %,
-  // topo_slam_offline --every 4): the session boundary costs nothing, the rate is the pipeline's
-  // revisit precision at this size. The floors leave a margin under the measurement.
-  EXPECT_GE(joined, 50);
-  EXPECT_GE(correct, 0.75 * joined);
 }
 
 TEST(Persistence, ASigtermMidStreamClosesTheDatabaseCleanlyWithEveryPublishedFrame)
