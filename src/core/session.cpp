@@ -27,6 +27,11 @@ bool sameFile(const std::string& a, const std::string& b)
 }
 }  // namespace
 
+std::string robotNameOf(const std::string& database)
+{
+  return fs::path(database).stem().string();
+}
+
 void restoreFrom(const MapStore& store, Pipeline& pipeline)
 {
   StoredMap stored = store.load();
@@ -57,7 +62,8 @@ std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, P
   return store;
 }
 
-MapSession::MapSession(const Params& params, const SessionOptions& options) : options_(options), pipeline_(params)
+MapSession::MapSession(const Params& params, const SessionOptions& options)
+  : options_(options), pipeline_(params), robot_(options.robot.empty() ? robotNameOf(options.database) : options.robot)
 {
   const std::string& path = options_.database;
   if (path.empty())
@@ -186,7 +192,9 @@ void MapSession::persist(const FrameResult& result, std::vector<unsigned char> t
       // representative later.
       if (!thumbnail.empty() && pipeline_.map().holdsFeatures(frame))
         thumbnails_[frame] = thumbnail;
-      store_->commitFrame(pipeline_.changeOf(result), &thumbnail, &thumbnails_);
+      FrameChange change = pipeline_.changeOf(result);
+      change.robot = robot_;
+      store_->commitFrame(change, &thumbnail, &thumbnails_);
       for (auto it = thumbnails_.begin(); it != thumbnails_.end();)
         it = pipeline_.map().holdsFeatures(it->first) ? std::next(it) : thumbnails_.erase(it);
     }

@@ -135,6 +135,54 @@ TEST(MapSession, ARestartedSessionContinuesTheMapWithFrameIndicesAfterIt)
             (std::vector<std::vector<std::string>>{ { "0", "100.0" }, { "1", "5000.25" } }));
 }
 
+TEST(MapSession, EverySessionRecordsItsRobotAndOldDatabasesWithoutRobotsStillLoad)
+{
+  TempFolder folder;
+  const std::string db = folder / "robot_a.db";
+  {
+    MapSession session(testParams(), onDatabase(db));  // no name given: the file's stem
+    EXPECT_EQ(session.robot(), "robot_a");
+    run(session, 0, 5);
+  }
+  SessionOptions options = onDatabase(db);
+  options.robot = "rover 2";
+  {
+    MapSession session(testParams(), options);
+    EXPECT_EQ(session.robot(), "rover 2");
+    run(session, 5, 9);
+  }
+  {
+    const StoredMap stored = MapStore(db, true, testParams().matching).load();
+    ASSERT_EQ(stored.sessions.size(), 2u);
+    EXPECT_EQ(stored.sessions[0].robot, "robot_a");
+    EXPECT_EQ(stored.sessions[1].robot, "rover 2");
+  }
+
+  // A database written before robots were recorded has no robot column: it loads (read-only,
+  // nothing written), knows no robot, and a writer adds the column without losing anything.
+  test_support::rawSql(db, "ALTER TABLE sessions DROP COLUMN robot", SQLITE_OPEN_READWRITE);
+  const MapSnapshot before = storedMap(db);
+  {
+    const StoredMap stored = MapStore(db, true, testParams().matching).load();
+    ASSERT_EQ(stored.sessions.size(), 2u);
+    EXPECT_EQ(stored.sessions[0].robot, "");
+    EXPECT_TRUE(test_support::rawSql(db, "SELECT 1 FROM pragma_table_info('sessions') WHERE name = 'robot'").empty());
+  }
+  options.robot = "rover 3";
+  {
+    MapSession session(testParams(), options);
+    EXPECT_EQ(session.map().numFrames(), 9u);
+    run(session, 9, 12);
+  }
+  const StoredMap stored = MapStore(db, true, testParams().matching).load();
+  ASSERT_EQ(stored.sessions.size(), 3u);
+  EXPECT_EQ(stored.sessions[0].robot, "");
+  EXPECT_EQ(stored.sessions[2].robot, "rover 3");
+  ASSERT_EQ(stored.snapshot.frames.size(), 12u);
+  for (std::size_t i = 0; i < before.frames.size(); ++i)
+    EXPECT_EQ(stored.snapshot.frames[i].node, before.frames[i].node) << "frame " << i;
+}
+
 // The helper of the kill test, run in a process of its own: processes the frames and dies by
 // SIGKILL without closing anything (a process killed by the OOM killer or kill -9).
 TEST(MapSession, DISABLED_KilledHelper)

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -73,6 +74,8 @@ struct FrameChange
   std::vector<FrameIndex> released;  ///< frames whose features no place keeps any more
   PlaceId next_place_id = 0;         ///< the id the next new place gets
   int session = 0;                   ///< the mapping session of the frame
+  /// The robot mapping that session ("" = unknown): recorded with the session if it names none yet.
+  std::string robot;
 };
 
 }  // namespace omni_topo_slam

@@ -47,6 +47,9 @@ struct SessionOptions
   /// When the first mapping session of a continued database starts (s), recorded with it;
   /// nullopt: the stamp of its first frame is recorded.
   std::optional<double> session_stamp;
+  /// The robot this session maps with, recorded with every session it starts; "" = the stem
+  /// of the database's file name ("" without a database).
+  std::string robot;
 };
 
 /** @brief What the database lacks of the map in memory, and why. */
@@ -129,6 +132,8 @@ public:
   FrameIndex nextFrameIndex() const;
   /// What the database lacks of the map in memory.
   const StoreHealth& health() const { return health_; }
+  /// The robot recorded with the sessions started here (SessionOptions::robot or its default).
+  const std::string& robot() const { return robot_; }
 
   // --- frames
   /**
@@ -215,6 +220,7 @@ private:
   /// database or with a map loaded read-only, those not stored yet while writes fail.
   Thumbnails thumbnails_;
   bool continued_ = false;
+  std::string robot_;
   std::string source_;
   bool source_read_only_ = false;
   bool mode_read_only_ = false;               ///< store_ is read-only for localisation, not because of read_only
@@ -238,5 +244,8 @@ std::unique_ptr<MapStore> loadMapFile(const std::string& path, bool read_only, P
  * @throws std::runtime_error naming the file and what is wrong with its content
  */
 void restoreFrom(const MapStore& store, Pipeline& pipeline);
+
+/// The default robot name of a database: its file name without folder and extension.
+std::string robotNameOf(const std::string& database);
 
 }  // namespace omni_topo_slam

@@ -9,9 +9,13 @@
  *       'application' = 'omni_topo_slam/map', 'schema_version' = '1', and 'next_place_id' (the id
  *       the next new place gets: ids of places absorbed into others are not reused; absent in
  *       older files, where it is one more than the largest stored id).
- *   sessions(id INTEGER PRIMARY KEY, started_stamp REAL)
+ *   sessions(id INTEGER PRIMARY KEY, started_stamp REAL, robot TEXT)
  *       one row per mapping session (the map's session number); the stamp (s) is NULL when
- *       unknown (a map saved from memory).
+ *       unknown (a map saved from memory), the robot (the name of the robot that mapped it, see
+ *       MapSession and mergeMaps) NULL when unknown. `robot` was added after version 1 without a
+ *       new version number, as `thumbnails` was: a writer adds the column to older files
+ *       (ALTER TABLE), readers of files without it know no robot, and builds that predate it
+ *       ignore it.
  *   places(id INTEGER PRIMARY KEY, representative, min_similarity, label, session,
  *          has_pose, x, y, yaw)
  *       one row per place: R (a frame index), N_R, the user label ('' if none), the session that
@@ -148,6 +152,14 @@ constexpr const char* kDeleteUnkeptThumbnails =
     "DELETE FROM thumbnails WHERE frame NOT IN (SELECT frame FROM features)";
 constexpr const char* kSelectThumbnail = "SELECT jpeg FROM thumbnails WHERE frame = ?";
 constexpr const char* kSelectThumbnails = "SELECT frame, jpeg FROM thumbnails ORDER BY frame";
+constexpr const char* kHasRobotColumn =
+    "SELECT EXISTS(SELECT 1 FROM pragma_table_info('sessions') WHERE name = 'robot')";
+constexpr const char* kAddRobotColumn = "ALTER TABLE sessions ADD COLUMN robot TEXT";
+constexpr const char* kUpsertSessionRobot =
+    "INSERT INTO sessions(id, started_stamp, robot) VALUES(?, NULL, ?) "
+    "ON CONFLICT(id) DO UPDATE SET robot = excluded.robot";
+constexpr const char* kInsertSessionRecord = "INSERT INTO sessions(id, started_stamp, robot) VALUES(?, ?, ?)";
+constexpr const char* kSelectSessionsWithRobot = "SELECT id, started_stamp, robot FROM sessions ORDER BY id";
 constexpr const char* kInsertMeta = "INSERT INTO meta(key, value) VALUES(?, ?)";
 constexpr const char* kSelectMeta = "SELECT value FROM meta WHERE key = ?";
 constexpr const char* kUpsertMeta =
@@ -184,6 +196,9 @@ constexpr const char* kInsertFeatures =
     "VALUES(?, ?, ?, ?, ?, ?, ?, ?)";
 constexpr const char* kDeleteFeatures = "DELETE FROM features WHERE frame = ?";
 constexpr const char* kEnsureSession = "INSERT OR IGNORE INTO sessions(id, started_stamp) VALUES(?, ?)";
+constexpr const char* kEnsureSessionRobot =
+    "INSERT INTO sessions(id, started_stamp, robot) VALUES(?, ?, ?) "
+    "ON CONFLICT(id) DO UPDATE SET robot = COALESCE(sessions.robot, excluded.robot)";
 constexpr const char* kUpsertSession =
     "INSERT INTO sessions(id, started_stamp) VALUES(?, ?) "
     "ON CONFLICT(id) DO UPDATE SET started_stamp = excluded.started_stamp";
@@ -281,6 +296,8 @@ void MapStore::open(bool& fresh)
     exec("PRAGMA query_only = ON");
     Query q = statements_->use(kHasThumbnailTable);
     has_thumbnails_ = q.step() && q.integer(0) != 0;
+    Query r = statements_->use(kHasRobotColumn);
+    has_robots_ = r.step() && r.integer(0) != 0;
     return;
   }
 
@@ -308,6 +325,14 @@ void MapStore::open(bool& fresh)
     createSchema();
   exec(kThumbnailSchema);  // also into a file written before thumbnails existed
   has_thumbnails_ = true;
+  bool has_robots = false;
+  {
+    Query q = statements_->use(kHasRobotColumn);
+    has_robots = q.step() && q.integer(0) != 0;
+  }
+  if (!has_robots)
+    exec(kAddRobotColumn);  // also into a file written before robots were recorded
+  has_robots_ = true;
   tx.commit();
 }
 
@@ -640,7 +665,10 @@ void MapStore::commitFrame(const FrameChange& change, const std::vector<unsigned
   if (record.new_place || !change.absorbed.empty() || !change.moved.empty())
     writeNextPlaceId(change.next_place_id);
   writeFrame(record, change.position, &change.counts);
-  ensureSession(change.session, record.stamp);
+  if (change.robot.empty())
+    ensureSession(change.session, record.stamp);
+  else
+    statements_->use(kEnsureSessionRobot).bind(change.session).bind(record.stamp).bind(change.robot).run();
   for (const PlaceNode& place : change.places)
     writePlace(place.record, place.kept, place.sim, change.features, nullptr);
   // The frame's picture, if it is kept (every representative is): its place, among the changed
@@ -745,11 +773,25 @@ void MapStore::setSizeLimit(std::int64_t bytes)
   exec(concat("PRAGMA max_page_count = ", pages));
 }
 
-void MapStore::writeAll(const MapState& state, const Thumbnails* thumbnails)
+void MapStore::writeAll(const MapState& state, const Thumbnails* thumbnails, const std::vector<SessionRecord>* sessions)
 {
   requireWritable("writeAll");
   Transaction tx(db_, path_, true);
   replaceContent(state, thumbnails);
+  if (sessions)
+  {
+    exec("DELETE FROM sessions");
+    for (const SessionRecord& session : *sessions)
+    {
+      Query q = statements_->use(kInsertSessionRecord);
+      q.bind(session.id).bind(session.started_stamp);
+      if (session.robot.empty())
+        q.bindNull();
+      else
+        q.bind(session.robot);
+      q.run();
+    }
+  }
   tx.commit();
 }
 
@@ -807,6 +849,18 @@ void MapStore::startSession(int session, double stamp)
   q.bind(session).bind(stamp).run();
 }
 
+void MapStore::setSessionRobot(int session, const std::string& robot)
+{
+  requireWritable("setSessionRobot");
+  Query q = statements_->use(kUpsertSessionRobot);
+  q.bind(session);
+  if (robot.empty())
+    q.bindNull();
+  else
+    q.bind(robot);
+  q.run();
+}
+
 void MapStore::setLabel(PlaceId place, const std::string& label)
 {
   requireWritable("setLabel");
@@ -829,10 +883,11 @@ StoredMap MapStore::load() const
   Transaction tx(db_, path_, false);
 
   {
-    Query q = statements_->use(kSelectSessions);
+    Query q = statements_->use(has_robots_ ? kSelectSessionsWithRobot : kSelectSessions);
     while (q.step())
       out.sessions.push_back(SessionRecord{ narrowed<int>(path_, q.integer(0), "sessions.id"),
-                                            q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)) });
+                                            q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)),
+                                            has_robots_ && !q.isNull(2) ? q.text(2) : std::string() });
   }
 
   std::map<PlaceId, PlaceRecord> places;

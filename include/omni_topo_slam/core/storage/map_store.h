@@ -38,6 +38,7 @@ struct SessionRecord
 {
   int id = 0;                           ///< the map's session number (PlaceGraph::session())
   std::optional<double> started_stamp;  ///< s; absent when unknown (a map saved from memory)
+  std::string robot;                    ///< the robot that mapped it; "" when unknown
 };
 
 /**
@@ -94,7 +95,8 @@ public:
    * @brief Records one processed frame and every change it made to the map, in one transaction:
    * the frame row, the places it changed (representative, N_R, pose, label, kept members and
    * their similarities), the edges of its place, the features of kept members not stored yet,
-   * and the removal of the features the frame released.
+   * and the removal of the features the frame released. The change's robot is recorded with its
+   * session if the session names none yet.
    * @param change what the frame changed (Pipeline::changeOf right after the frame)
    * @param thumbnail a JPEG picture of the frame, stored if the frame is a kept member (every
    * representative is); a released member's thumbnail goes with its features
@@ -133,8 +135,11 @@ public:
    * rows up to the state's session are kept (missing ones added without a stamp); an
    * empty map clears them. Stored thumbnails of frames still kept stay; `thumbnails` adds those
    * of kept members the database lacks.
+   * @param sessions when given, the session rows become exactly these (stamps and robots), in
+   * the same transaction (a merge of maps writes its result so: all or nothing)
    */
-  void writeAll(const MapState& state, const Thumbnails* thumbnails = nullptr);
+  void writeAll(const MapState& state, const Thumbnails* thumbnails = nullptr,
+                const std::vector<SessionRecord>* sessions = nullptr);
 
   /**
    * @brief The stored thumbnail of `frame` (JPEG bytes), or nullopt: not a kept member, no picture
@@ -151,6 +156,12 @@ public:
    * seen with the stamp of its first frame, so calling this is needed only for a better stamp.
    */
   void startSession(int session, double stamp);
+
+  /**
+   * @brief Records which robot mapped session `session` ("" = unknown), adding the session's
+   * row (without a stamp) if it has none yet.
+   */
+  void setSessionRobot(int session, const std::string& robot);
 
   /**
    * @brief Stores a place's label (after Pipeline::setLabel), "" to clear it.
@@ -198,6 +209,7 @@ private:
   std::unique_ptr<storage::Statements> statements_;
   std::int64_t default_max_pages_ = 0;  ///< SQLite's max_page_count before setSizeLimit (0: not read yet)
   bool has_thumbnails_ = false;         ///< the file has the thumbnails table (always, once opened for writing)
+  bool has_robots_ = false;             ///< the file's sessions have the robot column (always, once opened for writing)
 };
 
 /**
