@@ -42,8 +42,8 @@ target_link_libraries(omni_topo_slam_synth PUBLIC omni_topo_slam_eval omni_topo_
 # What a test of test/core or a benchmark of bench/ links, by its name: the core, plus eval and
 # synth for those that use them (one that calls eval or synth without being named here fails to
 # link).
-set(OMNI_TOPO_EVAL_USERS test_map_json test_metrics test_quality_regression)
-set(OMNI_TOPO_SYNTH_USERS test_quality_regression test_real_photos test_synth bench_pipeline bench_synth)
+set(OMNI_TOPO_EVAL_USERS test_map_json test_merge test_metrics test_quality_regression)
+set(OMNI_TOPO_SYNTH_USERS test_merge test_quality_regression test_real_photos test_synth bench_pipeline bench_synth)
 function(omni_topo_libraries_of name out_var)
   set(libraries)
   if(name IN_LIST OMNI_TOPO_SYNTH_USERS)

@@ -313,29 +313,54 @@ QueryResult Pipeline::query(const cv::Mat& image, std::size_t max_results) const
   }
   StageTimes times;
   Extracted ex = extract(image, times);
-  out.num_features = ex.features->size();
-  std::vector<Candidate> to_check = candidatePlaces(ex.features->features(), kNoPlace);
+  return queryFeatures(*ex.features, max_results);
+}
+
+QueryResult Pipeline::queryFeatures(const IndexedFeatures& features, std::size_t max_results) const
+{
+  QueryResult out;
+  if (map_.numPlaces() == 0)
+  {
+    out.error = "the map is empty";
+    return out;
+  }
+  out.num_features = features.size();
+  std::vector<Candidate> to_check = candidatePlaces(features.features(), kNoPlace);
   if (params_.map.max_candidates <= 0)
   {
     for (const auto& entry : map_.places())
       to_check.push_back(Candidate{ entry.first, -1 });
   }
+  // The frames to compare: the view the index found, as the map would compare it, else the
+  // representative. Their indices are built here, the comparisons run in parallel.
+  std::vector<std::pair<PlaceId, FrameIndex>> bases;
+  std::vector<const IndexedFeatures*> base_features;
   for (const Candidate& candidate : to_check)
   {
     const PlaceNode* place = map_.place(candidate.place);
     if (!place)
       continue;
-    // The view the index found, as the map would compare it, else the representative.
     const bool view_kept = std::find(place->kept.begin(), place->kept.end(), candidate.view) != place->kept.end();
     const FrameIndex base = view_kept ? candidate.view : place->record.representative;
     const auto it = features_.find(base);
     if (it == features_.end())
       continue;
-    const Similarity s = similarity_.compare(*ex.features, *it->second);
+    bases.emplace_back(candidate.place, base);
+    base_features.push_back(it->second.get());
+    base_features.back()->index();
+  }
+  std::vector<Similarity> results(bases.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(bases.size())), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k)
+      results[static_cast<std::size_t>(k)] = similarity_.compare(features, *base_features[static_cast<std::size_t>(k)]);
+  });
+  for (std::size_t k = 0; k < bases.size(); ++k)
+  {
+    const Similarity& s = results[k];
     // Without a current place every answer is a jump: a look-alike needs the map's coverage too.
     const bool covered = !(s.coverage < params_.map.loop_min_coverage);
-    out.ranked.push_back(PlaceScore{ candidate.place, covered ? s.value : 0.0, covered ? s.inliers : 0,
-                                     covered ? s.heading : std::numeric_limits<double>::quiet_NaN(), base });
+    out.ranked.push_back(PlaceScore{ bases[k].first, covered ? s.value : 0.0, covered ? s.inliers : 0,
+                                     covered ? s.heading : std::numeric_limits<double>::quiet_NaN(), bases[k].second });
   }
   std::stable_sort(out.ranked.begin(), out.ranked.end(),
                    [](const PlaceScore& a, const PlaceScore& b) { return a.similarity > b.similarity; });

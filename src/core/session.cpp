@@ -130,6 +130,75 @@ void MapSession::beginSession(std::optional<double> stamp)
     store_->startSession(pipeline_.map().session(), *stamp);
 }
 
+MergeReport MapSession::merge(const std::string& path, const std::string& robot, double stamp,
+                              const MergeProgress& progress)
+{
+  if (store_ && store_->readOnly())
+    throw std::runtime_error(concat("cannot merge into '", store_->path(), "': it is open read-only (",
+                                    mode_read_only_ ? "localization" : "read_only", ")"));
+  if (isMapJson(path))
+    throw std::runtime_error(concat("'", path, "' is a JSON map: it holds no features to compare; merge its .db"));
+  if (isDatabase(path))
+    throw std::runtime_error(concat("'", path, "' is this map's own database"));
+  StoredMap other;
+  Thumbnails pictures;
+  {
+    // Throws for a missing, foreign, truncated, newer or inconsistent file, touching nothing.
+    MapStore store(path, true, pipeline_.params().matching);
+    other = store.load();
+    pictures = store.thumbnails();
+  }
+  MergeOptions options;
+  options.robot = robot;
+  options.other_default_robot = robotNameOf(path);
+  options.base_robot = robot_;
+  MergedMap merged;
+  try
+  {
+    merged = mergeMaps(pipeline_, store_ ? store_->sessions() : std::vector<SessionRecord>{}, other, pictures, options,
+                       progress);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::runtime_error(concat("cannot merge '", path, "': ", e.what()));
+  }
+  // The pictures the database lacks: the merged map's, and those waiting in memory.
+  for (const auto& [frame, jpeg] : thumbnails_)
+    merged.thumbnails.emplace(frame, jpeg);
+  for (auto it = merged.thumbnails.begin(); it != merged.thumbnails.end();)
+    it = merged.state.features.count(it->first) ? std::next(it) : merged.thumbnails.erase(it);
+  for (const PlaceRecord& place : merged.state.snapshot.nodes)
+  {
+    if (!merged.state.features.count(place.representative))
+      throw std::runtime_error(concat("cannot merge '", path, "': no features for the representative ",
+                                      place.representative, " of place ", place.id));
+  }
+  if (store_)
+  {
+    // One transaction: a failed write leaves the database as it was (and the map in memory).
+    store_->writeAll(merged.state, &merged.thumbnails, &merged.sessions);
+    thumbnails_.clear();
+  }
+  else
+  {
+    thumbnails_ = std::move(merged.thumbnails);
+  }
+  pipeline_.restore(std::move(merged.state));
+  markStored();
+  try
+  {
+    beginSession(stamp);
+    if (store_)
+      store_->setSessionRobot(pipeline_.map().session(), robot_);
+  }
+  catch (const std::exception& e)
+  {
+    // The merge is stored; the next frame records its session (with the stamp of that frame).
+    log(LogLevel::Warn, concat("merged '", path, "' but cannot record the new session: ", e.what()));
+  }
+  return merged.report;
+}
+
 void MapSession::markStored()
 {
   health_ = StoreHealth{};

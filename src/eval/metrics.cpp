@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "omni_topo_slam/core/log.h"
 #include "scene.h"
 
 namespace omni_topo_slam
@@ -345,6 +346,82 @@ MapSnapshot oracleMap(const std::vector<GroundTruthFrame>& truth, const EvalPara
     map.edges.push_back(edge);
   }
   return map;
+}
+
+RevisitCounts crossRevisits(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth, FrameIndex first,
+                            const EvalParams& params)
+{
+  params.validate();
+  std::map<FrameIndex, const GroundTruthFrame*> by_frame;
+  for (const GroundTruthFrame& t : truth)
+  {
+    if (!std::isfinite(t.pose.x) || !std::isfinite(t.pose.y))
+      throw std::invalid_argument(concat("crossRevisits: ground truth frame ", t.frame, " has a non-finite pose"));
+    if (!by_frame.emplace(t.frame, &t).second)
+      throw std::invalid_argument(concat("crossRevisits: ground truth frame ", t.frame, " is repeated"));
+  }
+  const double r2 = params.radius * params.radius;
+  const auto close = [r2](const GroundTruthFrame& a, const GroundTruthFrame& b) {
+    const double dx = a.pose.x - b.pose.x;
+    const double dy = a.pose.y - b.pose.y;
+    return dx * dx + dy * dy <= r2;
+  };
+  // The first part's ground truth on a grid of R-sized cells.
+  std::map<std::pair<long, long>, std::vector<const GroundTruthFrame*>> grid;
+  const auto cell = [&params](const Pose2D& p) {
+    return std::make_pair(static_cast<long>(std::floor(p.x / params.radius)),
+                          static_cast<long>(std::floor(p.y / params.radius)));
+  };
+  for (const GroundTruthFrame& t : truth)
+  {
+    if (t.frame < first)
+      grid[cell(t.pose)].push_back(&t);
+  }
+  // The first part's scored members of each node.
+  std::map<PlaceId, std::vector<const GroundTruthFrame*>> earlier_members;
+  for (const FrameRecord& f : map.frames)
+  {
+    const auto it = by_frame.find(f.frame);
+    if (f.frame < first && it != by_frame.end())
+      earlier_members[f.node].push_back(it->second);
+  }
+  std::map<FrameIndex, PlaceId> node_of;
+  for (const FrameRecord& f : map.frames)
+    node_of[f.frame] = f.node;
+
+  RevisitCounts out;
+  for (const GroundTruthFrame& q : truth)
+  {
+    if (q.frame < first)
+      continue;
+    bool revisit = false;
+    const auto [cx, cy] = cell(q.pose);
+    for (long dx = -1; dx <= 1 && !revisit; ++dx)
+      for (long dy = -1; dy <= 1 && !revisit; ++dy)
+      {
+        const auto it = grid.find({ cx + dx, cy + dy });
+        if (it == grid.end())
+          continue;
+        revisit =
+            std::any_of(it->second.begin(), it->second.end(), [&](const GroundTruthFrame* m) { return close(*m, q); });
+      }
+    out.ground_truth += revisit ? 1 : 0;
+    const auto node = node_of.find(q.frame);
+    if (node == node_of.end())
+      continue;
+    const auto members = earlier_members.find(node->second);
+    if (members == earlier_members.end() || members->second.empty())
+      continue;
+    ++out.predicted;
+    const bool correct = std::any_of(members->second.begin(), members->second.end(),
+                                     [&](const GroundTruthFrame* m) { return close(*m, q); });
+    if (correct)
+    {
+      ++out.correct;
+      ++out.recalled;
+    }
+  }
+  return out;
 }
 
 }  // namespace omni_topo_slam

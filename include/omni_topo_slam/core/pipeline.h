@@ -99,6 +99,12 @@ public:
 
   /// Ranks places for an image without changing the map.
   QueryResult query(const cv::Mat& image, std::size_t max_results) const;
+  /**
+   * @brief query() for features already extracted (a frame of another map, mergeMaps): the
+   * place index ranks the places, the best max_candidates are verified (C with the view the
+   * index found), and a place whose matches miss map_loop_min_coverage scores 0.
+   */
+  QueryResult queryFeatures(const IndexedFeatures& features, std::size_t max_results) const;
 
   /// Why an image cannot be processed, or nullopt if it can.
   std::optional<std::string> checkImage(const cv::Mat& image) const;

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "omni_topo_slam/core/merge.h"
 #include "omni_topo_slam/core/params.h"
 #include "omni_topo_slam/core/pipeline.h"
 #include "omni_topo_slam/core/storage/map_store.h"
@@ -183,6 +184,18 @@ public:
    * @throws std::runtime_error if the database cannot be opened for writing (nothing changes)
    */
   std::string startMapping(double stamp);
+  /**
+   * @brief Brings the map database `path` (another robot's) into this map as new sessions
+   * (mergeMaps of core/merge.h) and writes the result to the database in one transaction; then
+   * mapping goes on in a new session of this robot (no edge from the place mapped last).
+   * @param robot the robot of the merged sessions ("" = those `path` records, else its stem)
+   * @param stamp when the new session starts (s)
+   * @throws std::runtime_error naming the problem (a missing, foreign, corrupt or locked file,
+   * a JSON map, this map's own database, a read-only session, images of another size, a failed
+   * write): the map in memory and the database are unchanged then
+   */
+  MergeReport merge(const std::string& path, const std::string& robot, double stamp,
+                    const MergeProgress& progress = {});
   /// Whether `path` is the open database's file.
   bool isDatabase(const std::string& path) const;
 

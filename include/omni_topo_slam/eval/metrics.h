@@ -133,4 +133,17 @@ MapEvaluation evaluateMap(const MapSnapshot& map, const std::vector<GroundTruthF
  */
 MapSnapshot oracleMap(const std::vector<GroundTruthFrame>& truth, const EvalParams& params = {});
 
+/**
+ * @brief Revisits across two parts of a map (a merge of two robots' maps, see core/merge.h):
+ * the frames before `first` are the first robot's, those from `first` on the second's.
+ * - q (a frame of the second part) is a ground-truth cross revisit if a frame of the first part
+ *   lies within R of it (times are not compared: the robots may drive at the same time).
+ * - q is a predicted cross revisit if its node holds a frame of the first part; it is correct if
+ *   one of those lies within R of q.
+ * Unassigned frames and map frames without ground truth are treated as in evaluateMap.
+ * @throws std::invalid_argument as evaluateMap does for bad params or a repeated frame
+ */
+RevisitCounts crossRevisits(const MapSnapshot& map, const std::vector<GroundTruthFrame>& truth, FrameIndex first,
+                            const EvalParams& params = {});
+
 }  // namespace omni_topo_slam

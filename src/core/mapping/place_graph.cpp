@@ -845,4 +845,21 @@ void PlaceGraph::clear()
   audit_ = Audit{};
 }
 
+std::vector<FrameIndex> PlaceGraph::settleMembers(PlaceNode& place, int max_kept)
+{
+  std::vector<FrameIndex> released;
+  const FrameIndex rep = place.record.representative;
+  while (place.kept.size() > 1 && static_cast<int>(place.kept.size()) > max_kept)
+  {
+    const auto victim = std::find(place.kept.begin(), place.kept.end(), redundantMember(place, rep));
+    const FrameIndex gone = *victim;
+    place.kept.erase(victim);
+    for (auto it = place.sim.begin(); it != place.sim.end();)
+      it = (it->first.first == gone || it->first.second == gone) ? place.sim.erase(it) : std::next(it);
+    released.push_back(gone);
+  }
+  updateRepresentative(place);
+  return released;
+}
+
 }  // namespace omni_topo_slam

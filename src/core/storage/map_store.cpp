@@ -198,7 +198,8 @@ constexpr const char* kDeleteFeatures = "DELETE FROM features WHERE frame = ?";
 constexpr const char* kEnsureSession = "INSERT OR IGNORE INTO sessions(id, started_stamp) VALUES(?, ?)";
 constexpr const char* kEnsureSessionRobot =
     "INSERT INTO sessions(id, started_stamp, robot) VALUES(?, ?, ?) "
-    "ON CONFLICT(id) DO UPDATE SET robot = COALESCE(sessions.robot, excluded.robot)";
+    "ON CONFLICT(id) DO UPDATE SET robot = COALESCE(sessions.robot, excluded.robot), "
+    "started_stamp = COALESCE(sessions.started_stamp, excluded.started_stamp)";
 constexpr const char* kUpsertSession =
     "INSERT INTO sessions(id, started_stamp) VALUES(?, ?) "
     "ON CONFLICT(id) DO UPDATE SET started_stamp = excluded.started_stamp";
@@ -882,13 +883,7 @@ StoredMap MapStore::load() const
   StoredMap out;
   Transaction tx(db_, path_, false);
 
-  {
-    Query q = statements_->use(has_robots_ ? kSelectSessionsWithRobot : kSelectSessions);
-    while (q.step())
-      out.sessions.push_back(SessionRecord{ narrowed<int>(path_, q.integer(0), "sessions.id"),
-                                            q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)),
-                                            has_robots_ && !q.isNull(2) ? q.text(2) : std::string() });
-  }
+  out.sessions = readSessions();
 
   std::map<PlaceId, PlaceRecord> places;
   {
@@ -1060,6 +1055,24 @@ StoredMap MapStore::load() const
   }
   out.session = out.sessions.empty() ? 0 : out.sessions.back().id;
   return out;
+}
+
+std::vector<SessionRecord> MapStore::readSessions() const
+{
+  std::vector<SessionRecord> out;
+  Query q = statements_->use(has_robots_ ? kSelectSessionsWithRobot : kSelectSessions);
+  while (q.step())
+    out.push_back(SessionRecord{ narrowed<int>(path_, q.integer(0), "sessions.id"),
+                                 q.isNull(1) ? std::nullopt : std::optional<double>(q.real(1)),
+                                 has_robots_ && !q.isNull(2) ? q.text(2) : std::string() });
+  return out;
+}
+
+std::vector<SessionRecord> MapStore::sessions() const
+{
+  if (!db_)
+    fail(path_, "the store is closed");
+  return readSessions();
 }
 
 std::optional<std::vector<unsigned char>> MapStore::thumbnail(FrameIndex frame) const

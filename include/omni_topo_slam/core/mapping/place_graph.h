@@ -198,6 +198,15 @@ public:
                const std::map<PlaceId, std::map<std::pair<FrameIndex, FrameIndex>, double>>& sims, int session = 0);
   void clear();
 
+  /**
+   * @brief The end of a join as addFrame does it, for members added outside addFrame (a merge
+   * of maps, core/merge.h): evicts kept members beyond `max_kept` (map_max_member_features) by
+   * the same rule (never R), then re-derives R and N_R from `place.sim` (ties keep R). The
+   * record's pose is the caller's to update when R changes.
+   * @return the evicted members (their features are no longer needed by the place)
+   */
+  static std::vector<FrameIndex> settleMembers(PlaceNode& place, int max_kept);
+
   const MapParams& params() const { return params_; }
   /// Replaces the decision parameters between two frames: the next addFrame uses
   /// them; the places, members and a pending jump's count stay as they are.

@@ -150,6 +150,9 @@ public:
   /** @brief Every stored thumbnail. */
   Thumbnails thumbnails() const;
 
+  /** @brief The recorded sessions, by id (what load() returns with the map). */
+  std::vector<SessionRecord> sessions() const;
+
   /**
    * @brief Records that mapping session `session` (the map's session after
    * Pipeline::startSession()) started at `stamp` (s). commitFrame records a session it has not
@@ -199,6 +202,7 @@ private:
   void writeEdge(PlaceId a, PlaceId b, int traversals);
   void writeFeatures(FrameIndex frame, const FeatureSet& features);
   void ensureSession(int session, std::optional<double> stamp);
+  std::vector<SessionRecord> readSessions() const;
   /// writeAll's content, inside the caller's transaction.
   void replaceContent(const MapState& state, const Thumbnails* thumbnails);
 
