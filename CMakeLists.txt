@@ -116,13 +116,17 @@ add_executable(evaluate_map src/tools/evaluate_map.cpp)
 target_include_directories(evaluate_map PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(evaluate_map omni_topo_slam_eval omni_topo_slam_tools ${catkin_LIBRARIES})
 
+# merge_maps: ROS-free, map databases only.
+add_executable(merge_maps src/tools/merge_maps.cpp)
+target_link_libraries(merge_maps omni_topo_slam_core omni_topo_slam_tools)
+
 # The parameter-selection harness: generated worlds in memory, no ROS at all.
 add_executable(tune_defaults src/tools/tune_defaults.cpp)
 target_link_libraries(tune_defaults omni_topo_slam_synth omni_topo_slam_eval omni_topo_slam_core)
 
 install(TARGETS omni_topo_slam_core omni_topo_slam_eval omni_topo_slam_synth omni_topo_slam_ros
                 omni_topo_slam_nodelet topo_slam_node topo_slam_offline make_synthetic_bag evaluate_map
-                query_place tune_defaults
+                query_place merge_maps tune_defaults
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -155,7 +159,7 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB ROS_TESTS CONFIGURE_DEPENDS test/ros/*.test)
   foreach(t ${ROS_TESTS})
     add_rostest(${t} DEPENDENCIES topo_slam_node omni_topo_slam_nodelet topo_slam_offline make_synthetic_bag
-                                  evaluate_map query_place)
+                                  evaluate_map query_place merge_maps)
   endforeach()
 
   # Every launch file: its packages, node types, included files and arguments. The `bag`

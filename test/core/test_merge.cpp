@@ -7,7 +7,9 @@
 // not a map database fails and leaves the first map as it was.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -37,8 +39,13 @@ constexpr std::size_t kFramesPerRobot = 200;
 /// A picture of a robot's own frame i (any bytes do: the store only keeps them).
 std::vector<unsigned char> pictureOf(char robot, FrameIndex i)
 {
-  return { 0xFF, 0xD8, static_cast<unsigned char>(robot), static_cast<unsigned char>(i & 0xFF),
-           static_cast<unsigned char>((i >> 8) & 0xFF), 0xFF, 0xD9 };
+  return { 0xFF,
+           0xD8,
+           static_cast<unsigned char>(robot),
+           static_cast<unsigned char>(i & 0xFF),
+           static_cast<unsigned char>((i >> 8) & 0xFF),
+           0xFF,
+           0xD9 };
 }
 
 SessionOptions onDatabase(const std::string& path)
@@ -88,9 +95,8 @@ protected:
       {
         const GroundTruthFrame& t = all[frames[k]];
         const FrameIndex index = session.nextFrameIndex();
-        const SessionFrame f =
-            session.process(FrameInput{ sequence.renderFrame(frames[k]), t.stamp, index, t.pose },
-                            pictureOf(robot, static_cast<FrameIndex>(k)));
+        const SessionFrame f = session.process(FrameInput{ sequence.renderFrame(frames[k]), t.stamp, index, t.pose },
+                                               pictureOf(robot, static_cast<FrameIndex>(k)));
         ASSERT_TRUE(f.result.accepted) << f.result.error;
         if (truth)
           truth->push_back(GroundTruthFrame{ index, t.stamp, t.pose, t.lap });
@@ -239,9 +245,9 @@ TEST_F(MergeTest, CrossRobotLoopClosuresExistAndTheGroundTruthConfirmsThem)
   const StoredMap merged = loadStored(path("robot_a.db"));
   const FrameIndex first_b = static_cast<FrameIndex>(kFramesPerRobot);
   const RevisitCounts cross = crossRevisits(merged.snapshot, truth(), first_b);
-  const int loop_closures = static_cast<int>(std::count_if(merged.snapshot.frames.begin() + kFramesPerRobot,
-                                                           merged.snapshot.frames.end(),
-                                                           [](const FrameRecord& f) { return f.loop_closure; }));
+  const int loop_closures =
+      static_cast<int>(std::count_if(merged.snapshot.frames.begin() + kFramesPerRobot, merged.snapshot.frames.end(),
+                                     [](const FrameRecord& f) { return f.loop_closure; }));
   std::cout << "merge: joined " << report_->places_joined << ", added " << report_->places_added
             << "; cross-robot revisits: " << cross.ground_truth << " true, " << cross.predicted << " predicted, "
             << cross.correct << " correct (precision " << cross.precision() << ", recall " << cross.recall() << ")"
@@ -263,11 +269,11 @@ TEST_F(MergeTest, TheMergedMapIsTheMapOfOneRobotDrivingBothRoutesWithinTolerance
   const RevisitCounts s = crossRevisits(single.snapshot, truth(), first_b);
   const MapEvaluation em = evaluateMap(merged.snapshot, truth());
   const MapEvaluation es = evaluateMap(single.snapshot, truth());
-  std::cout << "merged: " << merged.snapshot.nodes.size() << " places, cross precision " << m.precision()
-            << ", recall " << m.recall() << ", node precision " << em.overall.nodePrecision()
+  std::cout << "merged: " << merged.snapshot.nodes.size() << " places, cross precision " << m.precision() << ", recall "
+            << m.recall() << ", node precision " << em.overall.nodePrecision()
             << "; one robot: " << single.snapshot.nodes.size() << " places, cross precision " << s.precision()
-            << ", recall " << s.recall() << ", node precision " << es.overall.nodePrecision()
-            << "; nodes per place " << em.overall.nodesPerPlace() << " and " << es.overall.nodesPerPlace() << std::endl;
+            << ", recall " << s.recall() << ", node precision " << es.overall.nodePrecision() << "; nodes per place "
+            << em.overall.nodesPerPlace() << " and " << es.overall.nodesPerPlace() << std::endl;
   EXPECT_EQ(m.ground_truth, s.ground_truth);  // the same frames, the same truth
   EXPECT_NEAR(m.recall(), s.recall(), 0.05);
   EXPECT_GE(m.precision(), s.precision() - 0.03);
@@ -321,5 +327,76 @@ TEST_F(MergeTest, AMergeOfAFileThatIsNotAMapFailsAndChangesNothing)
   EXPECT_EQ(after.sessions.size(), before.sessions.size());
 }
 
+}  // namespace
+}  // namespace omni_topo_slam
+
+namespace omni_topo_slam
+{
+namespace
+{
+// The measurement of doc/evaluation.md ("Several robots, one map"), not part of the tests (it
+// runs for many minutes): robot A drives laps 0-2 of a 6-lap sequence into its database, robot
+// B laps 3-5 (seeded offsets and lights; lap 5 reversed) into its own; B is merged into A. The
+// one-robot map is A's database continued with laps 3-5. Prints the figures of both.
+//   OMNI_TOPO_MERGE_WORLD=campus OMNI_TOPO_MERGE_WIDTH=512 test_merge
+//     --gtest_also_run_disabled_tests --gtest_filter='*DISABLED_Measure*'
+TEST(MergeMeasurement, DISABLED_MeasureTwoThreeLapRobots)
+{
+  const char* world = std::getenv("OMNI_TOPO_MERGE_WORLD");
+  const char* width = std::getenv("OMNI_TOPO_MERGE_WIDTH");
+  synth::SynthOptions options;
+  options.world = world ? world : "campus";
+  options.seed = 303;
+  options.laps = 6;
+  options.width = width ? std::atoi(width) : 512;
+  options.height = options.width == 1024 ? 309 : options.width * 155 / 512;
+  const synth::SyntheticSequence sequence(options);
+  const std::vector<GroundTruthFrame> truth = sequence.groundTruth();
+  std::size_t split = 0;
+  while (split < truth.size() && truth[split].lap < 3)
+    ++split;
+  TempFolder folder("omni_topo_merge_measure");
+  const std::string a_db = folder / "robot_a.db";
+  const std::string b_db = folder / "robot_b.db";
+  const std::string one_db = folder / "one_robot.db";
+  const auto drive = [&](const std::string& db, std::size_t first, std::size_t last) {
+    SessionOptions o;
+    o.database = db;
+    MapSession session(Params{}, o);
+    for (std::size_t i = first; i < last; ++i)
+    {
+      const SessionFrame f = session.process(FrameInput{ sequence.renderFrame(i), truth[i].stamp,
+                                                         static_cast<FrameIndex>(truth[i].frame), truth[i].pose });
+      ASSERT_TRUE(f.result.accepted) << f.result.error;
+    }
+  };
+  drive(a_db, 0, split);
+  fs::copy_file(a_db, one_db);
+  drive(b_db, split, truth.size());
+  drive(one_db, split, truth.size());
+  const auto start = std::chrono::steady_clock::now();
+  MergeReport report;
+  {
+    SessionOptions o;
+    o.database = a_db;
+    MapSession a(Params{}, o);
+    report = a.merge(b_db, "", truth.back().stamp + 1.0);
+  }
+  const double merge_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto first_b = static_cast<FrameIndex>(truth[split].frame);
+  for (const auto& [name, db] : { std::make_pair("merged", a_db), std::make_pair("one robot", one_db) })
+  {
+    const StoredMap map = loadStored(db);
+    const RevisitCounts cross = crossRevisits(map.snapshot, truth, first_b);
+    const MapEvaluation e = evaluateMap(map.snapshot, truth);
+    std::cout << options.world << " " << options.width << "x" << options.height << " " << name << ": frames "
+              << map.snapshot.frames.size() << " (B from " << first_b << "), places " << map.snapshot.nodes.size()
+              << ", cross-robot revisits " << cross.ground_truth << ": precision " << cross.precision() << " recall "
+              << cross.recall() << "; all revisits precision " << e.overall.revisitPrecision() << " recall "
+              << e.overall.revisitRecall() << "; node precision " << e.overall.nodePrecision() << "; nodes per place "
+              << e.overall.nodesPerPlace() << std::endl;
+  }
+  std::cout << options.world << " merge: " << report.summary() << " in " << merge_s << " s" << std::endl;
+}
 }  // namespace
 }  // namespace omni_topo_slam
