@@ -65,8 +65,8 @@ int lastSession(const MapState& state, const std::vector<SessionRecord>& session
 
 std::string MergeReport::summary() const
 {
-  return concat("joined ", places_joined, " places into known ones, added ", places_added, " places, ",
-                sessions_added, " sessions, ", frames_added, " frames");
+  return concat("joined ", places_joined, " places into known ones, added ", places_added, " places, ", sessions_added,
+                " sessions, ", frames_added, " frames");
 }
 
 MergedMap mergeMaps(const Pipeline& base, const std::vector<SessionRecord>& base_sessions, const StoredMap& other,

@@ -62,11 +62,11 @@ struct MergeOptions
 /** @brief What a merge did. */
 struct MergeReport
 {
-  int places_joined = 0;  ///< places of B whose frames (some or all) joined places of A
-  int places_added = 0;   ///< places of B that stay (some or all of their frames) a place of their own
-  int sessions_added = 0;                          ///< sessions of B, now sessions of the merged map
-  std::size_t frames_added = 0;                    ///< frames of B
-  FrameIndex first_frame = -1;                     ///< B's first frame in the merged map (-1: none)
+  int places_joined = 0;         ///< places of B whose frames (some or all) joined places of A
+  int places_added = 0;          ///< places of B that stay (some or all of their frames) a place of their own
+  int sessions_added = 0;        ///< sessions of B, now sessions of the merged map
+  std::size_t frames_added = 0;  ///< frames of B
+  FrameIndex first_frame = -1;   ///< B's first frame in the merged map (-1: none)
   /// B's place id -> the merged place of its representative's frame
   std::map<PlaceId, PlaceId> place_of;
   std::vector<std::pair<PlaceId, PlaceId>> joins;  ///< (B's place, an A place some of its frames joined)
@@ -77,10 +77,10 @@ struct MergeReport
 /** @brief The merged map: what a database is rewritten with (MapStore::writeAll). */
 struct MergedMap
 {
-  MapState state;                        ///< the whole merged map (Pipeline::restore takes it)
-  std::vector<SessionRecord> sessions;   ///< A's sessions then B's, each with its robot
-  Thumbnails thumbnails;                 ///< B's pictures of the merged map's kept members, renumbered
-  std::vector<FrameIndex> released;      ///< frames whose features the merged map no longer keeps
+  MapState state;                       ///< the whole merged map (Pipeline::restore takes it)
+  std::vector<SessionRecord> sessions;  ///< A's sessions then B's, each with its robot
+  Thumbnails thumbnails;                ///< B's pictures of the merged map's kept members, renumbered
+  std::vector<FrameIndex> released;     ///< frames whose features the merged map no longer keeps
   MergeReport report;
 };
 
