@@ -64,7 +64,7 @@ find_package(Boost REQUIRED COMPONENTS program_options)
 add_message_files(DIRECTORY msg FILES Place.msg PlaceEdge.msg TopologicalMap.msg PlaceEvent.msg
                   RankedPlace.msg RouteStep.msg)
 add_service_files(DIRECTORY srv FILES GetCurrentPlace.srv QueryPlace.srv GetMap.srv SaveMap.srv
-                  LoadMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv SetMode.srv)
+                  LoadMap.srv MergeMap.srv SetLabel.srv GetPlaceImage.srv GetRoute.srv SetMode.srv)
 generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
 # The parameters dynamic_reconfigure changes while the node runs (omni_topo_slam/TopoSlamConfig.h).
 generate_dynamic_reconfigure_options(cfg/TopoSlam.cfg)

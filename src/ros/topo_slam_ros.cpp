@@ -386,6 +386,7 @@ void TopoSlamRos::advertise()
   services_.push_back(pnh_.advertiseService("get_map", &TopoSlamRos::getMap, this));
   services_.push_back(pnh_.advertiseService("save_map", &TopoSlamRos::saveMap, this));
   services_.push_back(pnh_.advertiseService("load_map", &TopoSlamRos::loadMap, this));
+  services_.push_back(pnh_.advertiseService("merge_map", &TopoSlamRos::mergeMap, this));
   services_.push_back(pnh_.advertiseService("set_label", &TopoSlamRos::setLabel, this));
   services_.push_back(pnh_.advertiseService("get_place_image", &TopoSlamRos::getPlaceImage, this));
   services_.push_back(pnh_.advertiseService("get_route", &TopoSlamRos::getRoute, this));
@@ -890,6 +891,45 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
                        loaded.continues ? " (mapping continues into it)" : " (read-only)",
                        loaded.detached.empty() ? std::string()
                                                : concat("; database '", loaded.detached, "' is no longer written"));
+  ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
+  return true;
+}
+
+bool TopoSlamRos::mergeMap(omni_topo_slam::MergeMap::Request& req, omni_topo_slam::MergeMap::Response& res)
+{
+  res.success = false;
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  res.places = static_cast<std::int32_t>(session_->map().numPlaces());
+  std::string problem;
+  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  if (problem.empty())
+    problem = pathProblem(path, true);
+  if (!problem.empty())
+  {
+    res.message = problem + " (the map is kept)";
+    return true;
+  }
+  omni_topo_slam::MergeReport report;
+  try
+  {
+    report = session_->merge(path, req.robot, ros::WallTime::now().toSec());
+  }
+  catch (const std::exception& e)
+  {
+    res.message = concat(e.what(), " (the map is kept)");
+    return true;
+  }
+  ++generation_;
+  ++map_version_;
+  continueFrameIndices();
+  map_dirty_ = true;
+  res.success = true;
+  res.places_joined = report.places_joined;
+  res.places_added = report.places_added;
+  res.sessions_added = report.sessions_added;
+  res.places = static_cast<std::int32_t>(session_->map().numPlaces());
+  res.message = concat("merged '", path, "': ", report.summary(), "; the map has ", res.places, " places and ",
+                       session_->map().numFrames(), " frames");
   ROS_INFO("%s: %s", pnh_.getNamespace().c_str(), res.message.c_str());
   return true;
 }

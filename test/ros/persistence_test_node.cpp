@@ -8,6 +8,7 @@
 // loops closed across sessions) is test/core/test_session.cpp's.
 #include <algorithm>
 #include <csignal>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -405,6 +406,60 @@ TEST(Persistence, AFullDatabaseKeepsTheMapInMemoryReportsItAndASaveElsewhereHold
     node.process().signal(SIGINT);
     EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("resume.log"));
   }
+}
+
+TEST(Persistence, MergeMapBringsAnotherRobotsDatabaseInAsANewSession)
+{
+  // Two robots on the campus: the first 40 frames of lap 0 for the one, of lap 1 for the other.
+  TempDir dir("persistence_merge");
+  const std::vector<sensor_msgs::Image> images = makeBag(dir, "campus.bag", { "--world", "campus", "--laps", "2" });
+  const std::vector<GroundTruth> truth = readGroundTruth(dir.file("campus_groundtruth.csv"));
+  ASSERT_EQ(truth.size(), images.size());
+  std::vector<int> lap[2];
+  for (std::size_t i = 0; i < images.size(); ++i)
+    if (truth[i].lap < 2 && lap[truth[i].lap].size() < static_cast<std::size_t>(kFrames))
+      lap[truth[i].lap].push_back(static_cast<int>(i));
+  ASSERT_EQ(lap[1].size(), static_cast<std::size_t>(kFrames));
+  const std::string a_db = dir.file("robot_a.db");
+  const std::string b_db = dir.file("robot_b.db");
+  {
+    NodeProcess node("persist_merge_b", kImageTopic, { "database:=" + b_db }, dir.file("b.log"));
+    ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("b.log"));
+    ASSERT_TRUE(play(node, images, lap[1], 0)) << readText(dir.file("b.log"));
+    node.process().signal(SIGINT);
+    ASSERT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("b.log"));
+  }
+  NodeProcess node("persist_merge_a", kImageTopic, { "database:=" + a_db, "allow_any_path:=true" }, dir.file("a.log"));
+  ASSERT_TRUE(node.waitUntilUp()) << readText(dir.file("a.log"));
+  ASSERT_TRUE(play(node, images, lap[0], 0)) << readText(dir.file("a.log"));
+  const std::size_t places_before = getMap(node).places.size();
+
+  // Something that is not a map database: refused, the map kept.
+  const std::string junk = dir.file("junk.db");
+  std::ofstream(junk) << "not a map";
+  omni_topo_slam::MergeMap bad;
+  bad.request.path = junk;
+  ASSERT_TRUE(call(node.service("merge_map"), bad));
+  EXPECT_FALSE(bad.response.success);
+  EXPECT_NE(bad.response.message.find("not an SQLite database"), std::string::npos) << bad.response.message;
+  EXPECT_EQ(getMap(node).frames_processed, kFrames);
+
+  omni_topo_slam::MergeMap merge;
+  merge.request.path = b_db;
+  merge.request.robot = "rover b";
+  ASSERT_TRUE(call(node.service("merge_map"), merge));
+  ASSERT_TRUE(merge.response.success) << merge.response.message;
+  EXPECT_EQ(merge.response.sessions_added, 1);
+  EXPECT_GT(merge.response.places_joined, 0) << merge.response.message;  // the same stretch of the campus
+  const omni_topo_slam::TopologicalMap map = getMap(node);
+  EXPECT_EQ(map.frames_processed, 2 * kFrames);
+  EXPECT_EQ(static_cast<std::int32_t>(map.places.size()), merge.response.places);
+  EXPECT_GE(map.places.size(), places_before);  // nothing of A is lost
+  node.process().signal(SIGINT);
+  EXPECT_EQ(node.process().wait(std::chrono::seconds(30)), 0) << readText(dir.file("a.log"));
+  EXPECT_EQ(rawSql(a_db, "SELECT id, robot FROM sessions WHERE id <= 1 ORDER BY id"),
+            (std::vector<std::vector<std::string>>{ { "0", "robot_a" }, { "1", "rover b" } }));
+  EXPECT_EQ(rawSql(a_db, "SELECT COUNT(*) FROM frames"), (std::vector<std::vector<std::string>>{ { "80" } }));
 }
 
 TEST(Persistence, AForeignDatabaseStopsTheNodeAndIsNotTouched)

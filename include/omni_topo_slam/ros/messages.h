@@ -14,6 +14,7 @@
 #include <omni_topo_slam/GetPlaceImage.h>
 #include <omni_topo_slam/GetRoute.h>
 #include <omni_topo_slam/LoadMap.h>
+#include <omni_topo_slam/MergeMap.h>
 #include <omni_topo_slam/Place.h>
 #include <omni_topo_slam/PlaceEdge.h>
 #include <omni_topo_slam/PlaceEvent.h>

@@ -146,6 +146,7 @@ private:
   bool getMap(omni_topo_slam::GetMap::Request& req, omni_topo_slam::GetMap::Response& res);
   bool saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam::SaveMap::Response& res);
   bool loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam::LoadMap::Response& res);
+  bool mergeMap(omni_topo_slam::MergeMap::Request& req, omni_topo_slam::MergeMap::Response& res);
   bool setLabel(omni_topo_slam::SetLabel::Request& req, omni_topo_slam::SetLabel::Response& res);
   bool getPlaceImage(omni_topo_slam::GetPlaceImage::Request& req, omni_topo_slam::GetPlaceImage::Response& res);
   bool getRoute(omni_topo_slam::GetRoute::Request& req, omni_topo_slam::GetRoute::Response& res);
