@@ -56,8 +56,8 @@ int run(const Options& o)
   // The target must exist: merging into a new file is a copy (cp).
   std::error_code ec;
   if (!std::filesystem::exists(o.into, ec))
-    throw std::runtime_error(concat("map database '", o.into, "': it does not exist (to start a map from '", o.from,
-                                    "', copy it)"));
+    throw std::runtime_error(
+        concat("map database '", o.into, "': it does not exist (to start a map from '", o.from, "', copy it)"));
   MapStore target(o.into, false, params.matching);
   if (target.empty() && other.snapshot.frames.empty())
     throw std::runtime_error(concat("both '", o.into, "' and '", o.from, "' hold no frame: nothing to merge"));
@@ -89,8 +89,8 @@ int run(const Options& o)
   const MergeReport& r = merged.report;
   std::cout << "merged '" << o.from << "' into '" << o.into << "': " << r.summary() << " (frames " << r.first_frame
             << ".." << (r.first_frame + static_cast<FrameIndex>(r.frames_added) - 1) << "); the map has "
-            << merged.state.snapshot.nodes.size() << " places, " << merged.state.snapshot.frames.size()
-            << " frames, " << merged.sessions.size() << " sessions\n";
+            << merged.state.snapshot.nodes.size() << " places, " << merged.state.snapshot.frames.size() << " frames, "
+            << merged.sessions.size() << " sessions\n";
   for (const SessionRecord& s : merged.sessions)
     std::cout << "  session " << s.id << ": robot '" << s.robot << "'\n";
   return 0;
