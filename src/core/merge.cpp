@@ -157,15 +157,17 @@ MergedMap mergeMaps(const Pipeline& base, const std::vector<SessionRecord>& base
     }
     // Evidence, as before a jump: a target needs that many views pointing at it or its neighbours.
     const std::size_t needed = std::min(consistency, pointed.size());
-    for (const auto& [v, target] : pointed)
+    for (const auto& view : pointed)
     {
+      // (A copy, not a structured binding: clang refuses to capture those in C++17.)
+      const PlaceId target = view.second;
       if (target == kNoPlace)
         continue;
       const auto votes = static_cast<std::size_t>(std::count_if(pointed.begin(), pointed.end(), [&](const auto& o) {
         return o.second != kNoPlace && near(o.second, target);
       }));
       if (votes >= needed)
-        target_of[v] = target;
+        target_of[view.first] = target;
     }
     if (progress)
       progress(++done, other.snapshot.nodes.size());
