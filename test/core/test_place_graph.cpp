@@ -622,6 +622,130 @@ TEST(PlaceGraph, ThePlaceJustLeftIsNotEstablished)
   EXPECT_EQ(d.place, 1);
 }
 
+/// A revisit: place 0 = {0, 1, 2} (100-102 s; frame 1 is its representative), place 1 = {3, 4, 5}
+/// (edge 0-1), then frame 40 (140 s) is back in place 0, a move to a neighbour.
+ScriptedSimilarity revisitOfPlaceZero()
+{
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.9);
+  s.set(2, 0, 0.8);
+  s.set(2, 1, 0.9);
+  s.set(4, 3, 0.9);
+  s.set(5, 3, 0.9);
+  s.set(5, 4, 0.9);
+  s.set(40, 0, 0.8);
+  s.set(40, 1, 0.8);
+  return s;
+}
+
+TEST(PlaceGraph, APlaceOpenedByADropoutOnARevisitIsAbsorbedWhenTheNextFrameGoesBack)
+{
+  // On the revisit of place 0 (its visit began at 140 s, it was first seen at 100 s), frame 41
+  // matches nothing (an occlusion) and opens place 2 (edge 0-2). Frame 42 matches place 2 best
+  // (0.9: its representative is the frame just before) and place 0 well (0.5). With
+  // loop_consistency 2 one frame does not confirm a new place: place 0 is verified again
+  // although the ranking does not name it, frame 42 goes back to it and place 2 is absorbed.
+  // With loop_consistency 1 (the paper's map) frame 42 stays in place 2.
+  ScriptedSimilarity s = revisitOfPlaceZero();
+  s.set(42, 41, 0.9);
+  s.set(42, 1, 0.5);
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  const auto none = [] { return std::vector<Candidate>{ { 7, -1 } }; };  // names no place there is
+  for (int consistency : { 1, 2 })
+  {
+    MapParams p = scriptParams();
+    p.loop_consistency = consistency;
+    p.established_gap = 15.0;
+    PlaceGraph map(p);
+    for (FrameIndex f : { 0, 1, 2, 3, 4, 5 })
+      map.addFrame(frame(f), false, {}, sim);
+    ASSERT_EQ(map.addFrame(frame(40), false, {}, sim).place, 0);
+    ASSERT_TRUE(map.addFrame(frame(41), false, none, sim).new_place);
+    const auto d = map.addFrame(frame(42), false, none, sim);
+    if (consistency == 1)
+    {
+      EXPECT_EQ(d.place, 2);
+      EXPECT_EQ(map.numPlaces(), 3u);
+      continue;
+    }
+    EXPECT_EQ(d.place, 0);
+    EXPECT_DOUBLE_EQ(d.similarity, 0.5);
+    ASSERT_EQ(d.absorbed.size(), 1u);
+    EXPECT_EQ(d.absorbed.front(), std::make_pair(PlaceId{ 2 }, PlaceId{ 0 }));
+    EXPECT_EQ(map.numPlaces(), 2u);
+    EXPECT_EQ(members(map, 0), (std::vector<FrameIndex>{ 0, 1, 2, 40, 41, 42 }));
+    EXPECT_EQ(map.edges().size(), 1u);  // 0-1 only
+  }
+}
+
+TEST(PlaceGraph, APlaceOpenedOnTheFirstPassOrConfirmedByConsecutiveFramesKeepsThem)
+{
+  // First pass: place 0 = {0, 1, 2}; frame 3 opens place 1, frame 4 matches it (0.9) and place 0
+  // again (0.5): place 0 is not being revisited, so its end stays where it was (no creeping),
+  // and frame 4 stays in place 1.
+  // Revisit: as in the test above, but frame 42 also misses place 0 (0.2) and stays in place 2,
+  // which then holds two frames, confirmed with loop_consistency 2. Frame 43 matches place 0
+  // again (0.5) and place 2 better (0.9): it stays in place 2.
+  ScriptedSimilarity s = revisitOfPlaceZero();
+  s.set(4, 1, 0.5);
+  s.set(42, 41, 0.9);
+  s.set(42, 1, 0.2);
+  s.set(43, 41, 0.9);
+  s.set(43, 42, 0.9);
+  s.set(43, 1, 0.5);
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  const auto ranked = [] { return std::vector<Candidate>{ { 0, -1 } }; };
+  MapParams p = scriptParams();
+  p.loop_consistency = 2;
+  p.established_gap = 15.0;
+  PlaceGraph map(p);
+  for (FrameIndex f : { 0, 1, 2, 3 })
+    map.addFrame(frame(f), false, {}, sim);
+  EXPECT_EQ(map.addFrame(frame(4), false, ranked, sim).place, 1);
+  map.addFrame(frame(5), false, {}, sim);
+  ASSERT_EQ(map.addFrame(frame(40), false, {}, sim).place, 0);
+  ASSERT_TRUE(map.addFrame(frame(41), false, {}, sim).new_place);
+  EXPECT_EQ(map.addFrame(frame(42), false, ranked, sim).place, 2);
+  const auto d = map.addFrame(frame(43), false, ranked, sim);
+  EXPECT_EQ(d.place, 2);
+  EXPECT_TRUE(d.absorbed.empty());
+  EXPECT_EQ(map.numPlaces(), 3u);
+}
+
+TEST(PlaceGraph, ANeighbourMustBeatTheCurrentPlaceLikeWithLike)
+{
+  // Place 0 = {0, 1, 2} (R = 1), place 1 = {3, 4, 5} (R = 4, edge 0-1). Frame 6 matches place 1's
+  // representative (0.5); the ranking names place 0 through its member 2, which frame 6 matches
+  // better (0.7) than place 1's representative, while place 0's representative matches less
+  // (0.3). Compared at their representatives, place 1 is the nearer centre: frame 6 stays (a
+  // member against a representative would send it to place 0, and the next frame back).
+  ScriptedSimilarity s;
+  s.set(1, 0, 0.9);
+  s.set(2, 0, 0.8);
+  s.set(2, 1, 0.9);
+  s.set(4, 3, 0.9);
+  s.set(5, 3, 0.8);
+  s.set(5, 4, 0.9);
+  s.set(6, 4, 0.5);
+  s.set(6, 2, 0.7);
+  s.set(6, 1, 0.3);
+  const auto sim = batched([&s](FrameIndex q, FrameIndex b) { return s(q, b); });
+  PlaceGraph map(scriptParams());
+  for (FrameIndex f : { 0, 1, 2, 3, 4, 5 })
+    map.addFrame(frame(f), false, {}, sim);
+  ASSERT_EQ(map.place(0)->record.representative, 1);
+  ASSERT_EQ(map.place(1)->record.representative, 4);
+  const auto d = map.addFrame(
+      frame(6), false,
+      [] {
+        return std::vector<Candidate>{ { 0, 2 } };
+      },
+      sim);
+  EXPECT_EQ(d.place, 1);
+  EXPECT_FALSE(d.loop_closure);
+  EXPECT_DOUBLE_EQ(d.similarity, 0.5);
+}
+
 TEST(PlaceGraph, AMatchingNeighbourIsPreferredToALookAlikeElsewhere)
 {
   // A chain of places 0-1-2-3, the robot in place 3. Frame 10 matches neither 3 nor its

@@ -44,9 +44,12 @@ constexpr int kHeight = 155;
 // and absorbed duplicates; doc/evaluation.md, "Current figures"). Every campus floor was raised:
 // recall from 0.152 (0.212 measured at join_threshold 0.12) to 0.48, precision from 0.808 to
 // 0.95, node precision from 0.702 to 0.917. The museum, the third world, is new.
+// Raised on 2026-12-22 with the map's dropout rule and like-with-like neighbours: campus recall
+// 0.560 -> 0.760 (node precision 0.967 -> 0.974), museum precision 0.831 -> 0.863 and recall
+// 0.703 -> 0.796 (node precision 0.904 -> 0.891, kept at its old floor).
 const Case kCases[] = {
-  { "campus", 303, 1040, { 1.000, 0.05 }, { 0.560, 0.08 }, { 0.967, 0.05 }, 2.0 },
-  { "museum", 303, 1040, { 0.831, 0.08 }, { 0.703, 0.08 }, { 0.904, 0.08 }, 3.5 },
+  { "campus", 303, 1040, { 1.000, 0.05 }, { 0.760, 0.08 }, { 0.974, 0.05 }, 2.0 },
+  { "museum", 303, 1040, { 0.863, 0.08 }, { 0.796, 0.08 }, { 0.904, 0.08 }, 3.5 },
 };
 
 void expectAtLeast(const char* world, const char* figure, double value, const Floor& floor)

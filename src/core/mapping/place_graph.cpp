@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <optional>
 
 #include "omni_topo_slam/core/params.h"
 
@@ -172,10 +173,15 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
   // A pending jump (step 3) is verified again whatever the ranking says: consecutive frames can
   // only agree on it if each of them is compared with it.
   const bool pending = pending_count_ > 0 && places_.count(pending_place_) > 0;
+  // A place opened a moment ago (fewer than loop_consistency frames) is not yet confirmed: the
+  // place it was opened from is verified again whatever the ranking says.
+  const bool young = current_ != kNoPlace && current_ == child_ && places_.count(parent_) > 0 &&
+                     adjacent(current_, parent_) &&
+                     places_.at(current_).record.members.size() < static_cast<std::size_t>(params_.loop_consistency);
   PlaceId rival = kNoPlace;
   double rival_s = -1.0;
   FrameIndex rival_base = -1;
-  if (!here_matches || params_.revisit_candidates > 0 || pending)
+  if (!here_matches || params_.revisit_candidates > 0 || pending || young)
   {
     std::vector<Candidate> ranked = candidates ? candidates() : std::vector<Candidate>{};
     // No ranking means "every place"; the rivals of a matching current place need a ranking.
@@ -196,7 +202,20 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
       ranked.erase(std::remove_if(ranked.begin(), ranked.end(),
                                   [this](const Candidate& c) { return c.place == pending_place_; }),
                    ranked.end());
-      ++limit;
+      limit += limit < std::numeric_limits<std::size_t>::max() ? 1 : 0;
+    }
+    if (young && parent_ != pending_place_)
+    {
+      const auto named =
+          std::find_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == parent_; });
+      const std::vector<FrameIndex>& kept = places_.at(parent_).kept;
+      const bool view_kept = named != ranked.end() && std::find(kept.begin(), kept.end(), named->view) != kept.end();
+      to_verify.push_back(parent_);
+      bases.push_back(view_kept ? named->view : places_.at(parent_).record.representative);
+      ranked.erase(
+          std::remove_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == parent_; }),
+          ranked.end());
+      limit += limit < std::numeric_limits<std::size_t>::max() ? 1 : 0;
     }
     for (std::size_t i = 0; i < ranked.size() && to_verify.size() < limit; ++i)
     {
@@ -257,7 +276,29 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
   // well before the current place was opened is the established place: it wins.
   const bool established = rival != kNoPlace && current_ != kNoPlace && params_.established_gap > 0.0 &&
                            lastVisit(rival) < firstStamp(current_) - params_.established_gap;
-  bool take_rival = rival != kNoPlace && rival_s >= tau && (rival_s > here_best || detour || established);
+  // A young place whose next frame goes back to the place it was opened from: the frame that
+  // opened it was a dropout (an occlusion, a glint, a lighting change), and the young place,
+  // whose representative was taken a moment ago, would outmatch its parent on every frame.
+  // Only on a revisit of the parent (first seen well before this visit to it began): on a first
+  // pass a place that fails for a frame has reached its end, and taking the robot back would
+  // let it creep along the route.
+  const bool returned = young && rival == parent_ && params_.established_gap > 0.0 &&
+                        firstStamp(parent_) < visitStart(parent_) - params_.established_gap;
+  bool take_rival = rival != kNoPlace && rival_s >= tau && (rival_s > here_best || detour || established || returned);
+  // Like with like: a neighbour found through one of its views (the member nearest the frame)
+  // would beat a current place measured at its representative, and the next frame the other way
+  // round; the robot would flip between two places every frame. When the current place matched
+  // at its representative, a neighbour must beat it at its representative too.
+  std::optional<double> rival_rep;  // C(I, R(rival))
+  if (rival != kNoPlace && rival_base == places_.at(rival).record.representative)
+    rival_rep = rival_s;
+  if (take_rival && !rival_rep && here_matches && here_base == places_.at(current_).record.representative &&
+      adjacent(current_, rival) && !(detour || established || returned))
+  {
+    rival_rep = compareWith(places_.at(rival).record.representative).value;
+    ++decision.num_compared;
+    take_rival = *rival_rep > here_rep;
+  }
 
   // Step 3: evidence before a loop closure. A jump to a place that is not a neighbour of the
   // current one (or any place at a session start) is taken only once `loop_consistency`
@@ -285,26 +326,25 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
   if (take_rival)
   {
     // Step 3': join the rival; a place other than the current one closes a loop. Valgren's
-    // update needs C(I, R) itself when a member of the rival decided.
+    // update needs C(I, R) itself (rival_rep) when a member of the rival decided.
     PlaceNode& target = places_.at(rival);
-    double rival_rep = rival_s;
-    if (rival_base != target.record.representative)
+    if (!rival_rep)
     {
       rival_rep = compareWith(target.record.representative).value;
       ++decision.num_compared;
     }
     decision.base_frame = rival_base;
     jumped_ = jump;
-    join(target, frame, rival_rep, similarity, decision);
+    join(target, frame, *rival_rep, similarity, decision);
     decision.place = rival;
-    decision.similarity = rival_rep;
+    decision.similarity = *rival_rep;
     decision.loop_closure = true;  // (at a session start: relocalised in a known place)
     if (current_ != kNoPlace)
       addEdge(current_, rival);
     // The place opened on this visit duplicates the one joined now: the frame matched both and
     // the rival is the established place, or the place was opened by frames that were waiting
     // for this jump (a detour; after a restart, the first frame's place).
-    if (params_.absorb_duplicates && ((established && here_matches) || detour) &&
+    if (params_.absorb_duplicates && ((established && here_matches) || detour || returned) &&
         places_.at(current_).record.label.empty())
       absorb(current_, rival, decision);
   }
@@ -323,6 +363,8 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
     openPlace(frame, decision);
     if (previous != kNoPlace)
       addEdge(previous, decision.place);
+    parent_ = previous;
+    child_ = decision.place;
   }
 }
 
@@ -391,6 +433,15 @@ double PlaceGraph::firstStamp(PlaceId id) const
 {
   const PlaceNode& p = places_.at(id);
   return stampOf(*std::min_element(p.record.members.begin(), p.record.members.end()));
+}
+
+double PlaceGraph::visitStart(PlaceId id) const
+{
+  auto it = std::find_if(frames_.rbegin(), frames_.rend(), [id](const FrameRecord& f) { return f.node == id; });
+  double start = std::numeric_limits<double>::quiet_NaN();
+  for (; it != frames_.rend() && it->node == id; ++it)
+    start = it->stamp;
+  return start;
 }
 
 bool PlaceGraph::adjacent(PlaceId a, PlaceId b) const
@@ -785,6 +836,8 @@ void PlaceGraph::startSession()
   pending_place_ = kNoPlace;
   pending_count_ = 0;
   pending_since_ = -1;
+  parent_ = kNoPlace;
+  child_ = kNoPlace;
   audit_ = Audit{};
 }
 
@@ -842,6 +895,8 @@ void PlaceGraph::clear()
   pending_place_ = kNoPlace;
   pending_count_ = 0;
   pending_since_ = -1;
+  parent_ = kNoPlace;
+  child_ = kNoPlace;
   audit_ = Audit{};
 }
 

@@ -29,6 +29,15 @@
  *    and an established rival and goes to the rival, the current place (opened on this visit,
  *    after the rival was last seen) is a duplicate of it: its members and edges move to the
  *    rival and it disappears (MapDecision::absorbed). Place ids are never reused.
+ *  - A new place needs confirming on a revisit (loop_consistency > 1): a place opened from a place
+ *    that is being revisited (first seen more than established_gap before this visit to it
+ *    began) is young while it holds fewer than loop_consistency frames. Its parent is verified
+ *    again on each such frame, whatever the ranking; if the frame matches it, the frame that
+ *    opened the young place was a dropout (an occlusion, a glint): the frame goes back and the
+ *    young place is absorbed. On a first pass nothing changes (a place that failed has ended).
+ *  - Like with like: a neighbour that the ranking found through one of its views must beat a
+ *    current place matched at its representative at its own representative; otherwise a view
+ *    next to the frame beats a centre, and the next frame the other way round.
  *  - Neighbours first (jump_margin > 1): among the rivals, a neighbour of c that matches is
  *    chosen over a place elsewhere unless that one's C is more than jump_margin times its C.
  *    Along the route the next place is a neighbour; a look-alike (a twin facade) is not.
@@ -228,6 +237,8 @@ private:
   double stampOf(FrameIndex frame) const;
   double lastVisit(PlaceId id) const;
   double firstStamp(PlaceId id) const;
+  /// Stamp of the first frame of the last visit to a place (its last run of consecutive frames).
+  double visitStart(PlaceId id) const;
   /// Moves the members and edges of place `from` to `into` and removes `from`.
   void absorb(PlaceId from, PlaceId into, MapDecision& decision);
   /// Whether a and b are the same place or joined by an edge (false if either is kNoPlace).
@@ -258,6 +269,9 @@ private:
   PlaceId pending_place_ = kNoPlace;
   int pending_count_ = 0;
   FrameIndex pending_since_ = -1;  ///< the first frame of the pending streak
+  /// The place opened last in step 4 (child_) and the place it was opened from (parent_).
+  PlaceId parent_ = kNoPlace;
+  PlaceId child_ = kNoPlace;
 
   /// The loop closure under audit.
   struct Audit
