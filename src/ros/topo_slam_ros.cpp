@@ -901,7 +901,7 @@ bool TopoSlamRos::mergeMap(omni_topo_slam::MergeMap::Request& req, omni_topo_sla
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, params_.runtime.allow_any_path, problem);
+  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
   if (problem.empty())
     problem = pathProblem(path, true);
   if (!problem.empty())
