@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
@@ -49,6 +50,32 @@ std::vector<sensor_msgs::Image> makeBag(const TempDir& dir, const std::string& n
   if (runTool("make_synthetic_bag", options) != 0)
     return {};
   return readImages(bag);
+}
+
+/// One row of make_synthetic_bag's ground truth CSV (frame,stamp_sec,x,y,yaw,lap): its lap.
+struct GroundTruth
+{
+  int lap = 0;
+};
+
+/// The ground truth CSV, indexed by the bag's frame index ({} if a row is malformed).
+std::vector<GroundTruth> readGroundTruth(const std::string& path)
+{
+  std::vector<GroundTruth> rows;
+  std::istringstream in(readText(path));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line))
+  {
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');)
+      cells.push_back(cell);
+    if (cells.size() != 6 || std::stoul(cells[0]) != rows.size())
+      return {};
+    rows.push_back({ std::stoi(cells[5]) });
+  }
+  return rows;
 }
 
 /// Spins until the node subscribes to `pub` and `events` hears the node's ~place; false after 20 s.
