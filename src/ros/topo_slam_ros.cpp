@@ -672,6 +672,22 @@ void TopoSlamRos::processFrame(QueuedFrame frame)
   pushFigure(processing_ms_, result.times.total());
 }
 
+std::string TopoSlamRos::serviceMapPath(const std::string& requested, bool must_exist, std::string& problem) const
+{
+  const std::string path = resolveMapPath(requested, map_folder_, config_.node.allow_any_path, problem);
+  if (problem.empty())
+    problem = pathProblem(path, must_exist);
+  return path;
+}
+
+void TopoSlamRos::mapReplaced()
+{
+  ++generation_;  // frames queued for the map before are dropped
+  ++map_version_;
+  continueFrameIndices();
+  map_dirty_ = true;
+}
+
 void TopoSlamRos::continueFrameIndices()
 {
   const FrameIndex after_map = session_->nextFrameIndex();
@@ -822,9 +838,7 @@ bool TopoSlamRos::saveMap(omni_topo_slam::SaveMap::Request& req, omni_topo_slam:
 {
   res.success = false;
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
-  if (problem.empty())
-    problem = pathProblem(path, false);
+  const std::string path = serviceMapPath(req.path, false, problem);
   if (!problem.empty())
   {
     res.message = problem;
@@ -855,9 +869,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
-  if (problem.empty())
-    problem = pathProblem(path, true);
+  const std::string path = serviceMapPath(req.path, true, problem);
   if (!problem.empty())
   {
     res.message = problem + " (the map in memory is kept)";
@@ -881,10 +893,7 @@ bool TopoSlamRos::loadMap(omni_topo_slam::LoadMap::Request& req, omni_topo_slam:
   }
   for (const std::string& warning : loaded.warnings)
     ROS_WARN("%s: %s", pnh_.getNamespace().c_str(), warning.c_str());
-  ++generation_;
-  ++map_version_;
-  continueFrameIndices();
-  map_dirty_ = true;
+  mapReplaced();
   res.success = true;
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   res.message = concat("loaded ", res.places, " places and ", session_->map().numFrames(), " frames from '", path, "'",
@@ -901,9 +910,7 @@ bool TopoSlamRos::mergeMap(omni_topo_slam::MergeMap::Request& req, omni_topo_sla
   std::lock_guard<std::mutex> lock(map_mutex_);
   res.places = static_cast<std::int32_t>(session_->map().numPlaces());
   std::string problem;
-  const std::string path = resolveMapPath(req.path, map_folder_, config_.node.allow_any_path, problem);
-  if (problem.empty())
-    problem = pathProblem(path, true);
+  const std::string path = serviceMapPath(req.path, true, problem);
   if (!problem.empty())
   {
     res.message = problem + " (the map is kept)";
@@ -919,10 +926,7 @@ bool TopoSlamRos::mergeMap(omni_topo_slam::MergeMap::Request& req, omni_topo_sla
     res.message = concat(e.what(), " (the map is kept)");
     return true;
   }
-  ++generation_;
-  ++map_version_;
-  continueFrameIndices();
-  map_dirty_ = true;
+  mapReplaced();
   res.success = true;
   res.places_joined = report.places_joined;
   res.places_added = report.places_added;

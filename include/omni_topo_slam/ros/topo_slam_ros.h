@@ -131,6 +131,12 @@ private:
   std::optional<omni_topo_slam::Pose2D> lookupPose(const ros::Time& stamp, FrameIndex frame);
   /// The next frame index must follow the map's last frame; caller holds map_mutex_.
   void continueFrameIndices();
+  /// A service's map file: resolved in ~map_folder (or anywhere with ~allow_any_path), and
+  /// `problem` set if it is not allowed or (must_exist) not there.
+  std::string serviceMapPath(const std::string& requested, bool must_exist, std::string& problem) const;
+  /// After a load or a merge replaced the map: frames queued before are dropped, numbering goes
+  /// on after the map's last frame, and ~map is republished; caller holds map_mutex_.
+  void mapReplaced();
 
   // --- output
   /// Publishes ~map (and ~markers if subscribed) from a fresh snapshot.

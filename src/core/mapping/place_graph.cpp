@@ -195,38 +195,32 @@ void PlaceGraph::decide(const FrameRecord& frame, const CandidateFn& candidates,
       limit = std::min(limit, static_cast<std::size_t>(params_.revisit_candidates));
     std::vector<PlaceId> to_verify;
     std::vector<FrameIndex> bases;
-    if (pending && pending_place_ != current_)
-    {
-      to_verify.push_back(pending_place_);
-      bases.push_back(places_.at(pending_place_).record.representative);
-      ranked.erase(std::remove_if(ranked.begin(), ranked.end(),
-                                  [this](const Candidate& c) { return c.place == pending_place_; }),
+    // A place to verify with its view if that is a kept member, else with its representative.
+    const auto verify = [&](PlaceId id, FrameIndex view) {
+      const PlaceNode& p = places_.at(id);
+      const bool view_kept = std::find(p.kept.begin(), p.kept.end(), view) != p.kept.end();
+      to_verify.push_back(id);
+      bases.push_back(view_kept ? view : p.record.representative);
+    };
+    // A place verified whatever the ranking says, beyond the limit: out of the ranking, and the
+    // view the ranking named for it (-1: its representative).
+    const auto verifyFirst = [&](PlaceId id, bool named_view) {
+      const auto named = std::find_if(ranked.begin(), ranked.end(), [id](const Candidate& c) { return c.place == id; });
+      verify(id, named_view && named != ranked.end() ? named->view : -1);
+      ranked.erase(std::remove_if(ranked.begin(), ranked.end(), [id](const Candidate& c) { return c.place == id; }),
                    ranked.end());
       limit += limit < std::numeric_limits<std::size_t>::max() ? 1 : 0;
-    }
+    };
+    if (pending && pending_place_ != current_)
+      verifyFirst(pending_place_, false);
     if (young && parent_ != pending_place_)
-    {
-      const auto named =
-          std::find_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == parent_; });
-      const std::vector<FrameIndex>& kept = places_.at(parent_).kept;
-      const bool view_kept = named != ranked.end() && std::find(kept.begin(), kept.end(), named->view) != kept.end();
-      to_verify.push_back(parent_);
-      bases.push_back(view_kept ? named->view : places_.at(parent_).record.representative);
-      ranked.erase(
-          std::remove_if(ranked.begin(), ranked.end(), [this](const Candidate& c) { return c.place == parent_; }),
-          ranked.end());
-      limit += limit < std::numeric_limits<std::size_t>::max() ? 1 : 0;
-    }
+      verifyFirst(parent_, true);
     for (std::size_t i = 0; i < ranked.size() && to_verify.size() < limit; ++i)
     {
-      const auto it = places_.find(ranked[i].place);
-      if (ranked[i].place == current_ || it == places_.end() ||
+      if (ranked[i].place == current_ || places_.count(ranked[i].place) == 0 ||
           std::find(to_verify.begin(), to_verify.end(), ranked[i].place) != to_verify.end())
         continue;
-      const std::vector<FrameIndex>& kept = it->second.kept;
-      const bool view_kept = std::find(kept.begin(), kept.end(), ranked[i].view) != kept.end();
-      to_verify.push_back(ranked[i].place);
-      bases.push_back(view_kept ? ranked[i].view : it->second.record.representative);
+      verify(ranked[i].place, ranked[i].view);
     }
     const std::vector<PairSimilarity> rs =
         bases.empty() ? std::vector<PairSimilarity>{} : similarity(frame.frame, bases);
